@@ -1,0 +1,129 @@
+"""Schema of the single-inertia step-response case (``model = "sdof-step"``).
+
+See ``docs/case-format.md`` for the full description and ``cases/krak2016-single.toml`` for an
+example.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Optional
+
+from pydantic import model_validator
+
+from ..damper import ClutchDamper
+from ..errors import InputError
+from ..excitation import TorqueTable
+from ..sdof import SdofStepModel, static_equilibrium
+from . import register_model
+from .common import (Angle, AngularVelocity, CaseInfo, Damping, Dimensionless, Inertia, Table,
+                     Time, Torque)
+
+
+class InertiaTable(Table):
+    J: Inertia
+
+
+class DampingTable(Table):
+    C: Optional[Damping] = None
+    zeta: Optional[Dimensionless] = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.C is None) == (self.zeta is None):
+            raise ValueError("give exactly one of C (viscous damping) or zeta (damping ratio of the "
+                             "stage that holds the initial angle)")
+        return self
+
+
+class DamperTable(Table):
+    elastic: list[tuple[Angle, Torque]]
+    hysteresis: list[tuple[Angle, Torque]] = [(0.0, 0.0)]
+    stage_damping: Time = 0.0
+    elastic_scale: Dimensionless = 1.0
+    hysteresis_scale: Dimensionless = 1.0
+
+
+class FrictionTable(Table):
+    coulomb_torque: Torque = 0.0
+
+
+class RampExcitation(Table):
+    type: Literal["ramp"]
+    initial_torque: Torque
+    final_torque: Torque
+    ramp_time: Time
+
+
+class SimulationTable(Table):
+    duration: Time
+    sample_period: Time
+    solver: Literal["exact", "reference", "regularized"] = "exact"
+    displacement_regularization: float = 1e5
+    velocity_regularization: float = 1e5
+
+
+class InitialTable(Table):
+    theta: Optional[Angle] = None
+    omega: AngularVelocity = 0.0
+
+
+class SdofStepDocument(Table):
+    case: CaseInfo
+    inertia: InertiaTable
+    damping: DampingTable
+    damper: DamperTable
+    excitation: RampExcitation
+    simulation: SimulationTable
+    friction: FrictionTable = FrictionTable()
+    initial: InitialTable = InitialTable()
+
+
+def damper_from_table(t: DamperTable, prefix: str = "damper") -> ClutchDamper:
+    """Build the clutch damper of a ``[damper]`` table (scale factors applied)."""
+    for name in ("elastic_scale", "hysteresis_scale"):
+        value = getattr(t, name)
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{prefix}.{name}", value, "must be a finite factor >= 0")
+    if t.elastic_scale == 0:
+        raise InputError(f"{prefix}.elastic_scale", 0.0, "must be > 0")
+    damper = ClutchDamper.from_breakpoints(t.elastic, t.hysteresis, t.stage_damping)
+    if t.elastic_scale != 1.0 or t.hysteresis_scale != 1.0:
+        damper = damper.scaled(t.elastic_scale, t.hysteresis_scale)
+    return damper
+
+
+@register_model("sdof-step", SdofStepDocument)
+def build(doc: SdofStepDocument) -> SdofStepModel:
+    """Build the :class:`~designcalc.sdof.SdofStepModel` of a validated document."""
+    sim = doc.simulation
+    if not sim.duration > 0:
+        raise InputError("simulation.duration", sim.duration, "must be > 0 s")
+    if not (0 < sim.sample_period <= sim.duration):
+        raise InputError("simulation.sample_period", sim.sample_period, f"must be > 0 s and <= duration ({sim.duration} s)")
+    if sim.duration / sim.sample_period > 5_000_000:
+        raise InputError("simulation.sample_period", sim.sample_period, "gives more than 5 million samples")
+    for name in ("displacement_regularization", "velocity_regularization"):
+        value = getattr(sim, name)
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"simulation.{name}", value, "must be a finite factor > 0")
+    if not doc.inertia.J > 0:
+        raise InputError("inertia.J", doc.inertia.J, "must be > 0 kg·m²")
+    damper = damper_from_table(doc.damper)
+    excitation = TorqueTable.ramp(doc.excitation.initial_torque, doc.excitation.final_torque,
+                                  doc.excitation.ramp_time)
+    if doc.damping.C is not None:
+        if not doc.damping.C >= 0:
+            raise InputError("damping.C", doc.damping.C, "must be >= 0 N·m·s/rad")
+        C = doc.damping.C
+    else:
+        zeta = doc.damping.zeta
+        if not (math.isfinite(zeta) and zeta >= 0):
+            raise InputError("damping.zeta", zeta, "must be a damping ratio >= 0")
+        theta0 = doc.initial.theta if doc.initial.theta is not None else static_equilibrium(
+            damper, excitation.initial_torque, doc.friction.coulomb_torque)
+        k0 = float(damper.stiffness(theta0))
+        C = 2.0 * zeta * math.sqrt(doc.inertia.J * k0)  # Krak 2016, Section 6: C = 2ζ√(J K_III+)
+    return SdofStepModel(inertia=doc.inertia.J, damping=C, damper=damper, excitation=excitation,
+                         coulomb_torque=doc.friction.coulomb_torque, initial_angle=doc.initial.theta,
+                         initial_velocity=doc.initial.omega)

@@ -1,0 +1,341 @@
+"""Exact event-driven solver of the single-inertia rig with dry friction (Krak 2016, Eq. 15).
+
+    J θ'' + C θ' + T_K(θ) + [H(θ) + T_c] sgn(θ') + c_s K_D(θ) θ' = T(t)
+
+with T_K and H piecewise linear (:class:`designcalc.damper.ClutchDamper`), T(t) piecewise linear
+(:class:`designcalc.excitation.TorqueTable`), an optional constant extra friction T_c and the
+stage-proportional damping c_s of Saleh 2015 (Eq. 11).
+
+Between events the equation is linear and solved in closed form
+(:mod:`designcalc.solvers.closed_form`). The events are
+
+* a stage transition: θ reaches an edge of the segment table (a breakpoint of T_K or H);
+* a velocity reversal: θ' = 0, where the inertia either reverses or sticks;
+* a stick: at θ' = 0 the inertia stays at rest while T_K(θ)−H(θ) ≤ T(t) ≤ T_K(θ)+H(θ) (at a preload
+  angle the band is [T_K−(θ) − H−(θ), T_K+(θ) + H+(θ)]: the preload holds it);
+* a release: T(t) leaves the stick band (found in closed form, T is piecewise linear);
+* a forcing knot (the ramp starts or ends).
+
+The nonlinear memory (slip direction s ∈ {−1, 0, +1}, active segment j) is explicit loop state,
+never an attribute changed inside a right-hand side.
+
+A trajectory that bounces on a preload edge with vanishing amplitude (an accumulation of events in
+finite time when friction acts there) is set to stick on the edge once the excursion beyond it
+would be below ``snap`` [rad]; the error this makes is below ``snap``.
+
+The functions use only floats, ints and NumPy arrays; :func:`run` compiles them with numba when
+it is available (the fast-integration issue) and otherwise runs them as plain Python with
+identical arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .closed_form import (
+    MAX_ZEROS,
+    evaluate_derivative,
+    first_zero,
+    root_in,
+    segment_coefficients,
+)
+
+EV_STAGE = 1
+EV_REVERSAL = 2
+EV_STICK = 3
+EV_RELEASE = 4
+
+EVENT_NAMES = {EV_STAGE: "stage", EV_REVERSAL: "reversal", EV_STICK: "stick", EV_RELEASE: "release"}
+
+
+def forcing_at(t, times, torques):
+    """(T, dT/dt, time of the next knot) of the piecewise-linear forcing at t (right-continuous)."""
+    n = times.shape[0]
+    i = np.searchsorted(times, t, side="right") - 1
+    if i < 0:
+        return torques[0], 0.0, times[0]
+    if i >= n - 1:
+        return torques[n - 1], 0.0, math.inf
+    slope = (torques[i + 1] - torques[i]) / (times[i + 1] - times[i])
+    return torques[i] + slope * (t - times[i]), slope, times[i + 1]
+
+
+def _tk(tk_a, tk_k, j, x):
+    return tk_a[j] + tk_k[j] * x
+
+
+def rest_decision(x, T, edges, tk_a, tk_k, h_a, h_k):
+    """Motion from rest at angle x under torque T: (+1, segment) up, (−1, segment) down, or
+    (0, segment) stick. Uses the left and right limits of T_K and H at x (preload jumps)."""
+    jr = np.searchsorted(edges, x, side="right")
+    jl = np.searchsorted(edges, x, side="left")
+    up = T - (tk_a[jr] + tk_k[jr] * x) - (h_a[jr] + h_k[jr] * x)
+    if up > 0.0:
+        return 1, jr
+    down = T - (tk_a[jl] + tk_k[jl] * x) + (h_a[jl] + h_k[jl] * x)
+    if down < 0.0:
+        return -1, jl
+    return 0, jr
+
+
+def release_time(t0, x, t_end, times, torques, edges, tk_a, tk_k, h_a, h_k):
+    """First time ≥ t0 at which T(t) leaves the stick band at x, and the slip direction.
+
+    Returns (t_release, direction, segment); t_release = inf when the inertia stays stuck.
+    """
+    jr = np.searchsorted(edges, x, side="right")
+    jl = np.searchsorted(edges, x, side="left")
+    upper = tk_a[jr] + tk_k[jr] * x + h_a[jr] + h_k[jr] * x
+    lower = tk_a[jl] + tk_k[jl] * x - (h_a[jl] + h_k[jl] * x)
+    n = times.shape[0]
+    for i in range(n - 1):
+        ta = times[i]
+        tb = times[i + 1]
+        if tb <= t0 or ta > t_end:
+            continue
+        if tb == ta:  # a step at ta
+            if ta > t0:
+                if torques[i + 1] > upper:
+                    return ta, 1, jr
+                if torques[i + 1] < lower:
+                    return ta, -1, jl
+            continue
+        slope = (torques[i + 1] - torques[i]) / (tb - ta)
+        start = max(ta, t0)
+        if slope > 0.0 and torques[i + 1] > upper:
+            tr = ta + (upper - torques[i]) / slope
+            tr = max(tr, start)
+            while torques[i] + slope * (tr - ta) <= upper:
+                tr = np.nextafter(tr, math.inf)
+            return tr, 1, jr
+        if slope < 0.0 and torques[i + 1] < lower:
+            tr = ta + (lower - torques[i]) / slope
+            tr = max(tr, start)
+            while torques[i] + slope * (tr - ta) >= lower:
+                tr = np.nextafter(tr, math.inf)
+            return tr, -1, jl
+    return math.inf, 0, jr
+
+
+def _grow(arr, n_needed):
+    if n_needed <= arr.shape[0]:
+        return arr
+    new = np.empty((max(2 * arr.shape[0], n_needed),) + arr.shape[1:])
+    new[: arr.shape[0]] = arr
+    return new
+
+
+def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end, samples,
+          k_zero, snap, max_events):
+    """Integrate from t = 0 to ``t_end`` and sample the solution at ``samples``.
+
+    Parameters
+    ----------
+    J, C : float
+        Inertia [kg·m²] and viscous damping to ground [N·m·s/rad].
+    c_s : float
+        Stage-proportional damping time constant [s] (Saleh 2015, Eq. 11).
+    edges, tk_a, tk_k, h_a, h_k : ndarray
+        Segment table (:class:`designcalc.damper.SegmentTable`); ``h_a`` includes any extra
+        constant friction.
+    times, torques : ndarray
+        Forcing knots [s], [N·m].
+    x0, v0 : float
+        Initial angle [rad] and velocity [rad/s] at t = 0.
+    t_end : float
+        End time [s].
+    samples : ndarray
+        Sorted output times in [0, t_end] [s].
+    k_zero : float
+        Stiffness treated as zero [N·m/rad].
+    snap : float
+        Preload-bounce excursion below which the inertia is set to stick on the edge [rad].
+    max_events : int
+        Abort (status 1) when more events than this occur.
+
+    Returns
+    -------
+    tuple
+        (status, out, events, n_events): ``out`` is (n_samples, 4) with θ, θ', θ'', slip state
+        (−1, 0, +1); ``events`` is (n_events, 4) with time, kind, θ, segment after the event.
+        status 0 = success, 1 = too many events.
+    """
+    ns = samples.shape[0]
+    out = np.zeros((ns, 4))
+    events = np.empty((64, 4))
+    n_ev = 0
+    work = np.empty(MAX_ZEROS)
+    n_edges = edges.shape[0]
+
+    t = 0.0
+    x = x0
+    v = v0
+    k = 0  # next sample to fill
+    T0, F1, t_knot = forcing_at(t, times, torques)
+    if v > 0.0:
+        s = 1
+        j = np.searchsorted(edges, x, side="right")
+    elif v < 0.0:
+        s = -1
+        j = np.searchsorted(edges, x, side="left")
+    else:
+        s, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
+
+    while t < t_end:
+        if n_ev + 2 > max_events:
+            return 1, out, events, n_ev
+        if s == 0:
+            tr, s_new, j_new = release_time(t, x, t_end, times, torques, edges, tk_a, tk_k, h_a, h_k)
+            t1 = min(tr, t_end)
+            while k < ns and (samples[k] < t1 or (t1 >= t_end and samples[k] <= t_end)):
+                out[k, 0] = x
+                out[k, 1] = 0.0
+                out[k, 2] = 0.0
+                out[k, 3] = 0.0
+                k += 1
+            if tr >= t_end:
+                t = t_end
+                break
+            t = tr
+            s = s_new
+            j = j_new
+            v = 0.0
+            events = _grow(events, n_ev + 1)
+            events[n_ev, 0] = t
+            events[n_ev, 1] = EV_RELEASE
+            events[n_ev, 2] = x
+            events[n_ev, 3] = j
+            n_ev += 1
+            continue
+
+        T0, F1, t_knot = forcing_at(t, times, torques)
+        K = tk_k[j] + s * h_k[j]
+        Ce = C + c_s * tk_k[j]
+        F0 = T0 - tk_a[j] - s * h_a[j]
+        c = segment_coefficients(J, Ce, K, F0, F1, x, v, k_zero)
+        t_lim = min(t_knot, t_end)
+        tau_lim = t_lim - t
+        tau_v = first_zero(c, 1, 0.0, tau_lim, work)
+        tau_c = min(tau_v, tau_lim)
+        # stage transition in the direction of motion (θ is monotone until the reversal)
+        tau_e = math.inf
+        if s > 0 and j < n_edges:
+            edge = edges[j]
+            if evaluate_derivative(c, 0, tau_c) >= edge:
+                tau_e = root_in(c, edge, 0.0, tau_c)
+        elif s < 0 and j > 0:
+            edge = edges[j - 1]
+            if evaluate_derivative(c, 0, tau_c) <= edge:
+                tau_e = root_in(c, edge, 0.0, tau_c)
+        if tau_e <= tau_c:
+            kind = EV_STAGE
+            tau = tau_e
+        elif tau_v <= tau_lim:
+            kind = EV_REVERSAL
+            tau = tau_v
+        else:
+            kind = 0  # knot or end
+            tau = tau_lim
+        t1 = t + tau
+        final = kind == 0 and t_lim >= t_end
+        while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
+            tau_k = samples[k] - t
+            out[k, 0] = evaluate_derivative(c, 0, tau_k)
+            out[k, 1] = evaluate_derivative(c, 1, tau_k)
+            out[k, 2] = evaluate_derivative(c, 2, tau_k)
+            out[k, 3] = s
+            k += 1
+        xn = evaluate_derivative(c, 0, tau)
+        vn = evaluate_derivative(c, 1, tau)
+        if kind == 0:
+            t = t_lim
+            x = xn
+            v = vn
+            if s * v <= 0.0:
+                v = 0.0
+                T0, F1, t_knot = forcing_at(t, times, torques)
+                s, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
+                if s == 0:
+                    events = _grow(events, n_ev + 1)
+                    events[n_ev, 0] = t
+                    events[n_ev, 1] = EV_STICK
+                    events[n_ev, 2] = x
+                    events[n_ev, 3] = j
+                    n_ev += 1
+            continue
+        t = t1
+        if kind == EV_STAGE:
+            x = edge
+            v = vn
+            j_old = j
+            j = j + s
+            events = _grow(events, n_ev + 1)
+            events[n_ev, 0] = t
+            events[n_ev, 1] = EV_STAGE
+            events[n_ev, 2] = x
+            events[n_ev, 3] = j
+            n_ev += 1
+            T0, F1, t_knot = forcing_at(t, times, torques)
+            if s * v <= 0.0:
+                v = 0.0
+                s, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
+            else:
+                # a bounce on a preload edge with vanishing amplitude: stick on the edge
+                f_new = T0 - _tk(tk_a, tk_k, j, x) - s * (h_a[j] + h_k[j] * x)
+                f_old_back = T0 - _tk(tk_a, tk_k, j_old, x) + s * (h_a[j_old] + h_k[j_old] * x)
+                if s * f_new < 0.0 and s * f_old_back > 0.0 and J * v * v < 2.0 * snap * abs(f_new):
+                    v = 0.0
+                    s = 0
+                    j = np.searchsorted(edges, x, side="right")
+            if s == 0:
+                events = _grow(events, n_ev + 1)
+                events[n_ev, 0] = t
+                events[n_ev, 1] = EV_STICK
+                events[n_ev, 2] = x
+                events[n_ev, 3] = j
+                n_ev += 1
+        else:  # velocity reversal
+            x = xn
+            v = 0.0
+            T0, F1, t_knot = forcing_at(t, times, torques)
+            s_new, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
+            events = _grow(events, n_ev + 1)
+            events[n_ev, 0] = t
+            events[n_ev, 1] = EV_REVERSAL if s_new != 0 else EV_STICK
+            events[n_ev, 2] = x
+            events[n_ev, 3] = j
+            n_ev += 1
+            s = s_new
+    while k < ns:  # samples at exactly t_end after a stick
+        out[k, 0] = x
+        out[k, 1] = v
+        out[k, 2] = 0.0
+        out[k, 3] = s
+        k += 1
+    return 0, out, events, n_ev
+
+
+def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
+    """Solve a :class:`designcalc.sdof.SdofStepModel` exactly; see :func:`solve`.
+
+    Returns
+    -------
+    (out, events) : (ndarray (n, 4), ndarray (m, 4))
+        Samples of θ [rad], θ̇ [rad/s], θ̈ [rad/s²], slip state; events (time, kind, θ, segment).
+    """
+    from ..errors import SimulationError
+
+    seg = model.damper.segments
+    x0, v0 = model.initial_state()
+    k_ref = max(float(np.max(np.abs(seg.tk_k))), 1.0)
+    status, out, events, n_ev = solve(
+        float(model.inertia), float(model.damping), float(model.damper.stage_damping),
+        seg.edges, seg.tk_a, seg.tk_k, seg.h_a + model.coulomb_torque, seg.h_k,
+        model.excitation.times, model.excitation.torques, float(x0), float(v0), float(t_end),
+        np.ascontiguousarray(samples, dtype=float), 1e-12 * k_ref, snap, max_events)
+    if status != 0:
+        raise SimulationError(f"more than {max_events} events before t = {t_end} s; "
+                              "the motion chatters (check friction at preload angles)")
+    return out, events[:n_ev].copy()
