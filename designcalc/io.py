@@ -94,4 +94,4 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
 
 def write_csv(path: str | os.PathLike, frame) -> Path:
     """Write a pandas DataFrame as CSV (no index, full float precision) atomically."""
-    return atomic_write_text(path, frame.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
+    return atomic_write_text(path, frame.to_csv(index=False, float_format="%.15g", lineterminator="\n"))
