@@ -80,6 +80,11 @@ def _as_sorted_curve(angles, values, name: str, allow_jumps: bool) -> tuple[np.n
         i = int(bad[0]) + 1
         raise InputError(f"{name}[{i}][0]", float(x[i]),
                          f"angles must be non-decreasing (previous angle is {x[i - 1]:.6g} rad)")
+    close = np.nonzero((dx > 0) & (dx < 1e-9))[0]
+    if len(close):
+        i = int(close[0]) + 1
+        raise InputError(f"{name}[{i}][0]", float(x[i]),
+                         "breakpoints closer than 1e-9 rad: give equal angles for a jump")
     same = dx == 0
     if np.any(same[1:] & same[:-1]):
         i = int(np.nonzero(same[1:] & same[:-1])[0][0]) + 2

@@ -49,6 +49,8 @@ class TorqueTable:
         [s] (Krak 2016, Fig. 2c); ``ramp_time = 0`` is an ideal step."""
         if not (np.isfinite(ramp_time) and ramp_time >= 0):
             raise InputError("excitation.ramp_time", ramp_time, "must be a time >= 0 s")
+        if 0 < ramp_time < 1e-9:
+            raise InputError("excitation.ramp_time", ramp_time, "is below 1 ns; give 0 for an ideal step")
         return cls(np.array([0.0, ramp_time]), np.array([initial_torque, final_torque]))
 
     @property

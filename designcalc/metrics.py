@@ -66,9 +66,10 @@ def normalization(damper: ClutchDamper, inertia: float, theta_initial: float) ->
     """
     stage = damper.stage_at(theta_initial, above=True)
     k = stage.stiffness
-    if not (k > 0 and math.isfinite(k)):
-        raise ValueError(f"the stage holding the initial angle ({stage.label}) has no finite positive stiffness")
-    tau_n = 2.0 * math.pi * math.sqrt(inertia / k)  # Krak 2016, Section 2, objective 2
+    if k > 0 and math.isfinite(k):
+        tau_n = 2.0 * math.pi * math.sqrt(inertia / k)  # Krak 2016, Section 2, objective 2
+    else:
+        tau_n = float("nan")
     clearance = damper.clearance
     if clearance is not None:
         theta0 = clearance[1]
@@ -201,7 +202,7 @@ def step_metrics(t, theta, alpha, torque, norm: Normalization, contacts: tuple[f
     torque = np.asarray(torque, dtype=float)
     tau_n, th0 = norm.natural_period, norm.clearance_angle
     coast, drive = contacts
-    bounds = period_boundaries(t, theta, min_distance=0.25 * tau_n)
+    bounds = period_boundaries(t, theta, min_distance=0.25 * tau_n if math.isfinite(tau_n) else None)
     alpha_bar = alpha * tau_n ** 2 / th0  # Krak 2016, Eq. 14d
     t_ds = last_time_below(t, theta, coast)
     t_ss = last_time_below(t, theta, drive)

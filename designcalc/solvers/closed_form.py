@@ -296,8 +296,13 @@ def zeros_of_derivative(c, d, target, lo, hi, out):
     return n_prev
 
 
-def first_zero(c, d, target, tau_max, out):
+def first_zero(c, d, target, tau_max, out, direction=0):
     """First τ in (0, τ_max] with x^(d)(τ) = target, or +inf when there is none.
+
+    With ``direction`` = ±1 only zeros through which x^(d) − target decreases in that direction
+    count (``direction`` · x^(d+1)(τ) < 0): a velocity zero is a reversal of a motion in direction
+    s only if the inertia decelerates there. This also rejects the spurious zeros that rounding
+    creates next to τ = 0 when a segment starts from rest (there x^(d+1) has the sign of the motion).
 
     The search runs in windows of half a damped period for oscillatory segments (so that the
     number of zeros per window stays small), and over the whole interval otherwise.
@@ -310,8 +315,9 @@ def first_zero(c, d, target, tau_max, out):
     while lo < tau_max:
         hi = min(tau_max, lo + window)
         n = zeros_of_derivative(c, d, target, lo, hi, out)
-        if n > 0:
-            return out[0]
+        for i in range(n):
+            if direction == 0 or direction * evaluate_derivative(c, d + 1, out[i]) < 0.0:
+                return out[i]
         lo = hi
     return math.inf
 

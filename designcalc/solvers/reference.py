@@ -18,10 +18,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..errors import SimulationError
-from .sdof_exact import EV_RELEASE, EV_REVERSAL, EV_STAGE, EV_STICK, forcing_at, release_time, rest_decision
+from .sdof_exact import (EV_RELEASE, EV_REVERSAL, EV_STAGE, EV_STICK, forcing_at, release_time,
+                         rest_decision, trapped_on_edge, about_to_reverse)
 
 
-def run_event_located(model, samples, t_end, rtol=1e-12, max_events=200_000):
+def run_event_located(model, samples, t_end, rtol=1e-12, max_events=200_000, snap=1e-12):
     """Event-located DOP853 solution sampled at ``samples`` [s].
 
     Returns
@@ -113,15 +114,17 @@ def run_event_located(model, samples, t_end, rtol=1e-12, max_events=200_000):
         t = t1
         if hit_e and (not hit_v or sol.t_events[1][0] <= sol.t_events[0][0]):
             x = edge
-            j = j + s
+            j_old, j = j, j + s
             events.append((t, EV_STAGE, x, j))
             T = forcing_at(t, times, torques)[0]
-            if s * v <= 0:
+            if about_to_reverse(x, v, s, j, T, J, C, cs, tk_a, tk_k, h_a, h_k):
                 v = 0.0
                 s, j = rest_decision(x, T, edges, tk_a, tk_k, h_a, h_k)
                 s, j = int(s), int(j)
-                if s == 0:
-                    events.append((t, EV_STICK, x, j))
+            elif trapped_on_edge(x, v, s, j, j_old, T, J, snap, tk_a, tk_k, h_a, h_k):
+                v, s, j = 0.0, 0, int(np.searchsorted(edges, x, side="right"))
+            if s == 0:
+                events.append((t, EV_STICK, x, j))
         elif hit_v:
             v = 0.0
             T = forcing_at(t, times, torques)[0]
@@ -130,7 +133,7 @@ def run_event_located(model, samples, t_end, rtol=1e-12, max_events=200_000):
             events.append((t, EV_REVERSAL if s != 0 else EV_STICK, x, j))
         else:
             t = t_lim
-            if s * v <= 0:
+            if about_to_reverse(x, v, s, j, forcing_at(t, times, torques)[0], J, C, cs, tk_a, tk_k, h_a, h_k):
                 v = 0.0
                 s, j = rest_decision(x, forcing_at(t, times, torques)[0], edges, tk_a, tk_k, h_a, h_k)
                 s, j = int(s), int(j)

@@ -66,18 +66,57 @@ def _tk(tk_a, tk_k, j, x):
     return tk_a[j] + tk_k[j] * x
 
 
+def about_to_reverse(x, v, s, j, T, J, C, c_s, tk_a, tk_k, h_a, h_k):
+    """True when the motion (direction s, speed v ≥ 0 along s) decelerates and would stop within
+    1 ns: the velocity is then rounding noise around a turning point (e.g. a turning point exactly
+    on an edge) and the state is treated as at rest. The error is below J v²/|F| < 1e-9 s · |v|."""
+    if s * v <= 0.0:
+        return True
+    a = (T - (C + c_s * tk_k[j]) * v - tk_a[j] - tk_k[j] * x - s * (h_a[j] + h_k[j] * x)) / J
+    return s * a < 0.0 and abs(v) < 1e-9 * abs(a)
+
+
+def trapped_on_edge(x, v, s, j, j_old, T, J, snap, tk_a, tk_k, h_a, h_k):
+    """True when a crossing of the edge x (from segment j_old into j, direction s, speed v) is a
+    bounce of vanishing amplitude: the torque pushes back on both sides of the edge and the
+    excursion beyond it, J v²/(2|F|), is below ``snap`` [rad]. The inertia then sticks on the edge
+    (the error is below ``snap``); without this rule friction at a preload angle accumulates
+    infinitely many bounces in finite time."""
+    f_new = T - _tk(tk_a, tk_k, j, x) - s * (h_a[j] + h_k[j] * x)
+    f_old_back = T - _tk(tk_a, tk_k, j_old, x) + s * (h_a[j_old] + h_k[j_old] * x)
+    return s * f_new < 0.0 and s * f_old_back > 0.0 and J * v * v < 2.0 * snap * abs(f_new)
+
+
 def rest_decision(x, T, edges, tk_a, tk_k, h_a, h_k):
     """Motion from rest at angle x under torque T: (+1, segment) up, (−1, segment) down, or
     (0, segment) stick. Uses the left and right limits of T_K and H at x (preload jumps)."""
     jr = np.searchsorted(edges, x, side="right")
     jl = np.searchsorted(edges, x, side="left")
-    up = T - (tk_a[jr] + tk_k[jr] * x) - (h_a[jr] + h_k[jr] * x)
-    if up > 0.0:
+    tkr = tk_a[jr] + tk_k[jr] * x
+    hr = h_a[jr] + h_k[jr] * x
+    # a net torque within rounding of the torques involved is zero: the rig is in equilibrium
+    # (an initial state computed as T_K + H = T_o, or read back from a file, sits on the band edge)
+    tol = 1e-12 * (abs(T) + abs(tkr) + abs(hr))
+    up = T - tkr - hr
+    if up > tol:
         return 1, jr
     down = T - (tk_a[jl] + tk_k[jl] * x) + (h_a[jl] + h_k[jl] * x)
-    if down < 0.0:
+    if down < -tol:
         return -1, jl
     return 0, jr
+
+
+def _past(tr, T0, slope, ta, limit, side):
+    """Smallest step beyond tr (doubling from one ulp) at which T leaves the band strictly.
+
+    Rounding can put T(tr) exactly on the band limit; the release must start with a net torque in
+    the direction of the slip, so tr is nudged forward until side·(T(tr) − limit) > 0.
+    """
+    delta = max(abs(tr), 1e-300) * 2.220446049250313e-16
+    while side * (T0 + slope * (tr - ta) - limit) <= 0.0:
+        tr += delta
+        delta *= 2.0
+    return tr
 
 
 def release_time(t0, x, t_end, times, torques, edges, tk_a, tk_k, h_a, h_k):
@@ -106,15 +145,11 @@ def release_time(t0, x, t_end, times, torques, edges, tk_a, tk_k, h_a, h_k):
         start = max(ta, t0)
         if slope > 0.0 and torques[i + 1] > upper:
             tr = ta + (upper - torques[i]) / slope
-            tr = max(tr, start)
-            while torques[i] + slope * (tr - ta) <= upper:
-                tr = np.nextafter(tr, math.inf)
+            tr = _past(max(tr, start), torques[i], slope, ta, upper, 1.0)
             return tr, 1, jr
         if slope < 0.0 and torques[i + 1] < lower:
             tr = ta + (lower - torques[i]) / slope
-            tr = max(tr, start)
-            while torques[i] + slope * (tr - ta) >= lower:
-                tr = np.nextafter(tr, math.inf)
+            tr = _past(max(tr, start), torques[i], slope, ta, lower, -1.0)
             return tr, -1, jl
     return math.inf, 0, jr
 
@@ -217,7 +252,7 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
         c = segment_coefficients(J, Ce, K, F0, F1, x, v, k_zero)
         t_lim = min(t_knot, t_end)
         tau_lim = t_lim - t
-        tau_v = first_zero(c, 1, 0.0, tau_lim, work)
+        tau_v = first_zero(c, 1, 0.0, tau_lim, work, s)
         tau_c = min(tau_v, tau_lim)
         # stage transition in the direction of motion (θ is monotone until the reversal)
         tau_e = math.inf
@@ -253,7 +288,8 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
             t = t_lim
             x = xn
             v = vn
-            if s * v <= 0.0:
+            T0, F1, t_knot = forcing_at(t, times, torques)
+            if about_to_reverse(x, v, s, j, T0, J, C, c_s, tk_a, tk_k, h_a, h_k):
                 v = 0.0
                 T0, F1, t_knot = forcing_at(t, times, torques)
                 s, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
@@ -278,17 +314,13 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
             events[n_ev, 3] = j
             n_ev += 1
             T0, F1, t_knot = forcing_at(t, times, torques)
-            if s * v <= 0.0:
+            if about_to_reverse(x, v, s, j, T0, J, C, c_s, tk_a, tk_k, h_a, h_k):
                 v = 0.0
                 s, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
-            else:
-                # a bounce on a preload edge with vanishing amplitude: stick on the edge
-                f_new = T0 - _tk(tk_a, tk_k, j, x) - s * (h_a[j] + h_k[j] * x)
-                f_old_back = T0 - _tk(tk_a, tk_k, j_old, x) + s * (h_a[j_old] + h_k[j_old] * x)
-                if s * f_new < 0.0 and s * f_old_back > 0.0 and J * v * v < 2.0 * snap * abs(f_new):
-                    v = 0.0
-                    s = 0
-                    j = np.searchsorted(edges, x, side="right")
+            elif trapped_on_edge(x, v, s, j, j_old, T0, J, snap, tk_a, tk_k, h_a, h_k):
+                v = 0.0
+                s = 0
+                j = np.searchsorted(edges, x, side="right")
             if s == 0:
                 events = _grow(events, n_ev + 1)
                 events[n_ev, 0] = t
@@ -330,11 +362,15 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
     seg = model.damper.segments
     x0, v0 = model.initial_state()
     k_ref = max(float(np.max(np.abs(seg.tk_k))), 1.0)
+    # A segment stiffness K is treated as zero when its period is so long that over the whole
+    # run ω·t_end < 1e-4: neglecting it errs by ~(ω t)²/2 < 1e-8 of the motion, while keeping it
+    # would cancel a particular solution F0/K against the homogeneous part (rounding ~eps/(ωt)²).
+    k_zero = max(1e-12 * k_ref, float(model.inertia) * (1e-4 / max(float(t_end), 1e-12)) ** 2)
     status, out, events, n_ev = solve(
         float(model.inertia), float(model.damping), float(model.damper.stage_damping),
         seg.edges, seg.tk_a, seg.tk_k, seg.h_a + model.coulomb_torque, seg.h_k,
         model.excitation.times, model.excitation.torques, float(x0), float(v0), float(t_end),
-        np.ascontiguousarray(samples, dtype=float), 1e-12 * k_ref, snap, max_events)
+        np.ascontiguousarray(samples, dtype=float), k_zero, snap, max_events)
     if status != 0:
         raise SimulationError(f"more than {max_events} events before t = {t_end} s; "
                               "the motion chatters (check friction at preload angles)")

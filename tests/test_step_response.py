@@ -1,0 +1,114 @@
+"""Validation of the single-inertia rig solvers against closed forms, energy and each other."""
+
+import math
+
+import numpy as np
+import pytest
+
+from designcalc.excitation import TorqueTable
+from designcalc.sdof import SdofStepModel, static_equilibrium
+from designcalc.step_response import run_step_response
+
+from conftest import DEG, linear_damper
+
+
+def test_linear_oscillator_step_matches_closed_form():
+    J, K, C = 2.0, 8000.0, 6.0
+    T0, Tf = 400.0, 100.0
+    model = SdofStepModel(J, C, linear_damper(K), TorqueTable.ramp(T0, Tf, 0.0))
+    r = run_step_response(model, 1.0, 1e-4)
+    wn = math.sqrt(K / J)
+    zeta = C / (2 * math.sqrt(J * K))
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    a = T0 / K - Tf / K
+    exact = Tf / K + a * np.exp(-zeta * wn * r.t) * (np.cos(wd * r.t) + zeta * wn / wd * np.sin(wd * r.t))
+    # closed-form segments: the only error is rounding, far below the required 1e-6 of the amplitude
+    assert np.max(np.abs(r.theta - exact)) < 1e-9 * abs(a)
+    assert r.theta[0] == pytest.approx(T0 / K)
+
+
+def test_linear_oscillator_ramp_matches_reference():
+    model = SdofStepModel(2.0, 6.0, linear_damper(8000.0), TorqueTable.ramp(400.0, 100.0, 0.004))
+    a = run_step_response(model, 0.5, 2e-4, method="exact")
+    b = run_step_response(model, 0.5, 2e-4, method="reference")
+    # DOP853 at rtol 1e-12 is accurate to ~1e-11 rad here
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-9
+
+
+def test_coulomb_decay_is_4H_over_K_per_cycle_and_stops_in_band():
+    J, K, H = 1.0, 1000.0, 2.0
+    model = SdofStepModel(J, 0.0, linear_damper(K, H), TorqueTable.ramp(0.0, 0.0, 0.0),
+                          initial_angle=0.05)
+    r = run_step_response(model, 2.0, 1e-4)
+    rev = [e for e in r.events if e.kind in ("reversal", "stick")]
+    maxima = [e.theta for e in rev if e.theta > 0]
+    drops = np.diff(maxima)
+    # exact: every full cycle loses 4H/K of amplitude (linear envelope)
+    assert np.allclose(drops, -4 * H / K, rtol=1e-9)
+    assert abs(r.theta[-1]) <= H / K + 1e-15
+    assert r.events[-1].kind == "stick"
+    assert r.stick_intervals[-1][1] == pytest.approx(2.0)
+
+
+def _energy_terms(model, r):
+    """Work in, kinetic, elastic, viscous and friction energies on the sampled solution."""
+    from scipy.integrate import cumulative_trapezoid
+
+    d = model.damper
+    w_in = cumulative_trapezoid(r.excitation * r.omega, r.t, initial=0.0)
+    kinetic = 0.5 * model.inertia * r.omega ** 2
+    elastic = d.potential_energy(r.theta) - d.potential_energy(r.theta[0])
+    viscous = cumulative_trapezoid((model.damping + d.stage_damping * d.stiffness(r.theta)) * r.omega ** 2, r.t, initial=0.0)
+    friction = cumulative_trapezoid((d.hysteresis(r.theta) + model.coulomb_torque) * np.abs(r.omega), r.t, initial=0.0)
+    return w_in, kinetic, elastic, viscous, friction
+
+
+def test_energy_balance_on_the_example_damper(example_model):
+    r = run_step_response(example_model, 0.6, 2e-6)
+    w_in, kinetic, elastic, viscous, friction = _energy_terms(example_model, r)
+    residual = w_in - (kinetic + elastic + viscous + friction)
+    scale = np.max(np.abs(elastic))
+    # The solution is exact; the residual is the trapezoid error of the three integrals, O(dt²)
+    # with kinks at the ~25 events: with dt = 2 µs it is below 1e-5 of the stored energy.
+    assert np.max(np.abs(residual)) < 1e-5 * scale
+
+
+def test_regularized_converges_to_exact():
+    # two-stage damper with clearance, no preload; check on 0.15 s (before any long stick)
+    dm = linear_damper(1.0)  # placeholder replaced below
+    from designcalc.damper import ClutchDamper
+    dm = ClutchDamper.from_breakpoints([[-0.1, -600.0], [-0.01, 0.0], [0.01, 0.0], [0.1, 900.0]],
+                                       [[0.0, 8.0]])
+    model = SdofStepModel(1.5, 1.0, dm, TorqueTable.ramp(600.0, 50.0, 0.002))
+    exact = run_step_response(model, 0.15, 1e-4)
+    errors = []
+    for eta in (1e1, 1e2, 1e3):
+        reg = run_step_response(model, 0.15, 1e-4, method="regularized",
+                                displacement_regularization=1e4, velocity_regularization=eta)
+        errors.append(np.max(np.abs(reg.theta - exact.theta)))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 2e-3 * np.ptp(exact.theta)
+
+
+def test_initial_equilibrium_on_loading_branch(example_damper):
+    theta = static_equilibrium(example_damper, 1200.0)
+    assert example_damper.elastic_torque(theta) + example_damper.hysteresis(theta) == pytest.approx(1200.0)
+    # inside the preload jump the rig rests on the preload angle
+    assert static_equilibrium(example_damper, 300.0) == pytest.approx(8 * DEG)
+    theta_c = static_equilibrium(example_damper, -500.0)
+    assert example_damper.elastic_torque(theta_c) - example_damper.hysteresis(theta_c) == pytest.approx(-500.0)
+
+
+def test_stick_at_preload_terminates(example_damper):
+    # final torque inside the preload band: the rig bounces on the 8° preload and sticks there
+    model = SdofStepModel(2.9, 0.0, example_damper, TorqueTable.ramp(1200.0, 300.0, 0.004))
+    r = run_step_response(model, 3.0, 1e-3)
+    assert r.events[-1].kind == "stick"
+    assert abs(r.theta[-1] - 8 * DEG) < 1e-9
+
+
+def test_exact_and_reference_agree_on_example(example_model):
+    a = run_step_response(example_model, 2.0, 7.81e-4)
+    b = run_step_response(example_model, 2.0, 7.81e-4, method="reference")
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-8
+    assert [e.kind for e in a.events] == [e.kind for e in b.events]
