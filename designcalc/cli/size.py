@@ -1,0 +1,69 @@
+"""``designcalc size CASE.toml --out DIR``: size the step-response rig of a ``rig-sizing`` case.
+
+Writes ``DIR/sizing.json`` (the design, its checks and, when the requirements conflict, the
+infeasibility explanation; contract in ``docs/sizing.md``) and ``DIR/sizing_grid.csv`` (the sizing
+grid over L_A and d, units in the column names). Exit 0 when every check passes; exit 2 on bad input
+and also when the requirements cannot all be met (after writing both files, so the explanation can
+be read), with one line naming the conflicting field.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ..casefile import load_case
+from ..errors import InputError
+from ..io import prepare_output_dir, write_csv, write_json
+from . import app
+
+OUTPUTS = ("sizing.json", "sizing_grid.csv")
+
+
+def size_case(case):
+    """(design, sizing.json document, grid DataFrame) of a rig-sizing case."""
+    from ..sizing.design import design_rig
+    from ..sizing.grid import sizing_grid
+    from ..sizing.problem import RigProblem
+    from ..sizing.report import sizing_document
+
+    if not isinstance(case.model, RigProblem):
+        raise InputError("case.model", case.info.model, "'size' needs a case with model = \"rig-sizing\"")
+    design = design_rig(case.model)
+    return design, sizing_document(design, case), sizing_grid(case.model, design=design)
+
+
+def _conflict_field(design) -> str:
+    if design.conflicts:
+        return design.conflicts[0].fields[0]
+    failed = next(c for c in design.checks if not c.passed)
+    return {"natural_period": "rig.requirements.natural_period",
+            "flexural_frequency": "rig.requirements.min_flexural_frequency",
+            "max_pressure": "rig.requirements.max_pressure",
+            "arm_length": "rig.requirements.max_arm_length",
+            "height_ratio": "rig.requirements.max_height_ratio",
+            "cylinder_throw": "rig.cylinder.throw"}.get(failed.name, "rig")
+
+
+@app.command()
+def size(
+    case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML) with model = \"rig-sizing\"."),
+    out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
+) -> None:
+    """Size the step-response rig: writes sizing.json and sizing_grid.csv to --out."""
+    case = load_case(case_file)
+    out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
+    design, doc, grid = size_case(case)
+    write_json(out_dir / "sizing.json", doc)
+    write_csv(out_dir / "sizing_grid.csv", grid)
+    if not design.feasible:
+        from ..casefile.common import lookup, parse_loc
+
+        field = _conflict_field(design)
+        raise InputError(field, lookup(case.document, parse_loc(field)), f"the rig requirements cannot all be met: {design.infeasibility['message']} "
+                         f"(details in {out_dir / 'sizing.json'})", str(case_file))
+    typer.echo(f"{case.id}: L_A = {design.effective_length:.4g} m, L_y = {design.length_y:.4g} m, "
+               f"L_z = {design.length_z:.4g} m, J_A = {design.J_A:.4g} kg*m^2, tau_n = {design.natural_period * 1e3:.2f} ms, "
+               f"f_1 = {design.flexural_frequency:.4g} Hz, d = {design.diameter * 1e3:.4g} mm, "
+               f"p_max = {design.p_max / 1e3:.4g} kPa, all {len(design.checks)} checks passed -> {out_dir}")
