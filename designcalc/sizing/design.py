@@ -354,8 +354,10 @@ def design_rig(problem: RigProblem) -> RigDesign:
             choices["effective_length"] = ("longest arm meeting every bound with the frequency margin"
                                            if preferred >= lo else
                                            "longest arm meeting every bound (the frequency margin cannot be had)")
+            if hi > lo:  # stay strictly inside: bounds are located to 1e-12 m and f_1 > f_min is strict
+                L_A = min(max(L_A, lo * (1 + 1e-9)), hi * (1 - 1e-9))
         else:
-            L_A = hi if math.isfinite(hi) else lo
+            L_A = hi * (1 - 1e-9) if math.isfinite(hi) else lo
             choices["effective_length"] = "compromise at the shortest upper bound (requirements conflict)"
         if not math.isfinite(L_A):
             L_A = 1.0

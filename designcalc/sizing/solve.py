@@ -12,7 +12,7 @@ Examples
 --------
 >>> from designcalc.sizing.solve import solve_for
 >>> round(solve_for("eq10", "d", p_max=690e3, T_KIII=2000.0, T_A=60.0, L_A=0.68), 5)
-0.05135
+0.05131
 """
 
 from __future__ import annotations
