@@ -258,3 +258,24 @@ def test_case_file_builds_the_same_problem():
     # same as the hand-checked design but g = 9.80665 instead of 10
     assert d.J_A == pytest.approx(0.9, rel=1e-9)
     assert d.T_A == pytest.approx(26.9327 * 0.980665, rel=1e-5)
+
+
+# ------------------------------------------------------------------ properties
+from hypothesis import given, settings, strategies as hst  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(f_min=hst.floats(20.0, 3000.0), ratio=hst.floats(0.03, 0.3), J_B=hst.floats(0.0, 1.2),
+       margin=hst.floats(0.0, 0.5), tail=hst.floats(0.0, 0.2))
+def test_design_is_either_verified_or_explained(f_min, ratio, J_B, margin, tail):
+    p = hand_problem(arm=ArmChoice(tail_length=tail), cylinder=CylinderChoice(), shaft_inertia=J_B,
+                     requirements=Requirements(natural_period=2 * math.pi * 0.01, min_flexural_frequency=f_min,
+                                               height_ratio=ratio, frequency_margin=margin))
+    d = design_rig(p)
+    if d.feasible:
+        assert d.infeasibility is None and all(c.passed for c in d.checks)
+        assert d.natural_period == pytest.approx(2 * math.pi * 0.01, rel=1e-9)  # L_z solved from Eq. 3-4
+        assert d.flexural_frequency > f_min and 0 <= d.T_A <= 300.0
+    else:
+        info = d.infeasibility
+        assert info["message"] and (info["conflicts"] or info["failed_checks"])

@@ -233,12 +233,13 @@ def _bounds(problem: RigProblem, J_A_target: float) -> list[Bound]:
         return _arm_state(problem, L_A, J_A_target)["f_1"] / req.min_flexural_frequency - 1.0
 
     def margin_t(L_A):
-        return (st.T_KII - _arm_state(problem, L_A, J_A_target)["T_A"]) / max(abs(st.T_KII), 1.0)
+        T_A = _arm_state(problem, L_A, J_A_target)["T_A"]  # Eq. 2b: 0 <= T_f = T_A <= T_KII+
+        return np.minimum(st.T_KII - T_A, T_A) / max(abs(st.T_KII), 1.0)
 
     tests = [("min_flexural_frequency", "rig.requirements.min_flexural_frequency", margin_f,
               "first flexural mode f_1 >= f_min (Eq. 6)"),
              ("final_torque", "damper.elastic", margin_t,
-              "T_f = T_A <= T_KII+ (Eqs. 2b, 5)")]
+              "0 <= T_f = T_A <= T_KII+ (Eqs. 2b, 5)")]
     if req.max_arm_length is not None:
         tests.append(("max_arm_length", "rig.requirements.max_arm_length",
                       lambda L: req.max_arm_length - np.asarray(L), "L_A <= max_arm_length"))
@@ -408,6 +409,8 @@ def design_rig(problem: RigProblem) -> RigDesign:
                    "gauge pressure for the upper limit of T_e (shop air)"),
         make_check("final_torque", T_A, st.T_KII, "N*m", "max", "Krak 2016, Eqs. 2b and 5",
                    "T_f = T_A must not exceed T_KII+"),
+        make_check("final_torque_min", T_A, 0.0, "N*m", "min", "Krak 2016, Eqs. 2b and 5",
+                   "T_f = T_A must not be negative (a tail heavier than the arm)"),
         make_check("final_angle_max", theta_f, st.Theta_II, "rad", "max", "Krak 2016, Eq. 1b",
                    "rest angle under T_A must not exceed Theta_II+"),
         make_check("final_angle_min", theta_f, st.Theta_0, "rad", "min", "Krak 2016, Eq. 1b",

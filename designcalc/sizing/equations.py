@@ -78,7 +78,7 @@ _TABLE = [
     _sym("L_A", "L_A", "effective arm length, shaft axis to free end", "m", length),
     _sym("g", "g", "gravitational acceleration", "m/s^2", length / time**2),
     _sym("T_A", "T_A", "torque of the overhanging arm weight", "N*m", _TORQUE),
-    _sym("x_r", r"\beta_r L_A", "dimensionless cantilever eigenvalue of mode r (root of cos x cosh x = -1)",
+    _sym("x_r", "x_r", "dimensionless cantilever eigenvalue of mode r (root of cos x cosh x = -1)",
          "", _ONE),
     _sym("tau_r", r"\tau_{nr}", "natural period of flexural mode r of the arm", "s", time),
     _sym("f_r", "f_r", "natural frequency of flexural mode r of the arm", "Hz", 1 / time),
@@ -108,6 +108,15 @@ S = {name: info.symbol for name, info in SYMBOLS.items()}
 (Theta_0, Theta_II, Theta_III, T_KII, T_KIII, K_III, J, J_A, J_B, tau_n, rho, E, L_x, L_y, L_z, L_A,
  g, T_A, x_r, tau_r, f_r, l, l_min, d, p, p_max, p_min, T_e, T_e_min, T_e_max, T_o, T_f, theta_o,
  theta_f) = (info.symbol for info in _TABLE)
+
+
+#: LaTeX names of symbols whose sympy name is not their printed form
+LATEX_NAMES = {x_r: r"\left(\beta_r L_A\right)"}
+
+
+def latex(expr) -> str:
+    """LaTeX of a sizing expression or equation (x_r printed as (β_r L_A))."""
+    return sp.latex(expr, symbol_names=LATEX_NAMES)
 
 
 @dataclass(frozen=True)
@@ -147,7 +156,7 @@ class Relation:
 
     @property
     def latex(self) -> str:
-        return sp.latex(self.equation)
+        return latex(self.equation)
 
 
 @dataclass(frozen=True)
@@ -164,8 +173,8 @@ class Constraint:
     @property
     def latex(self) -> str:
         if self.upper is None:
-            return sp.latex(sp.Gt(self.symbol, self.lower, evaluate=False))
-        return rf"{sp.latex(self.symbol)} \in \left[{sp.latex(self.lower)}, {sp.latex(self.upper)}\right]"
+            return latex(sp.Gt(self.symbol, self.lower, evaluate=False))
+        return rf"{latex(self.symbol)} \in \left[{latex(self.lower)}, {latex(self.upper)}\right]"
 
 
 pi = sp.pi

@@ -16,7 +16,7 @@ from .derive import (arm_inertia, cantilever_characteristic, cantilever_roots, f
                      x_)
 from .design import RigDesign, design_rig
 from .dimensions import check_relation
-from .equations import PRINTED, RELATIONS, SYMBOLS
+from .equations import PRINTED, RELATIONS, SYMBOLS, latex
 from .grid import sizing_grid
 from .problem import RigProblem
 
@@ -53,10 +53,10 @@ def derivation_checks() -> tuple[dict, ...]:
         ("eq6", "Euler-Bernoulli cantilever, bending in the plane of rotation", flexural_period(),
          RELATIONS["eq6"].rhs),
     ]
-    out = [dict(key=k, derivation=text, derived_latex=sp.latex(a), equal=bool(sp.simplify(a - b) == 0))
+    out = [dict(key=k, derivation=text, derived_latex=latex(a), equal=bool(sp.simplify(a - b) == 0))
            for k, text, a, b in checks]
     out.append(dict(key="eq6_characteristic", derivation="det of the clamped-free boundary conditions",
-                    derived_latex=sp.latex(det),
+                    derived_latex=latex(det),
                     equal=bool(sp.simplify(det - 2 * (1 + sp.cos(x_) * sp.cosh(x_))) == 0)))
     return tuple(out)
 
@@ -125,7 +125,7 @@ def _inputs(p: RigProblem) -> list[dict]:
         ("f_r", req.min_flexural_frequency, "[rig.requirements] min_flexural_frequency (lower limit of f_1)"),
         ("p_max", req.max_pressure, "[rig.requirements] max_pressure (upper limit)"),
     ]
-    return [dict(name=n, symbol_latex=sp.latex(SYMBOLS[n].symbol), description=SYMBOLS[n].description,
+    return [dict(name=n, symbol_latex=latex(SYMBOLS[n].symbol), description=SYMBOLS[n].description,
                  value=v, unit=SYMBOLS[n].unit, source=src) for n, v, src in rows]
 
 
