@@ -35,15 +35,23 @@ def size_case(case):
 
 
 def _conflict_field(design) -> str:
+    """The case field to name when the design is infeasible."""
     if design.conflicts:
         return design.conflicts[0].fields[0]
+    p = design.problem
     failed = next(c for c in design.checks if not c.passed)
+    arm_field = "rig.arm.effective_length" if p.arm.effective_length is not None else "rig.shaft_inertia"
+    cylinder = p.cylinder
+    pressure_field = ("rig.cylinder.diameter" if cylinder.diameter is not None
+                      else "rig.cylinder.bores" if cylinder.bores else "rig.requirements.max_pressure")
+    throw_field = ("rig.cylinder.throw" if cylinder.throw is not None
+                   else "rig.cylinder.strokes" if cylinder.strokes else "rig.cylinder.throw_step")
     return {"natural_period": "rig.requirements.natural_period",
             "flexural_frequency": "rig.requirements.min_flexural_frequency",
-            "max_pressure": "rig.requirements.max_pressure",
+            "max_pressure": pressure_field,
             "arm_length": "rig.requirements.max_arm_length",
             "height_ratio": "rig.requirements.max_height_ratio",
-            "cylinder_throw": "rig.cylinder.throw"}.get(failed.name, "rig")
+            "cylinder_throw": throw_field}.get(failed.name, arm_field)
 
 
 @app.command()

@@ -360,8 +360,8 @@ def design_rig(problem: RigProblem) -> RigDesign:
         else:
             L_A = hi * (1 - 1e-9) if math.isfinite(hi) else lo
             choices["effective_length"] = "compromise at the shortest upper bound (requirements conflict)"
-        if not math.isfinite(L_A):
-            L_A = 1.0
+        if not math.isfinite(L_A):  # no finite upper bound within 100 m: take 1 m or the lower bound
+            L_A = max(1.0, lo * (1 + 1e-9))
     s = _arm_state(problem, np.array([L_A]), J_A_target)
     L_x, L_y, L_z = (float(s[k][0]) for k in ("L_x", "L_y", "L_z"))
     choices["length_y"] = "given" if arm.length_y is not None else "height_ratio × L_A"

@@ -132,6 +132,13 @@ def _inputs(p: RigProblem) -> list[dict]:
 def sizing_report_data(case, design: RigDesign | None = None) -> dict:
     """Data of the report's rig-sizing section for a ``rig-sizing`` case.
 
+    Parameters
+    ----------
+    case : designcalc.casefile.Case or RigProblem
+        A loaded ``rig-sizing`` case (or its problem).
+    design : RigDesign, optional
+        A design already computed for it.
+
     Returns
     -------
     dict
@@ -143,7 +150,10 @@ def sizing_report_data(case, design: RigDesign | None = None) -> dict:
         ``checks``, ``feasible``, ``infeasibility`` and ``grid`` (the :func:`sizing_grid`
         DataFrame, for figures). Values are SI floats; formatting is the report's job.
     """
-    problem: RigProblem = case.model
+    if isinstance(case, RigProblem):  # a bare problem (no case file): no provenance keys
+        problem, case = case, None
+    else:
+        problem = case.model
     design = design or design_rig(problem)
     keys = list(RELATIONS)
     equations = equation_entries(keys)
