@@ -55,7 +55,8 @@ class Check:
     ``kind`` is ``"min"`` (value ≥ limit), ``"max"`` (value ≤ limit) or ``"target"``
     (|value/limit − 1| ≤ tolerance). ``margin`` is the relative slack [-]: (value − limit)/|limit|
     for min, (limit − value)/|limit| for max, tolerance − |value/limit − 1| for target; negative when
-    failed.
+    failed. With a zero limit (``final_torque_min``, ``arm_width``) the margin is the absolute slack
+    in ``unit``.
     """
 
     name: str
