@@ -1,0 +1,456 @@
+"""Event-segmented integration of a torsional chain (the reference solver).
+
+Between events every element stays in one mode, so the chain is linear, ẏ = A y + B u(t)
+(:meth:`designcalc.chain.model.ChainModel.linear_system`), and scipy's DOP853 integrates it at a
+tight tolerance. The events of every active nonlinearity are located by scipy's event finder:
+
+* clutch damper slipping (s = ±1): the relative angle reaches the lower or upper edge of its
+  segment (a stage change, Krak 2016, Eq. 17), or the relative velocity reaches zero (reversal
+  or stick);
+* clutch damper stuck (s = 0, a rigid link): the constraint torque λ leaves the band
+  [T_K−(δ) − H−(δ), T_K+(δ) + H+(δ)] (release in the direction of the excess);
+* clearance contact or gear mesh: δ reaches ±b/2 (contact closes or opens);
+* input knots (kinks of a torque table or of a speed profile) end a segment.
+
+The mode is explicit loop state. After every event the stuck set is made consistent: every
+clutch damper at rest is tentatively stuck, the constraint torques are solved from the KKT
+system, and the one most outside its band is released in the direction of the excess, until all
+remaining stuck elements are inside their bands (the multi-DOF form of the SDOF rest decision of
+:mod:`designcalc.solvers.sdof_exact`). A bounce on a preload edge whose relative speed has fallen
+below ``v_snap`` [rad/s] is treated as a rest on the edge (it would otherwise accumulate events).
+
+Energy bookkeeping: the input work W (loads and prescribed motions) and the dissipation D
+(viscous, contact damping, stage damping, hysteresis) are integrated as two extra states, so that
+KE + V − (KE + V)(0) = W − D can be checked to the integration tolerance.
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from ..errors import InputError, SimulationError
+from .elements import ClutchDamperCoupling
+from .model import ChainModel
+from .metrics import chain_metrics
+from .results import ChainEvent, ChainResponse
+
+
+def _samples(duration: float, sample_period: float) -> np.ndarray:
+    n = int(np.floor(duration / sample_period * (1 + 1e-12))) + 1
+    return np.arange(n) * sample_period
+
+
+class _Runner:
+    def __init__(self, model: ChainModel, rtol: float, atol: float, method: str, v_snap: float,
+                 track_energy: bool):
+        self.m = model
+        self.rtol, self.atol, self.method = rtol, atol, method
+        self.v_snap = v_snap
+        self.track = track_energy
+        self.G = model.kinematics
+        self.f, self.p = model.free, model.prescribed
+        self.nf, self.np = len(self.f), len(self.p)
+        self.Gf = self.G[:, self.f]
+        self.Gp = self.G[:, self.p]
+        self.clutches = model.clutch_indices
+        self.contacts = model.contact_indices
+        self.moving = any(i.kind == "driven" for i in model.inertias)
+        self._u_const = np.zeros(model.n_inputs)
+        self._fired_now = set()
+
+    # ---------------------------------------------------------------- helpers
+    def delta(self, e, y, u):
+        return float(self.Gf[e] @ y[:self.nf] + self.Gp[e] @ u[:self.np])
+
+    def delta_dot(self, e, y, u):
+        return float(self.Gf[e] @ y[self.nf:2 * self.nf] + self.Gp[e] @ u[self.np:2 * self.np])
+
+    def stuck_list(self, mode):
+        return [e for e in self.clutches if mode[e][1] == 0]
+
+    def slip_mode(self, e, delta, s):
+        seg = self.m.couplings[e].damper.segments
+        j = int(np.searchsorted(seg.edges, delta, side="right" if s >= 0 else "left"))
+        return (j, s)
+
+    def make_consistent(self, t, y, mode, events):
+        """Release stuck clutch dampers whose constraint torque is outside its band."""
+        mode = list(mode)
+        u = self.m.inputs(t)
+        for _ in range(4 * len(self.clutches) + 4):
+            stuck = self.stuck_list(mode)
+            if not stuck:
+                break
+            sysm = self.m.linear_system(tuple(mode))
+            lam = sysm.L_y @ y[:2 * self.nf] + sysm.L_u @ u
+            worst, excess, direction = None, 0.0, 0
+            for k, e in enumerate(stuck):
+                lo, hi = self.m.couplings[e].band(self.delta(e, y, u))
+                scale = max(abs(lo), abs(hi), 1.0) * 1e-12
+                if lam[k] > hi + scale and lam[k] - hi > excess:
+                    worst, excess, direction = e, lam[k] - hi, 1
+                elif lam[k] < lo - scale and lo - lam[k] > excess:
+                    worst, excess, direction = e, lo - lam[k], -1
+            if worst is None:
+                break
+            mode[worst] = self.slip_mode(worst, self.delta(worst, y, u), direction)
+            events.append(self.record(t, "release" if self._was_stuck.get(worst, False) else "reversal",
+                                      worst, y, u))
+            self._was_stuck[worst] = False
+        new = [e for e in self.stuck_list(mode) if not self._was_stuck.get(e, False)]
+        for e in new:
+            events.append(self.record(t, "stick", e, y, u))
+            self._was_stuck[e] = True
+        if new:
+            self.project(tuple(mode), y, u)
+        return tuple(mode)
+
+    def record(self, t, kind, e, y, u, state=None):
+        d = self.delta(e, y, u)
+        c = self.m.couplings[e]
+        if state is None:
+            state = c.damper.stage_at(d, above=True).short if isinstance(c, ClutchDamperCoupling) else ""
+        return (t, kind, e, d, state)
+
+    def project(self, mode, y, u):
+        """Set the relative velocity of every stuck element exactly to zero (M-orthogonal
+        projection of q̇_f; the located velocity zero is exact only to the event tolerance)."""
+        stuck = self.stuck_list(mode)
+        nf, np_ = self.nf, self.np
+        Gs = self.Gf[stuck]
+        rhs = Gs @ y[nf:2 * nf] + self.Gp[stuck] @ u[np_:2 * np_]
+        Minv = np.linalg.inv(self.m.mass_matrix)
+        S = Gs @ Minv @ Gs.T
+        try:
+            y[nf:2 * nf] -= Minv @ Gs.T @ np.linalg.solve(S, rhs)
+        except np.linalg.LinAlgError:
+            pass
+
+    # ---------------------------------------------------------------- one segment
+    def functions(self, mode):
+        sysm = self.m.linear_system(mode)
+        A, B = sysm.A, sysm.B
+        nf, np_ = self.nf, self.np
+        m = self.m
+        F_y, F_u = sysm.F_y, sysm.F_u
+        laws = m.laws(mode)
+        stuck = set(self.stuck_list(mode))
+        cvec = np.array([0.0 if e in stuck else lw.c for e, lw in enumerate(laws)])
+        fric = [(e, lw.s, lw.h_a, lw.h_k) for e, lw in enumerate(laws) if lw.s != 0 and e not in stuck]
+        G, f, p = self.G, self.f, self.p
+        track = self.track
+        n_all = len(m.inertias)
+
+        uf = m.input_function(self._t0)
+        self._uf = uf
+
+        # z = (q_f, q̇_f, q_p, q̇_p, q̈_p, Q_f, 1) = (y, u); one matrix gives ẏ and the two
+        # quadratic forms of the input power and the dissipation
+        nu = m.n_inputs
+        nz = 2 * nf + nu
+        Sq = np.zeros((n_all, nz))
+        Sv = np.zeros((n_all, nz))
+        Sq[f, np.arange(nf)] = 1.0
+        Sv[f, nf + np.arange(nf)] = 1.0
+        Sq[p, 2 * nf + np.arange(np_)] = 1.0
+        Sv[p, 2 * nf + np_ + np.arange(np_)] = 1.0
+        Gq, Gv = G @ Sq, G @ Sv
+        Fz = np.hstack([F_y, F_u])
+        W_in = np.zeros((nz, nz))
+        W_in[nf + np.arange(nf), 2 * nf + 3 * np_ + np.arange(nf)] = 1.0  # Q_f · q̇_f
+        W_in += Sv[p].T @ G[:, p].T @ Fz                                   # driver power
+        W_d = (Gv.T * cvec) @ Gv
+        one = np.zeros(nz)
+        one[-1] = 1.0
+        for e, s, ha, hk in fric:  # s (h_a + h_k δ) δ̇
+            W_d += s * (ha * np.outer(one, Gv[e]) + hk * np.outer(Gq[e], Gv[e]))
+        R = np.vstack([np.hstack([A, B]), W_in, W_d]) if track else np.hstack([A, B])
+        n2 = 2 * nf
+        zero2 = np.zeros(2)
+
+        def rhs(t, yy):
+            z = np.concatenate((yy[:n2], uf(t)))
+            r = R @ z
+            if not track:
+                return np.concatenate((r, zero2))
+            return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
+
+        # event specs: (quantity, index, offset, direction, tag); g = quantity − offset
+        specs = []
+        stuck_sorted = sorted(stuck)
+        for e in self.clutches:
+            j, s = mode[e]
+            c = m.couplings[e]
+            if s == 0:
+                k = stuck_sorted.index(e)
+                u0 = m.inputs(self._t0)
+                lo, hi = c.band(self.delta(e, self._y0, u0))
+                margin = 2e-12 * max(abs(lo), abs(hi), 1.0)  # make_consistent tolerates 1e-12
+                specs.append(("lam", k, hi + margin, 1, ("release", e, 1)))
+                specs.append(("lam", k, lo - margin, -1, ("release", e, -1)))
+                continue
+            edges = c.damper.segments.edges
+            if j < len(edges):
+                specs.append(("delta", e, float(edges[j]), 1, ("stage", e, 1)))
+            if j > 0:
+                specs.append(("delta", e, float(edges[j - 1]), -1, ("stage", e, -1)))
+            specs.append(("ddot", e, 0.0, -s, ("velocity", e, -s)))
+        for e in self.contacts:
+            h = m.couplings[e].half_gap
+            md = mode[e]
+            if md == 0:
+                specs.append(("delta", e, h, 1, ("close", e, 1)))
+                specs.append(("delta", e, -h, -1, ("close", e, -1)))
+            elif md == 1:
+                specs.append(("delta", e, h, -1, ("open", e, 1)))
+            else:
+                specs.append(("delta", e, -h, 1, ("open", e, -1)))
+        Gf, Gp = self.Gf, self.Gp
+        L_y, L_u = sysm.L_y, sysm.L_u
+
+        def make(spec):
+            qty, i, off, direction, _ = spec
+            if qty == "delta":
+                def fun(t, yy):
+                    u = uf(t)
+                    return float(Gf[i] @ yy[:nf] + Gp[i] @ u[:np_]) - off
+            elif qty == "ddot":
+                def fun(t, yy):
+                    u = uf(t)
+                    return float(Gf[i] @ yy[nf:2 * nf] + Gp[i] @ u[np_:2 * np_])
+            else:
+                def fun(t, yy):
+                    return float(L_y[i] @ yy[:2 * nf] + L_u[i] @ uf(t)) - off
+            fun.terminal = True
+            fun.direction = direction
+            return fun
+
+        def values(Y, U):
+            """Event functions at many points: Y (2nf+2, n), U (n_u, n) -> (n_events, n)."""
+            out = np.empty((len(specs), Y.shape[1]))
+            for r, (qty, i, off, direction, _) in enumerate(specs):
+                if qty == "delta":
+                    out[r] = Gf[i] @ Y[:nf] + Gp[i] @ U[:np_] - off
+                elif qty == "ddot":
+                    out[r] = Gf[i] @ Y[nf:2 * nf] + Gp[i] @ U[np_:2 * np_]
+                else:
+                    out[r] = L_y[i] @ Y[:2 * nf] + L_u[i] @ U - off
+            return out
+
+        events = [make(sp) for sp in specs]
+        tags = [sp[4] for sp in specs]
+        return sysm, rhs, events, tags, specs, values
+
+    def missed_event(self, sol, specs, values, t0, t1):
+        """A crossing that scipy's endpoint sign test missed (a double crossing inside one step,
+        e.g. a contact that opens and closes again within a step): the event functions are
+        evaluated at three interior points of every step. Returns (time, tag) or None."""
+        if not specs:
+            return None
+        ts = sol.t
+        if len(ts) < 2:
+            return None
+        frac = np.array([0.25, 0.5, 0.75])
+        pts = (ts[:-1, None] + np.diff(ts)[:, None] * frac[None, :]).ravel()
+        pts = np.concatenate([pts, ts[1:]])
+        pts = np.sort(pts[(pts > t0) & (pts <= t1)])
+        if len(pts) == 0:
+            return None
+        Y = sol.sol(pts)
+        U = self.m.inputs_many(pts)
+        vals = values(Y, U)
+        best = None
+        for r, (qty, i, off, direction, tag) in enumerate(specs):
+            tol = 1e-10 * (abs(off) + 1e-3) if qty != "ddot" else 1e-9
+            bad = np.nonzero(direction * vals[r] > tol)[0]
+            if len(bad) == 0:
+                continue
+            n = int(bad[0])
+            if n == len(pts) - 1 and pts[n] >= t1 and tag in self._fired_now:
+                continue  # the located event itself
+            lo = pts[n - 1] if n > 0 else t0
+            hi = pts[n]
+
+            def g(x, r=r):
+                yy = sol.sol(x)
+                return direction * values(yy[:, None], self._uf(float(x))[:, None])[r, 0]
+
+            # the crossing lies in (lo, hi]: bracket it on a fine grid. A function that starts a
+            # rounding error on the event side (left there by the previous located event) but
+            # moves away first is bracketed from its minimum; one that never leaves the event
+            # side fires at once.
+            xs = np.linspace(lo, hi, 33)
+            gs = np.array([g(x) for x in xs])
+            i = int(np.nonzero(gs > tol)[0][0]) if np.any(gs > tol) else len(xs) - 1
+            jmin = int(np.argmin(gs[:i])) if i > 0 else 0
+            if i > 0 and gs[jmin] < 0:
+                tr = brentq(g, xs[jmin], xs[i], xtol=1e-15, rtol=4 * np.finfo(float).eps)
+            else:
+                tr = lo
+            if best is None or tr < best[0]:
+                best = (tr, tag)
+        if best is not None and best[0] >= t1 * (1 - 1e-15) and best[1] in self._fired_now:
+            return None
+        return best
+
+    # ---------------------------------------------------------------- main loop
+    def run(self, t_end, samples, max_events):
+        m = self.m
+        nf = self.nf
+        theta0, omega0 = m.initial_state()
+        y = np.concatenate([theta0[self.f], omega0[self.f], [0.0, 0.0]])
+        mode = list(m.initial_mode(theta0, omega0))
+        self._was_stuck = {}
+        raw_events = []
+        # clutch dampers at rest start tentatively stuck
+        mode = self.make_consistent(0.0, y, tuple(mode), raw_events)
+        raw_events = [ev for ev in raw_events if ev[1] == "stick"]
+        knots = np.unique(np.concatenate([m.knots[(m.knots > 0) & (m.knots < t_end)], [t_end]]))
+        ns = len(samples)
+        n_all = len(m.inertias)
+        theta = np.zeros((n_all, ns))
+        omega = np.zeros((n_all, ns))
+        alpha = np.zeros((n_all, ns))
+        force = np.zeros((len(m.couplings), ns))
+        energy = np.zeros((2, ns))
+        k = 0
+        t = 0.0
+        stall = 0
+        scale = np.concatenate([np.full(nf, self.atol), np.full(nf, self.atol * 1e3), [1e-9, 1e-9]])
+        while t < t_end:
+            if len(raw_events) > max_events:
+                raise SimulationError(f"more than {max_events} events before t = {t:.6g} s")
+            t_lim = float(knots[np.searchsorted(knots, t, side="right")])
+            self._t0, self._y0 = t, y
+            sysm, rhs, evs, tags, specs, values = self.functions(mode)
+            sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
+                            events=evs or None, dense_output=True)
+            if not sol.success:
+                raise SimulationError(f"chain solver failed at t = {t:.6g} s: {sol.message}")
+            t1 = float(sol.t[-1])
+            fired = []
+            if sol.status == 1:  # stopped by a terminal event: every recorded root is at t1
+                fired = [tag for tag, te in zip(tags, sol.t_events) if len(te)]
+            self._fired_now = set(fired)
+            missed = self.missed_event(sol, specs, values, t, t1)
+            if missed is not None:
+                t1, tag = missed
+                fired = [tag]
+            final = not fired and t_lim >= t_end
+            while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
+                yy = sol.sol(samples[k])
+                u = self._uf(samples[k])
+                yq = yy[:2 * nf]
+                q, v = m.full_state(yq, u)
+                theta[:, k], omega[:, k] = q, v
+                acc = sysm.A @ yq + sysm.B @ u
+                alpha[self.f, k] = acc[nf:]
+                alpha[self.p, k] = u[2 * self.np:3 * self.np]
+                force[:, k] = sysm.F_y @ yq + sysm.F_u @ u
+                energy[:, k] = yy[2 * nf:]
+                k += 1
+            y = sol.sol(t1).copy() if fired and t1 < sol.t[-1] else sol.y[:, -1].copy()
+            stall = stall + 1 if t1 <= t else 0
+            if stall > 50:
+                raise SimulationError(f"chain solver stalled at t = {t:.6g} s (events repeat without progress)")
+            t = t1 if fired else t_lim
+            if not fired:
+                continue
+            mode = list(mode)
+            u = m.inputs(t)
+            for kind, e, side in fired:
+                c = m.couplings[e]
+                if kind == "stage":
+                    j, s = mode[e]
+                    mode[e] = (j + side, s)
+                    raw_events.append(self.record(t, "stage", e, y, u, c.damper.stage_at(
+                        self.delta(e, y, u), above=side > 0).short))
+                    tkl, _, tkr, _ = c.damper.limits_at(float(c.damper.segments.edges[j if side > 0 else j - 1]))
+                    if tkl != tkr and abs(self.delta_dot(e, y, u)) < self.v_snap:
+                        mode[e] = (mode[e][0], 0)
+                        self._was_stuck[e] = False
+                elif kind == "velocity":
+                    j, s = mode[e]
+                    mode[e] = (j, 0)
+                    self._was_stuck[e] = False
+                    # pin the relative velocity exactly at zero is not possible for a general
+                    # chain state; the decision below uses the located state
+                elif kind == "release":
+                    mode[e] = self.slip_mode(e, self.delta(e, y, u), side)
+                    raw_events.append(self.record(t, "release", e, y, u))
+                    self._was_stuck[e] = False
+                elif kind == "close":
+                    mode[e] = side
+                    raw_events.append(self.record(t, "close", e, y, u, "drive" if side > 0 else "coast"))
+                elif kind == "open":
+                    mode[e] = 0
+                    raw_events.append(self.record(t, "open", e, y, u, "drive" if side > 0 else "coast"))
+                    if c.half_gap == 0.0:
+                        mode[e] = -side
+                        raw_events.append(self.record(t, "close", e, y, u, "coast" if side > 0 else "drive"))
+            mode = self.make_consistent(t, y, tuple(mode), raw_events)
+        while k < ns:
+            u = m.inputs(samples[k])
+            q, v = m.full_state(y[:2 * nf], u)
+            theta[:, k], omega[:, k] = q, v
+            k += 1
+        return theta, omega, alpha, force, energy, raw_events, (theta0, omega0)
+
+
+def simulate_chain(model: ChainModel, duration: float, sample_period: float, rtol: float = 1e-10,
+                   atol: float = 1e-12, method: str = "DOP853", v_snap: float = 1e-9,
+                   max_events: int = 200_000, track_energy: bool = True) -> ChainResponse:
+    """Simulate a chain from t = 0 to ``duration``.
+
+    Parameters
+    ----------
+    model : ChainModel
+        The chain.
+    duration : float
+        Simulated time [s].
+    sample_period : float
+        Output sample period [s].
+    rtol, atol : float
+        Integration tolerances [-] and [rad] (velocities use 1e3·atol [rad/s]).
+    method : str
+        scipy ``solve_ivp`` method; DOP853 (explicit, 8th order) is the reference. "Radau" or
+        "LSODA" help when very stiff contacts make DOP853 slow.
+    v_snap : float
+        Relative speed [rad/s] below which a bounce on a preload edge is a rest.
+    max_events : int
+        Abort when more events occur.
+    track_energy : bool
+        Integrate input work and dissipation (for the energy balance).
+
+    Returns
+    -------
+    ChainResponse
+    """
+    if not duration > 0:
+        raise InputError("simulation.duration", duration, "must be > 0 s")
+    if not 0 < sample_period <= duration:
+        raise InputError("simulation.sample_period", sample_period, "must be > 0 and <= duration")
+    t = _samples(duration, sample_period)
+    runner = _Runner(model, rtol, atol, method, v_snap, track_energy)
+    theta, omega, alpha, force, energy, raw, (theta0, omega0) = runner.run(duration, t, max_events)
+    events = [ChainEvent(time=float(time), kind=_KIND[kind], element=model.couplings[e].name,
+                         delta=float(d), state=state) for time, kind, e, d, state in raw]
+    # output torque: transmitted to b, r_b F
+    torques = force * np.array([c.radius_b for c in model.couplings])[:, None]
+    loads = np.array([[ld(float(tt)) for tt in t] for ld in model.loads]).reshape(len(model.loads), len(t))
+    resp = ChainResponse(model=model, method=method, t=t, theta=theta, omega=omega, alpha=alpha,
+                         coupling_torque=torques, coupling_force=force, load_torque=loads,
+                         work_in=energy[0], dissipated=energy[1] if track_energy else np.full(len(t), np.nan),
+                         events=tuple(events), metrics=None)
+    return resp.with_metrics(chain_metrics(resp))
+
+
+_KIND = {"stage": "stage", "reversal": "reversal", "stick": "stick", "release": "release",
+         "close": "contact_close", "open": "contact_open"}
+
+
+__all__ = ["simulate_chain"]
+
