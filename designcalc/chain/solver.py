@@ -181,33 +181,46 @@ class _Runner:
         # event specs: (quantity, index, offset, direction, tag); g = quantity − offset
         specs = []
         stuck_sorted = sorted(stuck)
+        u0 = m.input_function(self._t0)(self._t0)
+        q0, v0 = m.full_state(self._y0[:2 * nf], u0)
+
+        def eps(e):
+            """Offset that puts every event function strictly on its pre-event side at the
+            segment start (a function left at zero by the previous event would otherwise fire
+            again on rounding noise): 1e-12 of the element's coordinate and speed scales."""
+            r = max(m.couplings[e].radius_a, m.couplings[e].radius_b)
+            ia, ib = m.names.index(m.couplings[e].a), m.names.index(m.couplings[e].b)
+            return (1e-12 * r * (1.0 + max(abs(q0[ia]), abs(q0[ib]))),
+                    1e-12 * r * (1.0 + max(abs(v0[ia]), abs(v0[ib]))))
+
         for e in self.clutches:
             j, s = mode[e]
             c = m.couplings[e]
             if s == 0:
                 k = stuck_sorted.index(e)
-                u0 = m.inputs(self._t0)
                 lo, hi = c.band(self.delta(e, self._y0, u0))
                 margin = 2e-12 * max(abs(lo), abs(hi), 1.0)  # make_consistent tolerates 1e-12
                 specs.append(("lam", k, hi + margin, 1, ("release", e, 1)))
                 specs.append(("lam", k, lo - margin, -1, ("release", e, -1)))
                 continue
             edges = c.damper.segments.edges
+            ed, ev = eps(e)
             if j < len(edges):
-                specs.append(("delta", e, float(edges[j]), 1, ("stage", e, 1)))
+                specs.append(("delta", e, float(edges[j]) + ed, 1, ("stage", e, 1)))
             if j > 0:
-                specs.append(("delta", e, float(edges[j - 1]), -1, ("stage", e, -1)))
-            specs.append(("ddot", e, 0.0, -s, ("velocity", e, -s)))
+                specs.append(("delta", e, float(edges[j - 1]) - ed, -1, ("stage", e, -1)))
+            specs.append(("ddot", e, -s * ev, -s, ("velocity", e, -s)))
         for e in self.contacts:
             h = m.couplings[e].half_gap
+            ed, _ = eps(e)
             md = mode[e]
             if md == 0:
-                specs.append(("delta", e, h, 1, ("close", e, 1)))
-                specs.append(("delta", e, -h, -1, ("close", e, -1)))
+                specs.append(("delta", e, h + ed, 1, ("close", e, 1)))
+                specs.append(("delta", e, -h - ed, -1, ("close", e, -1)))
             elif md == 1:
-                specs.append(("delta", e, h, -1, ("open", e, 1)))
+                specs.append(("delta", e, h - ed, -1, ("open", e, 1)))
             else:
-                specs.append(("delta", e, -h, 1, ("open", e, -1)))
+                specs.append(("delta", e, -h + ed, 1, ("open", e, -1)))
         Gf, Gp = self.Gf, self.Gp
         L_y, L_u = sysm.L_y, sysm.L_u
 
@@ -220,7 +233,7 @@ class _Runner:
             elif qty == "ddot":
                 def fun(t, yy):
                     u = uf(t)
-                    return float(Gf[i] @ yy[nf:2 * nf] + Gp[i] @ u[np_:2 * np_])
+                    return float(Gf[i] @ yy[nf:2 * nf] + Gp[i] @ u[np_:2 * np_]) - off
             else:
                 def fun(t, yy):
                     return float(L_y[i] @ yy[:2 * nf] + L_u[i] @ uf(t)) - off
@@ -235,7 +248,7 @@ class _Runner:
                 if qty == "delta":
                     out[r] = Gf[i] @ Y[:nf] + Gp[i] @ U[:np_] - off
                 elif qty == "ddot":
-                    out[r] = Gf[i] @ Y[nf:2 * nf] + Gp[i] @ U[np_:2 * np_]
+                    out[r] = Gf[i] @ Y[nf:2 * nf] + Gp[i] @ U[np_:2 * np_] - off
                 else:
                     out[r] = L_y[i] @ Y[:2 * nf] + L_u[i] @ U - off
             return out
@@ -264,7 +277,7 @@ class _Runner:
         vals = values(Y, U)
         best = None
         for r, (qty, i, off, direction, tag) in enumerate(specs):
-            tol = 1e-10 * (abs(off) + 1e-3) if qty != "ddot" else 1e-9
+            tol = 1e-10 * (abs(off) + 1e-3) if qty != "ddot" else 1e-9 + 10 * abs(off)
             bad = np.nonzero(direction * vals[r] > tol)[0]
             if len(bad) == 0:
                 continue

@@ -23,6 +23,12 @@ def simulate_case(case, method: str | None = None):
         sim = case.validated.simulation
         return run_step_response(case.model, sim.duration, sim.sample_period, method or sim.solver,
                                  sim.displacement_regularization, sim.velocity_regularization)
+    from ..chain.model import ChainModel
+
+    if isinstance(case.model, ChainModel):
+        from ..casefile.chain import run_chain
+
+        return run_chain(case, method)
     raise InputError("case.model", case.info.model, "this model kind cannot be simulated with 'simulate'")
 
 
@@ -53,6 +59,9 @@ def simulate(
     write_csv(out_dir / "timeseries.csv", result.to_dataframe())
     write_csv(out_dir / "events.csv", result.events_dataframe())
     write_json(out_dir / "metrics.json", metrics_json(case, result))
+    if hasattr(result, "summary"):  # chain cases describe themselves
+        typer.echo(f"{case.id}: {result.summary()} -> {out_dir}")
+        return
     m = result.metrics
     typer.echo(f"{case.id}: {len(result.t)} samples, {len(result.events)} events, "
                f"tau_n = {m.natural_period * 1e3:.2f} ms, theta_bar_o = {m.theta_bar_initial:.2f}, "
