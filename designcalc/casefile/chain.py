@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Literal, Optional
+from typing import Any, Literal, Optional, Union
 
 import numpy as np
 
@@ -31,7 +31,7 @@ class MotionTable(Table):
     type: Literal["run-up", "speed-table"]
     speed: list[tuple[Time, AngularVelocity]]
     order: Dimensionless = 0.0
-    amplitude: Angle = 0.0
+    amplitude: Union[Angle, list[tuple[Time, Angle]]] = 0.0
 
 
 class InertiaEntry(Table):
@@ -185,7 +185,12 @@ def _inertia(n: int, i: InertiaEntry) -> Inertia:
         raise InputError(f"{where}.motion", None, "is required for a driven inertia")
     mo = i.motion
     sp = np.asarray(mo.speed, dtype=float).reshape(-1, 2)
-    profile = SpeedProfile(sp[:, 0], sp[:, 1], mo.order, mo.amplitude, field_prefix=f"{where}.motion")
+    if isinstance(mo.amplitude, list):
+        amp = np.asarray(mo.amplitude, dtype=float).reshape(-1, 2)
+        profile = SpeedProfile(sp[:, 0], sp[:, 1], mo.order, 0.0, amplitude_times=amp[:, 0], amplitudes=amp[:, 1],
+                               field_prefix=f"{where}.motion")
+    else:
+        profile = SpeedProfile(sp[:, 0], sp[:, 1], mo.order, mo.amplitude, field_prefix=f"{where}.motion")
     return Inertia(i.name, 0.0, "driven", profile)
 
 

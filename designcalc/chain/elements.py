@@ -42,10 +42,16 @@ class SpeedProfile:
 
     The mean speed ω_m(t) is piecewise linear through ``(times, speeds)`` (constant outside), so
     θ_m(t) = ∫₀ᵗ ω_m is piecewise quadratic (exact). An engine firing fluctuation of order n
-    (n = 2 for a four-stroke 4-cylinder engine) and angular amplitude A is superposed:
+    (n = 2 for a four-stroke 4-cylinder engine) and angular amplitude A(t) (piecewise linear
+    through ``(amplitude_times, amplitudes)``, constant outside; a constant when one value) is
+    superposed:
 
-        θ(t) = θ_m(t) + A sin(n θ_m(t)),  ω = ω_m (1 + A n cos nθ_m),
-        α = α_m (1 + A n cos nθ_m) − A n² ω_m² sin nθ_m.
+        θ = θ_m + A sin ψ,  ψ = n θ_m,
+        ω = ω_m + A' sin ψ + A n ω_m cos ψ,
+        α = α_m + 2 A' n ω_m cos ψ + A n α_m cos ψ − A n² ω_m² sin ψ     (A'' = 0 between knots).
+
+    A decreasing A(t) ∝ 1/ω_m² keeps the flywheel's acceleration amplitude roughly constant, as an
+    alternating gas torque of constant amplitude would.
 
     [RECON] Li 2015 applies a *measured* flywheel motion that is not published; this profile is a
     plausible substitute (a measured speed record is the special case A = 0 with its samples as
@@ -60,8 +66,11 @@ class SpeedProfile:
     order : float
         Firing order n [-] (≥ 0).
     amplitude : float
-        Angular amplitude A of the firing fluctuation [rad]; requires A·n < 1 so that the
-        speed keeps the sign of ω_m.
+        Constant angular amplitude A of the firing fluctuation [rad] (used when
+        ``amplitude_times`` is empty); requires max A·n < 1.
+    amplitude_times, amplitudes : array_like
+        Optional piecewise-linear amplitude table: knot times [s] (strictly increasing) and
+        amplitudes [rad] ≥ 0.
     initial_angle : float
         θ_m(0) [rad].
     """
@@ -71,9 +80,25 @@ class SpeedProfile:
     order: float = 0.0
     amplitude: float = 0.0
     initial_angle: float = 0.0
+    amplitude_times: tuple = ()
+    amplitudes: tuple = ()
     field_prefix: str = field(default="motion", compare=False, repr=False)
 
     def __post_init__(self):
+        at = np.asarray(self.amplitude_times, dtype=float).ravel()
+        av = np.asarray(self.amplitudes, dtype=float).ravel()
+        if len(at) == 0:
+            at, av = np.array([0.0]), np.array([float(self.amplitude)])
+        pa = self.field_prefix
+        if at.shape != av.shape or not np.all(np.isfinite(at)) or not np.all(np.isfinite(av)):
+            raise InputError(f"{pa}.amplitude", list(zip(at.tolist(), av.tolist())), "a list of finite [time, angle] pairs")
+        if np.any(np.diff(at) <= 0):
+            i = int(np.nonzero(np.diff(at) <= 0)[0][0]) + 1
+            raise InputError(f"{pa}.amplitude[{i}][0]", float(at[i]), "times must be strictly increasing")
+        if np.any(av < 0) or float(np.max(av)) * self.order >= 1:
+            raise InputError(f"{pa}.amplitude", av.tolist(), "must be angles >= 0 with amplitude·order < 1 rad")
+        object.__setattr__(self, "amplitude_times", at)
+        object.__setattr__(self, "amplitudes", av)
         t = np.asarray(self.times, dtype=float)
         w = np.asarray(self.speeds, dtype=float)
         p = self.field_prefix
@@ -86,8 +111,6 @@ class SpeedProfile:
         if t[0] < 0:
             raise InputError(f"{p}.speed[0][0]", float(t[0]), "must be >= 0 s")
         _check(f"{p}.order", self.order, self.order >= 0, "must be a firing order >= 0")
-        _check(f"{p}.amplitude", self.amplitude, self.amplitude >= 0 and self.amplitude * self.order < 1,
-               "must be an angle >= 0 with amplitude·order < 1 rad")
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "speeds", w)
         # cumulative mean angle at the knots (t = 0 is the origin)
@@ -100,8 +123,19 @@ class SpeedProfile:
 
     @property
     def knots(self) -> np.ndarray:
-        """Times where the mean acceleration jumps [s] (integration segment boundaries)."""
-        return self.times
+        """Times where the acceleration jumps [s] (integration segment boundaries)."""
+        return np.unique(np.concatenate([self.times, self.amplitude_times]))
+
+    def amplitude_at(self, t: float) -> tuple[float, float]:
+        """(A, dA/dt) at time t [rad, rad/s] (right-continuous slope)."""
+        at, av = self.amplitude_times, self.amplitudes
+        if len(at) == 1 or t < at[0]:
+            return float(av[0]), 0.0
+        i = int(np.searchsorted(at, t, side="right")) - 1
+        if i >= len(at) - 1:
+            return float(av[-1]), 0.0
+        slope = (av[i + 1] - av[i]) / (at[i + 1] - at[i])
+        return float(av[i] + slope * (t - at[i])), float(slope)
 
     def mean(self, t: float) -> tuple[float, float, float]:
         """(θ_m, ω_m, α_m) at time t [rad, rad/s, rad/s²] (right-continuous α_m)."""
@@ -118,11 +152,13 @@ class SpeedProfile:
     def __call__(self, t: float) -> tuple[float, float, float]:
         """(θ, ω, α) at time t [rad, rad/s, rad/s²]."""
         th, w, a = self.mean(t)
-        n, A = self.order, self.amplitude
-        if A == 0.0 or n == 0.0:
+        n = self.order
+        A, dA = self.amplitude_at(t)
+        if (A == 0.0 and dA == 0.0) or n == 0.0:
             return th, w, a
         sn, cn = math.sin(n * th), math.cos(n * th)
-        return th + A * sn, w * (1.0 + A * n * cn), a * (1.0 + A * n * cn) - A * n * n * w * w * sn
+        return (th + A * sn, w + dA * sn + A * n * w * cn,
+                a + 2.0 * dA * n * w * cn + A * n * a * cn - A * n * n * w * w * sn)
 
 
 @dataclass(frozen=True)
