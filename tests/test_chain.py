@@ -1,0 +1,207 @@
+"""Validation and property tests of the chain model and its event-segmented solver."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+from designcalc.chain import (AppliedTorque, ChainModel, ClearanceContact, ClutchDamperCoupling, DragTorque,
+                              GearMesh, Inertia, Spring, ViscousDamper, reduce_rigid, simulate_chain)
+from designcalc.damper import ClutchDamper
+from designcalc.excitation import TorqueTable
+from designcalc.sdof import SdofStepModel
+from designcalc.step_response import run_step_response
+
+DEG = math.pi / 180
+
+
+def saleh_like_damper():
+    """The A1 reconstruction of cases/saleh2015-a1-3dof.toml (pre-damper, preload, hysteresis)."""
+    el = [(-14, -3550.3), (-12, -1805.3), (-2, -60), (-2, -10), (2, 10), (2, 60), (12, 1805.3), (14, 3550.3)]
+    hy = [(-12, 0), (-12, 40), (-2, 40), (-2, 0), (2, 0), (2, 40), (12, 40), (12, 0)]
+    return ClutchDamper.from_breakpoints([(a * DEG, t) for a, t in el], [(a * DEG, t) for a, t in hy])
+
+
+def three_dof(k12=6e4, k23=5e5, backlash=0.4 * DEG, damper=None, T0=1700.0, T1=20.0, ramp=2e-3):
+    damper = damper or saleh_like_damper()
+    return ChainModel(
+        inertias=(Inertia("arm", 2.6), Inertia("shaft", 0.05), Inertia("hub", 0.02), Inertia("ground", kind="ground")),
+        couplings=(Spring("arm_shaft", "arm", "shaft", k12, 2.2),
+                   ClearanceContact("spline", "shaft", "hub", k23, 8.0, backlash),
+                   ClutchDamperCoupling("clutch", "hub", "ground", damper),
+                   ViscousDamper("bearing", "hub", "ground", 4.9)),
+        loads=(AppliedTorque("excitation", "arm", TorqueTable.ramp(T0, T1, ramp)),),
+        backlash_side="drive")
+
+
+def test_zero_backlash_single_stage_equals_modal_superposition():
+    """A linear chain (zero backlash, one clutch stage, no hysteresis, proportional damping
+    C = b K) driven by a step torque from rest: the event-segmented nonlinear solver must equal
+    the classical modal superposition q = Σ φ_i φ_iᵀ F / ω_i² (1 − e^{−ζω t}(cos ω_d t +
+    ζ/√(1−ζ²) sin ω_d t)). Tolerance 1e-7 of the peak: DOP853 at rtol 1e-10 over ~20 periods."""
+    b = 2e-4  # C = b K [s]
+    k_clutch = 1.0e4
+    damper = ClutchDamper.from_breakpoints([(-1.0, -k_clutch), (1.0, k_clutch)], [(0.0, 0.0)], stage_damping=b)
+    J = np.array([2.6, 0.05, 0.02])
+    k12, k23 = 6e4, 5e5
+    T = 500.0
+    model = ChainModel(
+        inertias=(Inertia("arm", J[0]), Inertia("shaft", J[1]), Inertia("hub", J[2]), Inertia("ground", kind="ground")),
+        couplings=(Spring("arm_shaft", "arm", "shaft", k12, b * k12),
+                   ClearanceContact("spline", "shaft", "hub", k23, b * k23, 0.0),
+                   ClutchDamperCoupling("clutch", "hub", "ground", damper)),
+        loads=(AppliedTorque("step", "arm", TorqueTable(np.array([0.0, 0.0]), np.array([0.0, T]))),),
+        initial_angles=(0.0, 0.0, 0.0, 0.0), initial_velocities=(0.0, 0.0, 0.0, 0.0))
+    r = simulate_chain(model, 0.25, 5e-4)
+    M = np.diag(J)
+    K = np.array([[k12, -k12, 0], [-k12, k12 + k23, -k23], [0, -k23, k23 + k_clutch]])
+    w2, phi = eigh(K, M)
+    w = np.sqrt(w2)
+    F = np.array([T, 0.0, 0.0])
+    t = r.t
+    q = np.zeros((3, len(t)))
+    for i in range(3):
+        z = b * w[i] / 2
+        wd = w[i] * math.sqrt(1 - z * z)
+        resp = 1 - np.exp(-z * w[i] * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
+        q += np.outer(phi[:, i], phi[:, i] @ F / w2[i] * resp)
+    err = np.max(np.abs(r.theta[:3] - q))
+    assert err < 1e-7 * np.max(np.abs(q))
+
+
+def test_energy_balance_with_backlash_hysteresis_and_stick():
+    """KE + V − (KE + V)(0) = W_in − D along a run with spline impacts, stage changes, stick and
+    slip: the residual is integration error only (rtol 1e-10) — below 1e-8 of the energy scale."""
+    r = simulate_chain(three_dof(), 0.25, 2e-4)
+    kinds = {e.kind for e in r.events}
+    assert {"contact_open", "contact_close", "stage", "stick", "release"} <= kinds
+    en = r.energy()
+    scale = max(np.max(en["kinetic"]), np.max(en["potential"]))
+    assert np.max(np.abs(en["residual"])) < 1e-8 * scale
+    assert np.all(np.diff(en["dissipated"]) >= -1e-9 * scale)  # dissipation never decreases
+
+
+def test_energy_balance_with_driven_motion_and_gears():
+    """A driven flywheel, a clutch damper with hysteresis and a gear mesh with backlash: the work
+    the prescribed motion does equals KE + V + D (to integration tolerance)."""
+    from designcalc.chain import SpeedProfile
+
+    damper = ClutchDamper.from_breakpoints([(-0.05, -10.0), (0.0, 0.0), (0.05, 12.0), (0.1, 200.0)],
+                                           [(0.0, 0.5), (0.05, 0.5), (0.05, 3.0)])
+    prof = SpeedProfile([0.0, 0.3], [0.0, 40.0], order=2, amplitude=0.02)
+    model = ChainModel(
+        inertias=(Inertia("flywheel", kind="driven", motion=prof), Inertia("hub", 0.02), Inertia("gear", 0.004)),
+        couplings=(ClutchDamperCoupling("clutch", "flywheel", "hub", damper),
+                   GearMesh("mesh", "hub", "gear", 2e7, 100.0, 1e-4, radius_a=0.03, radius_b=0.05)),
+        loads=(DragTorque("drag", "gear", 0.1),))
+    r = simulate_chain(model, 0.4, 2e-4)
+    en = r.energy()
+    scale = max(np.max(en["kinetic"]), np.max(np.abs(en["work_in"])))
+    assert np.max(np.abs(en["residual"])) < 1e-7 * scale
+    assert any(e.kind == "contact_open" for e in r.events)
+
+
+def test_stuck_clutch_is_a_rigid_link_inside_its_band():
+    """While a clutch damper is stuck its relative velocity is zero and its constraint torque lies
+    in [T_K − H, T_K + H] (set-valued Coulomb friction, Krak 2016 Eq. 16)."""
+    r = simulate_chain(three_dof(), 0.25, 2e-4)
+    d, dd = r.relative("clutch")
+    e = r.coupling_index("clutch")
+    checked = 0
+    for iv in r.stick_intervals:
+        sel = (r.t > iv["start"] + 1e-6) & (r.t < iv["end"] - 1e-6)
+        if not np.any(sel):
+            continue
+        checked += 1
+        assert np.max(np.abs(dd[sel])) < 1e-8
+        x = float(d[sel][0])
+        lo, hi = r.model.couplings[e].band(x)
+        tq = r.coupling_torque[e][sel]
+        assert np.all(tq >= lo - 1e-6 * abs(lo)) and np.all(tq <= hi + 1e-6 * abs(hi))
+    assert checked >= 2
+
+
+def test_rigid_spline_limit_reproduces_sdof_step_response():
+    """Lumping J1, J2, J3 through rigid arm and spline couplings (Saleh 2015, Fig. 5b) gives the
+    single-inertia rig; the chain solver must reproduce the foundation's exact SDOF solution
+    (closed-form segments, ~1e-12 rad) including stick, release and preload events. Tolerance
+    1e-8 rad: DOP853 at rtol 1e-10 on angles of ~0.2 rad."""
+    chain = three_dof()
+    sdof_chain = reduce_rigid(chain, ["arm_shaft", "spline"], keep="hub")
+    assert len(sdof_chain.free) == 1
+    assert sdof_chain.inertia("hub").inertia == pytest.approx(2.67)
+    sdof = SdofStepModel(inertia=2.67, damping=4.9, damper=saleh_like_damper(),
+                         excitation=TorqueTable.ramp(1700.0, 20.0, 2e-3))
+    exact = run_step_response(sdof, 0.6, 2e-4, "exact")
+    r = simulate_chain(sdof_chain, 0.6, 2e-4)
+    hub = r.inertia_index("hub")
+    assert np.max(np.abs(r.theta[hub] - exact.theta)) < 1e-8
+    assert np.max(np.abs(r.omega[hub] - exact.omega)) < 1e-6
+    stick_exact = [e.time for e in exact.events if e.kind == "stick"]
+    stick_chain = [e.time for e in r.events if e.kind == "stick" and e.time > 0]
+    assert len(stick_chain) == len(stick_exact)
+    assert np.allclose(stick_chain, stick_exact, atol=1e-8)
+
+
+@pytest.mark.slow
+def test_stiff_spline_converges_to_the_rigid_limit():
+    """With the arm and spline stiffness raised and the backlash removed the 3DOF response of the
+    hub approaches the SDOF one (first 0.15 s): the deviation falls with the stiffness."""
+    sdof = SdofStepModel(inertia=2.67, damping=4.9, damper=saleh_like_damper(),
+                         excitation=TorqueTable.ramp(1700.0, 20.0, 2e-3))
+    exact = run_step_response(sdof, 0.15, 2e-4, "exact")
+    errs = []
+    for scale in (1.0, 10.0):
+        r = simulate_chain(three_dof(k12=6e4 * scale, k23=5e5 * scale, backlash=0.0), 0.15, 2e-4, rtol=1e-9)
+        errs.append(np.max(np.abs(r.theta[r.inertia_index("hub")] - exact.theta)))
+    assert errs[1] < 0.5 * errs[0]
+
+
+def test_static_state_shifts_upstream_inertias_through_the_backlash():
+    """Saleh 2015, Eq. 9: loaded from zero, J1 and J2 are rotated through the backlash: the spline
+    relative angle is b/2 + T_o/K23 and the arm spring carries T_o."""
+    m = three_dof()
+    th, _ = m.initial_state()
+    assert th[1] - th[2] == pytest.approx(0.2 * DEG + 1700.0 / 5e5, rel=1e-12)
+    assert th[0] - th[1] == pytest.approx(1700.0 / 6e4, rel=1e-12)
+
+
+def test_sdof_reduction_of_the_4dof_powertrain():
+    """Li 2015, Eq. 7: lumping the transmission with the hub gives
+    I_eq = I1 + I2 + I3 (R2/R3)² + I4 (R2 R3'/(R3 R4))² and reflected drags
+    T_eq = T_d1 + T_d2 R2/R3 + T_d3 R2 R3'/(R3 R4); the SDOF stage-I frequency √(K_I/I_eq)/2π is
+    within 1 % of the 4DOF one (the transmission modes are > 200 Hz)."""
+    from designcalc.casefile import load_case
+    from designcalc.chain.modal import modal_analysis
+
+    case = load_case("cases/li2015-truck-4dof.toml")
+    m = case.model
+    red = reduce_rigid(m, ["input_shaft", "headset", "unloaded_pair"], keep="hub")
+    I1, I2, I3, I4 = 0.02, 0.008, 0.03, 0.004
+    R2, R3, R3p, R4 = 0.03, 0.06, 0.035, 0.07
+    I_eq = I1 + I2 + I3 * (R2 / R3) ** 2 + I4 * (R2 * R3p / (R3 * R4)) ** 2
+    assert red.inertia("hub").inertia == pytest.approx(I_eq, rel=1e-12)
+    T_eq = sum(ld.torque for ld in red.loads)
+    assert T_eq == pytest.approx(0.5 + 1.0 * R2 / R3 + 0.2 * R2 * R3p / (R3 * R4), rel=1e-12)
+    f4 = modal_analysis(m)[0].frequencies_hz[0]
+    f1 = modal_analysis(red)[0].frequencies_hz[0]
+    assert f4 == pytest.approx(12.0, abs=1e-3)
+    assert f1 == pytest.approx(f4, rel=0.01)
+    assert f1 > f4  # lumping removes compliance
+
+
+def test_speed_profile_derivatives_are_consistent():
+    """ω and α of the run-up profile with a varying firing amplitude are the derivatives of θ
+    (central differences, h = 1e-6 s: error O(h²) ~ 1e-8 relative)."""
+    from designcalc.chain import SpeedProfile
+
+    p = SpeedProfile([0, 0.2, 0.4, 1.0], [0, 20.9, 41.9, 167.6], 2, 0.0,
+                     amplitude_times=[0, 0.2, 0.4, 0.7, 1.0], amplitudes=np.radians([0, 2.5, 1.5, 0.35, 0.1]))
+    h = 1e-6
+    for t in (0.1, 0.3, 0.55, 0.9, 1.1):
+        th, w, a = p(t)
+        assert w == pytest.approx((p(t + h)[0] - p(t - h)[0]) / (2 * h), rel=1e-6, abs=1e-6)
+        assert a == pytest.approx((p(t + h)[1] - p(t - h)[1]) / (2 * h), rel=1e-5, abs=1e-4)
