@@ -184,6 +184,9 @@ def _inertia(n: int, i: InertiaEntry) -> Inertia:
     if i.motion is None:
         raise InputError(f"{where}.motion", None, "is required for a driven inertia")
     mo = i.motion
+    if mo.type == "speed-table" and (mo.order or mo.amplitude):
+        raise InputError(f"{where}.motion.order", mo.order, "a 'speed-table' motion is a measured speed record "
+                         "(no firing order or amplitude); use type = 'run-up' for a synthetic profile")
     sp = np.asarray(mo.speed, dtype=float).reshape(-1, 2)
     if isinstance(mo.amplitude, list):
         amp = np.asarray(mo.amplitude, dtype=float).reshape(-1, 2)
