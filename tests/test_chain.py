@@ -195,13 +195,15 @@ def test_sdof_reduction_of_the_4dof_powertrain():
 
 def test_speed_profile_derivatives_are_consistent():
     """ω and α of the run-up profile with a varying firing amplitude are the derivatives of θ
-    (central differences, h = 1e-6 s: error O(h²) ~ 1e-8 relative)."""
+    (central differences, h = 1e-6 s: error O(h²) ~ 1e-8 relative; across a knot the speed is
+    continuous, α may jump, so α is checked only off the knots)."""
     from designcalc.chain import SpeedProfile
 
     p = SpeedProfile([0, 0.2, 0.4, 1.0], [0, 20.9, 41.9, 167.6], 2, 0.0,
                      amplitude_times=[0, 0.2, 0.4, 0.7, 1.0], amplitudes=np.radians([0, 2.5, 1.5, 0.35, 0.1]))
     h = 1e-6
-    for t in (0.1, 0.3, 0.55, 0.9, 1.1):
+    for t in (0.1, 0.2, 0.3, 0.4, 0.55, 0.7, 0.9, 1.0, 1.1):  # knots included: ω must be continuous
         th, w, a = p(t)
         assert w == pytest.approx((p(t + h)[0] - p(t - h)[0]) / (2 * h), rel=1e-6, abs=1e-6)
-        assert a == pytest.approx((p(t + h)[1] - p(t - h)[1]) / (2 * h), rel=1e-5, abs=1e-4)
+        if t not in (0.2, 0.4, 0.7, 1.0):
+            assert a == pytest.approx((p(t + h)[1] - p(t - h)[1]) / (2 * h), rel=1e-5, abs=1e-4)

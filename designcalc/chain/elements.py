@@ -42,13 +42,14 @@ class SpeedProfile:
 
     The mean speed ω_m(t) is piecewise linear through ``(times, speeds)`` (constant outside), so
     θ_m(t) = ∫₀ᵗ ω_m is piecewise quadratic (exact). An engine firing fluctuation of order n
-    (n = 2 for a four-stroke 4-cylinder engine) and angular amplitude A(t) (piecewise linear
-    through ``(amplitude_times, amplitudes)``, constant outside; a constant when one value) is
-    superposed:
+    (n = 2 for a four-stroke 4-cylinder engine) and angular amplitude A(t) is superposed. A(t)
+    is a C¹ monotone cubic through ``(amplitude_times, amplitudes)`` (PCHIP slopes, zero slope at
+    the end knots, constant outside; a constant when one value), so that the prescribed speed is
+    continuous (a speed jump would be an infinite torque):
 
         θ = θ_m + A sin ψ,  ψ = n θ_m,
         ω = ω_m + A' sin ψ + A n ω_m cos ψ,
-        α = α_m + 2 A' n ω_m cos ψ + A n α_m cos ψ − A n² ω_m² sin ψ     (A'' = 0 between knots).
+        α = α_m + A'' sin ψ + 2 A' n ω_m cos ψ + A n α_m cos ψ − A n² ω_m² sin ψ.
 
     A decreasing A(t) ∝ 1/ω_m² keeps the flywheel's acceleration amplitude roughly constant, as an
     alternating gas torque of constant amplitude would.
@@ -99,6 +100,12 @@ class SpeedProfile:
             raise InputError(f"{pa}.amplitude", av.tolist(), "must be angles >= 0 with amplitude·order < 1 rad")
         object.__setattr__(self, "amplitude_times", at)
         object.__setattr__(self, "amplitudes", av)
+        if len(at) > 1:
+            from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+            slopes = PchipInterpolator(at, av).derivative()(at)
+            slopes[0] = slopes[-1] = 0.0
+            object.__setattr__(self, "_amp_coef", CubicHermiteSpline(at, av, slopes).c.copy())
         t = np.asarray(self.times, dtype=float)
         w = np.asarray(self.speeds, dtype=float)
         p = self.field_prefix
@@ -126,16 +133,18 @@ class SpeedProfile:
         """Times where the acceleration jumps [s] (integration segment boundaries)."""
         return np.unique(np.concatenate([self.times, self.amplitude_times]))
 
-    def amplitude_at(self, t: float) -> tuple[float, float]:
-        """(A, dA/dt) at time t [rad, rad/s] (right-continuous slope)."""
+    def amplitude_at(self, t: float) -> tuple[float, float, float]:
+        """(A, dA/dt, d²A/dt²) at time t [rad, rad/s, rad/s²]."""
         at, av = self.amplitude_times, self.amplitudes
-        if len(at) == 1 or t < at[0]:
-            return float(av[0]), 0.0
+        if len(at) == 1 or t <= at[0]:
+            return float(av[0]), 0.0, 0.0
         i = int(np.searchsorted(at, t, side="right")) - 1
         if i >= len(at) - 1:
-            return float(av[-1]), 0.0
-        slope = (av[i + 1] - av[i]) / (at[i + 1] - at[i])
-        return float(av[i] + slope * (t - at[i])), float(slope)
+            return float(av[-1]), 0.0, 0.0
+        c = self._amp_coef
+        x = t - at[i]
+        c0, c1, c2, c3 = c[0, i], c[1, i], c[2, i], c[3, i]
+        return (((c0 * x + c1) * x + c2) * x + c3, (3.0 * c0 * x + 2.0 * c1) * x + c2, 6.0 * c0 * x + 2.0 * c1)
 
     def mean(self, t: float) -> tuple[float, float, float]:
         """(θ_m, ω_m, α_m) at time t [rad, rad/s, rad/s²] (right-continuous α_m)."""
@@ -153,12 +162,12 @@ class SpeedProfile:
         """(θ, ω, α) at time t [rad, rad/s, rad/s²]."""
         th, w, a = self.mean(t)
         n = self.order
-        A, dA = self.amplitude_at(t)
-        if (A == 0.0 and dA == 0.0) or n == 0.0:
+        A, dA, ddA = self.amplitude_at(t)
+        if (A == 0.0 and dA == 0.0 and ddA == 0.0) or n == 0.0:
             return th, w, a
         sn, cn = math.sin(n * th), math.cos(n * th)
         return (th + A * sn, w + dA * sn + A * n * w * cn,
-                a + 2.0 * dA * n * w * cn + A * n * a * cn - A * n * n * w * w * sn)
+                a + ddA * sn + 2.0 * dA * n * w * cn + A * n * a * cn - A * n * n * w * w * sn)
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,7 @@ class _Runner:
         for e in new:
             events.append(self.record(t, "stick", e, y, u))
             self._was_stuck[e] = True
-        if new:
+        if self.stuck_list(mode):  # zero relative velocity exactly (also removes drift at knots)
             self.project(tuple(mode), y, u)
         return tuple(mode)
 
@@ -371,6 +371,8 @@ class _Runner:
                 raise SimulationError(f"chain solver stalled at t = {t:.6g} s (events repeat without progress)")
             t = t1 if fired else t_lim
             if not fired:
+                if t < t_end:  # an input knot: a jump of the prescribed acceleration or of a load
+                    mode = self.make_consistent(t, y, tuple(mode), raw_events)  # may release a stick
                 continue
             mode = list(mode)
             u = m.inputs(t)
