@@ -201,3 +201,39 @@ def test_viscous_only_element_has_no_stiffness_share():
     s = modal_analysis(chain)[0]
     assert s.label == "linear" and s.dominant_elements == ["k"]
     assert s.damping_ratios[0] == pytest.approx(1.0 / (2 * math.sqrt(100.0)))
+
+
+def test_random_chains_match_open_torsion_property():
+    """Property (hypothesis): random serial chains of 2–6 inertias, grounded or free-free —
+    M SPD, K PSD, and frequencies equal to openTorsion's (1e-6 relative; a rigid-body mode is 0
+    here and the square root of rounding noise, < 1e-3 Hz, there)."""
+    ot = pytest.importorskip("opentorsion", reason="openTorsion is the peer tool for this cross-check")
+    from hypothesis import given, settings, strategies as st
+    from opentorsion.elements.disk_element import Disk
+    from opentorsion.elements.shaft_element import Shaft
+
+    @settings(max_examples=25, deadline=None)
+    @given(st.integers(2, 6), st.booleans(), st.integers(0, 2 ** 31 - 1))
+    def check(n, grounded, seed):
+        rng = np.random.default_rng(seed)
+        J = rng.uniform(0.005, 3.0, n)
+        k = 10 ** rng.uniform(2, 6, n - 1)
+        kg = 10 ** rng.uniform(2, 5)
+        inertias = tuple(Inertia(f"n{i}", J[i]) for i in range(n))
+        couplings = tuple(Spring(f"s{i}", f"n{i}", f"n{i + 1}", k[i], 0.0) for i in range(n - 1))
+        if grounded:
+            inertias += (Inertia("ground", kind="ground"),)
+            couplings += (Spring("g", "n0", "ground", kg, 0.0),)
+        s = modal_analysis(ChainModel(inertias=inertias, couplings=couplings))[0]
+        assert np.min(np.linalg.eigvalsh(s.M)) > 0
+        assert np.min(np.linalg.eigvalsh(s.K)) >= -1e-9 * np.max(k)
+        shafts = [Shaft(i, i + 1, k=k[i], I=0.0) for i in range(n - 1)]
+        disks = [Disk(0, J[0], k=kg if grounded else 0.0)] + [Disk(i, J[i]) for i in range(1, n)]
+        lam, _ = ot.Assembly(shafts, disk_elements=disks).undamped_modal_analysis()
+        theirs = np.sort(np.sqrt(np.abs(lam.real))) / (2 * math.pi)
+        rigid = s.frequencies_hz == 0.0  # free-free: one rigid-body mode (theirs is sqrt(rounding noise))
+        assert np.count_nonzero(rigid) == (0 if grounded else 1)
+        assert np.allclose(s.frequencies_hz[~rigid], theirs[~rigid], rtol=1e-6, atol=0)
+        assert np.all(theirs[rigid] < 1e-3)
+
+    check()
