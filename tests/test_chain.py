@@ -207,3 +207,46 @@ def test_speed_profile_derivatives_are_consistent():
         assert w == pytest.approx((p(t + h)[0] - p(t - h)[0]) / (2 * h), rel=1e-6, abs=1e-6)
         if t not in (0.2, 0.4, 0.7, 1.0):
             assert a == pytest.approx((p(t + h)[1] - p(t - h)[1]) / (2 * h), rel=1e-5, abs=1e-4)
+
+
+def test_refined_damping_decays_faster():
+    """Saleh 2015, Fig. 10: the refined model (β = 0.02) dissipates more than the hysteresis-only
+    model, so the late clutch-torque swing is smaller and the dissipated energy larger."""
+    from designcalc.casefile import load_case
+
+    out = {}
+    for name in ("saleh2015-a1-3dof", "saleh2015-a1-3dof-refined"):
+        m = load_case(f"cases/{name}.toml").model
+        r = simulate_chain(m, 0.4, 2e-4)
+        late = r.t > 0.25
+        out[name] = (np.ptp(r.coupling_torque[r.coupling_index("clutch")][late]), r.dissipated[-1])
+    base, refined = out["saleh2015-a1-3dof"], out["saleh2015-a1-3dof-refined"]
+    assert refined[0] < base[0]
+    assert refined[1] > base[1]
+
+
+@pytest.mark.slow
+def test_stiff_transmission_converges_to_the_li_sdof():
+    """Li 2015, Eq. 7: with zero backlash and the shaft and mesh stiffness raised, the 4DOF clutch
+    relative angle approaches the lumped SDOF one (first 0.45 s of the run-up)."""
+    import dataclasses
+
+    from designcalc.casefile import load_case
+
+    m = load_case("cases/li2015-truck-4dof.toml").model
+    red = reduce_rigid(m, ["input_shaft", "headset", "unloaded_pair"], keep="hub")
+    d_sdof, _ = simulate_chain(red, 0.45, 2e-4).relative("clutch")
+    errs = []
+    for scale in (1.0, 10.0):
+        cs = []
+        for c in m.couplings:
+            if isinstance(c, (Spring, ClearanceContact)):
+                c = dataclasses.replace(c, stiffness=c.stiffness * scale)
+            if isinstance(c, ClearanceContact):
+                c = dataclasses.replace(c, backlash=0.0)
+            cs.append(c)
+        r = simulate_chain(dataclasses.replace(m, couplings=tuple(cs)), 0.45, 2e-4, rtol=1e-9)
+        d4, _ = r.relative("clutch")
+        errs.append(np.max(np.abs(d4 - d_sdof)) / np.ptp(d_sdof))
+    assert errs[1] < errs[0]
+    assert errs[1] < 0.1
