@@ -250,3 +250,30 @@ def test_stiff_transmission_converges_to_the_li_sdof():
         errs.append(np.max(np.abs(d4 - d_sdof)) / np.ptp(d_sdof))
     assert errs[1] < errs[0]
     assert errs[1] < 0.1
+
+
+def test_two_clutch_dampers_in_series_stick_together():
+    """Two hysteretic dampers in series (two simultaneous rigid-link constraints in the KKT
+    system): the energy balance holds and the chain comes to rest with both stuck, each carrying
+    the applied torque (static equilibrium of a series chain)."""
+    d1 = ClutchDamper.from_breakpoints([(-0.2, -400.0), (0.2, 400.0)], [(0.0, 6.0)])
+    d2 = ClutchDamper.from_breakpoints([(-0.2, -1000.0), (0.2, 1000.0)], [(0.0, 4.0)])
+    model = ChainModel(
+        inertias=(Inertia("ground", kind="ground"), Inertia("mid", 0.05), Inertia("end", 0.2)),
+        couplings=(ClutchDamperCoupling("c1", "mid", "ground", d1), ClutchDamperCoupling("c2", "end", "mid", d2),
+                   ViscousDamper("loss", "end", "ground", 0.05)),
+        loads=(AppliedTorque("T", "end", TorqueTable.ramp(0.0, 60.0, 0.01)),),
+        initial_angles=(0.0, 0.0, 0.0), initial_velocities=(0.0, 0.0, 0.0))
+    r = simulate_chain(model, 2.0, 1e-3)
+    en = r.energy()
+    scale = max(np.max(en["kinetic"]), np.max(en["potential"]))
+    assert np.max(np.abs(en["residual"])) < 1e-8 * scale
+    stuck_at_end = {iv["element"] for iv in r.stick_intervals if iv["end"] == r.t[-1]}
+    assert stuck_at_end == {"c1", "c2"}
+    # each carries T: the torque on its inertia b (ground for c1, mid for c2) is +60 N·m
+    assert r.coupling_torque[0][-1] == pytest.approx(60.0, rel=1e-9)
+    assert r.coupling_torque[1][-1] == pytest.approx(60.0, rel=1e-9)
+    # and the relative angles are inside the friction bands of the static load
+    for e, d in ((0, d1), (1, d2)):
+        x = float((r.model.kinematics[e] @ r.theta)[-1])
+        assert abs(float(d.elastic_torque(x)) - 60.0) <= float(d.hysteresis(x)) + 1e-9

@@ -24,14 +24,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from ..errors import InputError
 from ..sdof import static_equilibrium
-from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, GearMesh,
+from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque,
                        Inertia, Spring, ViscousDamper)
 
 
@@ -557,4 +557,4 @@ def reduce_rigid(model: ChainModel, rigid: list[str], keep: str | None = None) -
                       backlash_side=model.backlash_side)
 
 
-__all__ = ["ChainModel", "LinearSystem", "reduce_rigid", "GearMesh", "Spring", "ViscousDamper", "field"]
+__all__ = ["ChainModel", "LinearSystem", "reduce_rigid"]
