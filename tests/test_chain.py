@@ -37,7 +37,8 @@ def three_dof(k12=6e4, k23=5e5, backlash=0.4 * DEG, damper=None, T0=1700.0, T1=2
         backlash_side="drive")
 
 
-def test_zero_backlash_single_stage_equals_modal_superposition():
+@pytest.mark.parametrize("method", ["DOP853", "expm"])
+def test_zero_backlash_single_stage_equals_modal_superposition(method):
     """A linear chain (zero backlash, one clutch stage, no hysteresis, proportional damping
     C = b K) driven by a step torque from rest: the event-segmented nonlinear solver must equal
     the classical modal superposition q = Σ φ_i φ_iᵀ F / ω_i² (1 − e^{−ζω t}(cos ω_d t +
@@ -55,7 +56,7 @@ def test_zero_backlash_single_stage_equals_modal_superposition():
                    ClutchDamperCoupling("clutch", "hub", "ground", damper)),
         loads=(AppliedTorque("step", "arm", TorqueTable(np.array([0.0, 0.0]), np.array([0.0, T]))),),
         initial_angles=(0.0, 0.0, 0.0, 0.0), initial_velocities=(0.0, 0.0, 0.0, 0.0))
-    r = simulate_chain(model, 0.25, 5e-4)
+    r = simulate_chain(model, 0.25, 5e-4, method=method)
     M = np.diag(J)
     K = np.array([[k12, -k12, 0], [-k12, k12 + k23, -k23], [0, -k23, k23 + k_clutch]])
     w2, phi = eigh(K, M)
@@ -124,7 +125,8 @@ def test_stuck_clutch_is_a_rigid_link_inside_its_band():
     assert checked >= 2
 
 
-def test_rigid_spline_limit_reproduces_sdof_step_response():
+@pytest.mark.parametrize("method", ["DOP853", "expm"])
+def test_rigid_spline_limit_reproduces_sdof_step_response(method):
     """Lumping J1, J2, J3 through rigid arm and spline couplings (Saleh 2015, Fig. 5b) gives the
     single-inertia rig; the chain solver must reproduce the foundation's exact SDOF solution
     (closed-form segments, ~1e-12 rad) including stick, release and preload events. Tolerance
@@ -136,7 +138,7 @@ def test_rigid_spline_limit_reproduces_sdof_step_response():
     sdof = SdofStepModel(inertia=2.67, damping=4.9, damper=saleh_like_damper(),
                          excitation=TorqueTable.ramp(1700.0, 20.0, 2e-3))
     exact = run_step_response(sdof, 0.6, 2e-4, "exact")
-    r = simulate_chain(sdof_chain, 0.6, 2e-4)
+    r = simulate_chain(sdof_chain, 0.6, 2e-4, method=method)
     hub = r.inertia_index("hub")
     assert np.max(np.abs(r.theta[hub] - exact.theta)) < 1e-8
     assert np.max(np.abs(r.omega[hub] - exact.omega)) < 1e-6
@@ -277,3 +279,30 @@ def test_two_clutch_dampers_in_series_stick_together():
     for e, d in ((0, d1), (1, d2)):
         x = float((r.model.kinematics[e] @ r.theta)[-1])
         assert abs(float(d.elastic_torque(x)) - 60.0) <= float(d.hysteresis(x)) + 1e-9
+
+
+def test_fast_path_equals_reference_solver():
+    """The exact matrix-exponential fast path and the DOP853 reference give the same event
+    sequence (to 1e-8 s) and trajectories (1e-8 rad: the reference's integration error) on the
+    3DOF rig with spline rattle, stage changes, stick and release."""
+    m = three_dof()
+    a = simulate_chain(m, 0.3, 2e-4)
+    b = simulate_chain(m, 0.3, 2e-4, method="expm")
+    assert [(e.kind, e.element) for e in a.events] == [(e.kind, e.element) for e in b.events]
+    assert np.allclose([e.time for e in a.events], [e.time for e in b.events], atol=1e-8)
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-8
+    assert np.all(np.isnan(b.dissipated))  # no energy bookkeeping on the fast path
+
+
+def test_fast_path_refuses_non_polynomial_inputs():
+    from designcalc.chain import SpeedProfile
+    from designcalc.errors import InputError
+
+    prof = SpeedProfile([0.0, 0.3], [0.0, 40.0], order=2, amplitude=0.02)
+    model = ChainModel(inertias=(Inertia("f", kind="driven", motion=prof), Inertia("hub", 0.02)),
+                       couplings=(Spring("k", "f", "hub", 100.0, 0.1),))
+    with pytest.raises(InputError, match="simulation.solver"):
+        simulate_chain(model, 0.1, 1e-3, method="expm")
+    assert simulate_chain(model.__class__(inertias=(Inertia("f", kind="driven", motion=SpeedProfile([0.0, 0.3], [0.0, 40.0])),
+                                                    Inertia("hub", 0.02)), couplings=model.couplings),
+                          0.1, 1e-3, method="expm").t[-1] == pytest.approx(0.1)

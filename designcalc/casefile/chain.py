@@ -77,7 +77,7 @@ class ChainInitial(Table):
 class ChainSimulation(Table):
     duration: Time
     sample_period: Time
-    solver: Literal["DOP853", "Radau", "LSODA", "RK45"] = "DOP853"
+    solver: Literal["DOP853", "Radau", "LSODA", "RK45", "expm"] = "DOP853"
     rtol: float = 1e-10
     atol: Angle = 1e-12
     max_events: int = 200_000

@@ -309,6 +309,141 @@ class _Runner:
             return None
         return best
 
+    # ---------------------------------------------------------------- fast path
+    def expm_segment(self, sysm, specs, t0, t_lim, y):
+        """Exact propagation of one linear segment (the fast path, ``method='expm'``).
+
+        The inputs are a quadratic polynomial of τ = t − t0 between knots (torque tables, drags,
+        ground, driven inertias without firing fluctuation), so the augmented state
+        z = (y, 1, τ, τ²/2) obeys ż = Ā z exactly and z(τ) = expm(Ā τ) z(0). The segment is
+        stepped with h = T_min/12 (T_min the shortest period of the mode); every event function
+        is linear in z. A crossing is detected by the sign at the step ends, or inside a step by
+        the cubic Hermite interpolant of g and ġ (a grazing double crossing), and located by
+        Brent's method on the exact solution.
+        """
+        nf = self.nf
+        n = 2 * nf
+        H = t_lim - t0
+        uf = self._uf
+        # quadratic input coefficients from three exact evaluations (exact for the eligible inputs)
+        u0, um, u1 = uf(t0), uf(t0 + 0.5 * H), uf(t_lim)
+        c2 = 2.0 * (u1 - 2.0 * um + u0) / (H * H)
+        c1 = (u1 - u0) / H - c2 * H / 2.0
+        c0 = u0
+        Abar = np.zeros((n + 3, n + 3))
+        Abar[:n, :n] = sysm.A
+        Abar[:n, n] = sysm.B @ c0
+        Abar[:n, n + 1] = sysm.B @ c1
+        Abar[:n, n + 2] = 2.0 * sysm.B @ c2
+        Abar[n + 1, n] = 1.0
+        Abar[n + 2, n + 1] = 1.0
+        # event rows ḡ·z (g = a_y·y + a_u·u − offset)
+        np_ = self.np
+        rows, dirs, tags = [], [], []
+        for qty, i, off, direction, tag in specs:
+            a_y = np.zeros(n)
+            a_u = np.zeros(len(u0))
+            if qty == "delta":
+                a_y[:nf] = self.Gf[i]
+                a_u[:np_] = self.Gp[i]
+            elif qty == "ddot":
+                a_y[nf:] = self.Gf[i]
+                a_u[np_:2 * np_] = self.Gp[i]
+            else:
+                a_y = sysm.L_y[i]
+                a_u = sysm.L_u[i]
+            rows.append(np.concatenate([a_y, [a_u @ c0 - off, a_u @ c1, 2.0 * a_u @ c2]]))
+            dirs.append(direction)
+            tags.append(tag)
+        Gbar = np.array(rows).reshape(len(rows), n + 3)
+        dirs = np.array(dirs, dtype=float)
+        ev = np.abs(np.linalg.eigvals(sysm.A))
+        wmax = float(np.max(ev)) if ev.size and np.max(ev) > 0 else 0.0
+        h = min(H, 2 * np.pi / wmax / 12.0 if wmax > 0 else H, 1e-3)
+        nsteps = max(1, int(np.ceil(H / h)))
+        h = H / nsteps
+        K = 24  # Taylor terms inside one step: (h ρ)^K/K! < 1e-20 for h ρ ≤ π/6
+        T = np.empty((K + 1, n + 3, n + 3))  # T[i] = Āⁱ/i!
+        T[0] = np.eye(n + 3)
+        for ii in range(1, K + 1):
+            T[ii] = Abar @ T[ii - 1] / ii
+        Tstack = T.reshape((K + 1) * (n + 3), n + 3)
+        expo = np.arange(K + 1)
+        Phi = np.tensordot(h ** expo, T, axes=1)  # expm(Ā h) by its Taylor series (h ρ ≤ π/6)
+
+        def taylor(zk):
+            """V[i] = Āⁱ z_k / i!, so z(t_k + x) = Σ V[i] xⁱ on the step (exact to rounding)."""
+            return (Tstack @ zk).reshape(K + 1, n + 3)
+
+        # step states in chunks (a linear recursion), every event function on every step
+        Z = np.empty((nsteps + 1, n + 3))
+        Z[0] = np.concatenate([y[:n], [1.0, 0.0, 0.0]])
+        found = None
+        last = nsteps
+        if len(rows):
+            GAb = Gbar @ Abar
+            s_ = np.linspace(0.0, 1.0, 9)[1:-1]
+            h00, h10 = 2 * s_ ** 3 - 3 * s_ ** 2 + 1, s_ ** 3 - 2 * s_ ** 2 + s_
+            h01, h11 = -2 * s_ ** 3 + 3 * s_ ** 2, s_ ** 3 - s_ ** 2
+        done = 0
+        chunk = 64
+        while done < nsteps and found is None:
+            end = min(nsteps, done + chunk)
+            for kstep in range(done, end):
+                Z[kstep + 1] = Phi @ Z[kstep]
+            if len(rows):
+                Zc = Z[done:end + 1]
+                Gv = dirs[:, None] * (Gbar @ Zc.T)                 # (n_events, steps + 1)
+                Dv = dirs[:, None] * (GAb @ Zc.T) * h
+                g0, g1, d0, d1 = Gv[:, :-1, None], Gv[:, 1:, None], Dv[:, :-1, None], Dv[:, 1:, None]
+                interior = np.max(g0 * h00 + d0 * h10 + g1 * h01 + d1 * h11, axis=2)
+                flag = (Gv[:, 1:] > 0) | (interior > 0)          # (n_events, steps)
+                for kk in np.nonzero(np.any(flag, axis=0))[0]:
+                    kstep = done + int(kk)
+                    V = taylor(Z[kstep])
+                    best = None
+                    for r in np.nonzero(flag[:, kk])[0]:
+                        coef = dirs[r] * (V @ Gbar[r])  # g_r(x) as a polynomial in x
+
+                        def g(x, coef=coef):
+                            return float(np.polynomial.polynomial.polyval(x, coef))
+
+                        if Gv[r, kk + 1] > 0:
+                            lo, hi = 0.0, h
+                        else:  # bracket the interior crossing on the exact solution
+                            xs = np.linspace(0.0, h, 33)
+                            gs = np.polynomial.polynomial.polyval(xs, coef)
+                            pos = np.nonzero(gs > 0)[0]
+                            if len(pos) == 0:
+                                continue
+                            lo, hi = (xs[pos[0] - 1], xs[pos[0]]) if pos[0] > 0 else (0.0, 0.0)
+                        x = lo if g(lo) > 0 else brentq(g, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+                        if best is None or x < best[0]:
+                            best = (x, r)
+                    if best is not None:
+                        found = (t0 + kstep * h + best[0], [tags[best[1]]])
+                        last = kstep + 1
+                        break
+            done = end
+            chunk = min(4 * chunk, 4096)
+        steps_t = t0 + h * np.arange(last + 1)
+        zs_arr = Z[:last + 1]
+        cache = {}
+
+        class _Sol:
+            def sol(_, tt):
+                kk = int(np.clip(np.searchsorted(steps_t, tt, side="right") - 1, 0, len(zs_arr) - 1))
+                if kk not in cache:
+                    cache.clear()
+                    cache[kk] = taylor(zs_arr[kk])
+                zz = (tt - steps_t[kk]) ** expo @ cache[kk]
+                return np.concatenate([zz[:n], [0.0, 0.0]])
+
+        if found is not None:
+            t1, fired = found
+            return _Sol(), t1, fired
+        return _Sol(), t_lim, []
+
     # ---------------------------------------------------------------- main loop
     def run(self, t_end, samples, max_events):
         m = self.m
@@ -339,19 +474,22 @@ class _Runner:
             t_lim = float(knots[np.searchsorted(knots, t, side="right")])
             self._t0, self._y0 = t, y
             sysm, rhs, evs, tags, specs, values = self.functions(mode)
-            sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
-                            events=evs or None, dense_output=True)
-            if not sol.success:
-                raise SimulationError(f"chain solver failed at t = {t:.6g} s: {sol.message}")
-            t1 = float(sol.t[-1])
-            fired = []
-            if sol.status == 1:  # stopped by a terminal event: every recorded root is at t1
-                fired = [tag for tag, te in zip(tags, sol.t_events) if len(te)]
-            self._fired_now = set(fired)
-            missed = self.missed_event(sol, specs, values, t, t1)
-            if missed is not None:
-                t1, tag = missed
-                fired = [tag]
+            if self.method == "expm":
+                sol, t1, fired = self.expm_segment(sysm, specs, t, t_lim, y)
+            else:
+                sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
+                                events=evs or None, dense_output=True)
+                if not sol.success:
+                    raise SimulationError(f"chain solver failed at t = {t:.6g} s: {sol.message}")
+                t1 = float(sol.t[-1])
+                fired = []
+                if sol.status == 1:  # stopped by a terminal event: every recorded root is at t1
+                    fired = [tag for tag, te in zip(tags, sol.t_events) if len(te)]
+                self._fired_now = set(fired)
+                missed = self.missed_event(sol, specs, values, t, t1)
+                if missed is not None:
+                    t1, tag = missed
+                    fired = [tag]
             final = not fired and t_lim >= t_end
             while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
                 yy = sol.sol(samples[k])
@@ -365,7 +503,10 @@ class _Runner:
                 force[:, k] = sysm.F_y @ yq + sysm.F_u @ u
                 energy[:, k] = yy[2 * nf:]
                 k += 1
-            y = sol.sol(t1).copy() if fired and t1 < sol.t[-1] else sol.y[:, -1].copy()
+            if self.method == "expm":
+                y = sol.sol(t1)
+            else:
+                y = sol.sol(t1).copy() if fired and t1 < sol.t[-1] else sol.y[:, -1].copy()
             stall = stall + 1 if t1 <= t else 0
             if stall > 50:
                 raise SimulationError(f"chain solver stalled at t = {t:.6g} s (events repeat without progress)")
@@ -431,8 +572,10 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
     rtol, atol : float
         Integration tolerances [-] and [rad] (velocities use 1e3·atol [rad/s]).
     method : str
-        scipy ``solve_ivp`` method; DOP853 (explicit, 8th order) is the reference. "Radau" or
-        "LSODA" help when very stiff contacts make DOP853 slow.
+        scipy ``solve_ivp`` method between events; DOP853 (explicit, 8th order) is the reference.
+        "Radau" or "LSODA" help when very stiff contacts make DOP853 slow. "expm" is the fast
+        path: exact matrix-exponential propagation of each linear segment (inputs must be
+        polynomial in time between knots: no firing fluctuation), no energy bookkeeping.
     v_snap : float
         Relative speed [rad/s] below which a bounce on a preload edge is a rest.
     max_events : int
@@ -449,6 +592,12 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
     if not 0 < sample_period <= duration:
         raise InputError("simulation.sample_period", sample_period, "must be > 0 and <= duration")
     t = _samples(duration, sample_period)
+    if method == "expm":
+        track_energy = False  # the exact propagation carries no energy accumulators
+        for i in model.inertias:
+            if i.kind == "driven" and (i.motion.order != 0 and np.any(i.motion.amplitudes != 0)):
+                raise InputError("simulation.solver", "expm", "the exact fast path needs polynomial inputs: a driven "
+                                 "inertia with a firing fluctuation needs DOP853")
     runner = _Runner(model, rtol, atol, method, v_snap, track_energy)
     theta, omega, alpha, force, energy, raw, (theta0, omega0) = runner.run(duration, t, max_events)
     events = [ChainEvent(time=float(time), kind=_KIND[kind], element=model.couplings[e].name,
@@ -458,7 +607,8 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
     loads = np.array([[ld(float(tt)) for tt in t] for ld in model.loads]).reshape(len(model.loads), len(t))
     resp = ChainResponse(model=model, method=method, t=t, theta=theta, omega=omega, alpha=alpha,
                          coupling_torque=torques, coupling_force=force, load_torque=loads,
-                         work_in=energy[0], dissipated=energy[1] if track_energy else np.full(len(t), np.nan),
+                         work_in=energy[0] if track_energy else np.full(len(t), np.nan),
+                         dissipated=energy[1] if track_energy else np.full(len(t), np.nan),
                          events=tuple(events), metrics=None)
     return resp.with_metrics(chain_metrics(resp))
 
