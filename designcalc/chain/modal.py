@@ -147,7 +147,24 @@ def linearize(model: ChainModel, choice: dict[int, float]) -> tuple[np.ndarray, 
 
 def modes(M: np.ndarray, K: np.ndarray, C: np.ndarray, Gf: np.ndarray | None = None,
           ks: list | None = None):
-    """Frequencies [Hz], ζ, mass-normalized shapes (rows) and strain-energy shares."""
+    """Solve K φ = ω² M φ.
+
+    Parameters
+    ----------
+    M, K, C : ndarray
+        Mass [kg·m²], stiffness [N·m/rad] and damping [N·m·s/rad] matrices (symmetric, M SPD).
+    Gf : ndarray, optional
+        Element kinematic rows on the free inertias (for strain-energy shares).
+    ks : list of float, optional
+        Element stiffnesses matching ``Gf`` rows.
+
+    Returns
+    -------
+    (frequencies_hz, damping_ratios, shapes, shares)
+        Ascending f [Hz] (rigid-body modes exactly 0), ζ_i = φᵢᵀCφᵢ/(2ωᵢ) (None for rigid
+        modes), mass-normalized shapes as rows (largest component positive), shares (modes ×
+        elements, rows sum to 1).
+    """
     w2, phi = eigh(K, M)
     scale = max(float(np.max(np.abs(w2))), 1e-300)
     w2 = np.where(np.abs(w2) < 1e-10 * scale, 0.0, w2)
@@ -169,8 +186,26 @@ def modes(M: np.ndarray, K: np.ndarray, C: np.ndarray, Gf: np.ndarray | None = N
 
 
 def modal_analysis(model: ChainModel) -> list[ModalState]:
-    """One :class:`ModalState` per clutch-damper stage and side (all combinations when the chain
-    has several clutch dampers; a single 'linear' state when it has none)."""
+    """Linearized modes of a chain, one state per clutch-damper stage and side.
+
+    Parameters
+    ----------
+    model : ChainModel
+        The chain; contacts and meshes are taken closed, ground and driven inertias fixed.
+
+    Returns
+    -------
+    list of ModalState
+        Ordered by stage number, drive before coast (all combinations when the chain has several
+        clutch dampers; a single 'linear' state when it has none). Frequencies [Hz], ζ [-],
+        mass-normalized shapes [1/√(kg·m²)], strain-energy shares [-].
+
+    Notes
+    -----
+    Linearization of Li 2015 ("net backlash zero, one stage activated"); see the module
+    docstring for ζ and the strain-energy share. Valid for small motions inside one stage with all
+    clearances closed; Coulomb hysteresis is not represented.
+    """
     clutches = model.clutch_indices
     per = [stage_choices(model.couplings[e].damper) for e in clutches]
     out = []

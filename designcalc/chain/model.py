@@ -495,6 +495,26 @@ def reduce_rigid(model: ChainModel, rigid: list[str], keep: str | None = None) -
 
     (the rigid-spline SDOF of Saleh 2015, Fig. 5b; the lumped SDOF of Li 2015, Eq. 7, [RECON]).
     Couplings from a group to the outside must attach to members with n_i = 1.
+
+    Parameters
+    ----------
+    model : ChainModel
+        The chain.
+    rigid : list of str
+        Names of the couplings to make rigid (their elements disappear).
+    keep : str, optional
+        Inertia that represents its group (angle ratio 1).
+
+    Returns
+    -------
+    ChainModel
+        The reduced chain (static initial state; explicit initial angles are not carried over).
+
+    Raises
+    ------
+    InputError
+        Unknown coupling names, a group containing a ground or driven inertia, or an outside
+        coupling attached to a geared member.
     """
     names = list(model.names)
     ratio = {n: None for n in names}
