@@ -48,7 +48,7 @@ def test_simulate_chain_case_writes_named_columns(tmp_path, capsys):
 
 
 def test_simulate_sdof_step_case_still_works(tmp_path, capsys):
-    from tests.test_modal import SDOF_CASE
+    from test_modal import SDOF_CASE
 
     p = tmp_path / "s.toml"
     p.write_text(SDOF_CASE)
@@ -142,7 +142,7 @@ def test_spectrogram_finds_a_chirp():
 
 def test_scale_stage_stiffness_keeps_outer_slopes():
     from designcalc.chain.signal import scale_stage_stiffness
-    from tests.test_chain import saleh_like_damper
+    from test_chain import saleh_like_damper
 
     d = saleh_like_damper()
     for f in (0.0, 0.5, 2.0):

@@ -49,7 +49,7 @@ def test_li_stage_one_clutch_mode_is_12_hz_and_labels():
 
 
 def test_stage_choices_skip_preload_clearance_and_extension():
-    from tests.test_chain import saleh_like_damper
+    from test_chain import saleh_like_damper
 
     ch = stage_choices(saleh_like_damper())
     assert [c.label for c in ch] == ["stage I drive", "stage I coast", "stage III drive", "stage III coast",
