@@ -166,3 +166,25 @@ def test_predamper_sweep_runs_and_reports_every_mesh():
     for p in pts:
         assert set(p.rattle_percent) == {"headset", "unloaded_pair"}
         assert p.clutch_metric >= 0
+
+
+def test_measured_flywheel_speed_csv(tmp_path, capsys):
+    """A 'speed-csv' motion: the driven flywheel follows the record (linear interpolation of the
+    speed, its exact integral for the angle)."""
+    t = np.linspace(0, 0.2, 41)
+    rpm = 600 * t / 0.2 + 20 * np.sin(2 * np.pi * 25 * t)
+    csv = tmp_path / "flywheel.csv"
+    pd.DataFrame({"t": t, "speed_rpm": rpm}).to_csv(csv, index=False)
+    text = Path("cases/li2015-truck-4dof.toml").read_text()
+    i, j = text.index("[inertias.motion]"), text.index("[[inertias]]\nname = \"hub\"")
+    text = text[:i] + f'[inertias.motion]\ntype = "speed-csv"\nfile = "{csv}"\n\n' + text[j:]
+    p = tmp_path / "c.toml"
+    p.write_text(short(text, "0.2 s"))
+    code, err = run(["simulate", str(p), "--out", str(tmp_path / "o")], capsys)
+    assert code == 0, err
+    ts = pd.read_csv(tmp_path / "o" / "timeseries.csv")
+    assert np.allclose(ts.omega_flywheel, np.interp(ts.t, t, rpm * np.pi / 30), rtol=0, atol=1e-9)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(short(text.replace(str(csv), str(tmp_path / "missing.csv")), "0.2 s"))
+    code, err = run(["simulate", str(bad), "--out", str(tmp_path / "o2")], capsys)
+    assert code == 2 and "inertias[0].motion.file" in err

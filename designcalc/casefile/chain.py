@@ -28,8 +28,9 @@ from .sdof import DamperTable, damper_from_table
 
 
 class MotionTable(Table):
-    type: Literal["run-up", "speed-table"]
-    speed: list[tuple[Time, AngularVelocity]]
+    type: Literal["run-up", "speed-table", "speed-csv"]
+    speed: Optional[list[tuple[Time, AngularVelocity]]] = None
+    file: Optional[str] = None
     order: Dimensionless = 0.0
     amplitude: Union[Angle, list[tuple[Time, Angle]]] = 0.0
 
@@ -184,6 +185,17 @@ def _inertia(n: int, i: InertiaEntry) -> Inertia:
     if i.motion is None:
         raise InputError(f"{where}.motion", None, "is required for a driven inertia")
     mo = i.motion
+    if mo.type == "speed-csv":
+        if mo.file is None:
+            raise InputError(f"{where}.motion.file", None, "is required for a 'speed-csv' motion")
+        if mo.speed is not None or mo.order or mo.amplitude:
+            raise InputError(f"{where}.motion.speed", mo.speed, "a 'speed-csv' motion takes only 'file'")
+        t, w = read_speed_csv(mo.file, f"{where}.motion.file")
+        return Inertia(i.name, 0.0, "driven", SpeedProfile(t, w, field_prefix=f"{where}.motion"))
+    if mo.file is not None:
+        raise InputError(f"{where}.motion.file", mo.file, "only a 'speed-csv' motion reads a file")
+    if mo.speed is None:
+        raise InputError(f"{where}.motion.speed", None, f"is required for a '{mo.type}' motion")
     if mo.type == "speed-table" and (mo.order or mo.amplitude):
         raise InputError(f"{where}.motion.order", mo.order, "a 'speed-table' motion is a measured speed record "
                          "(no firing order or amplitude); use type = 'run-up' for a synthetic profile")
@@ -195,6 +207,27 @@ def _inertia(n: int, i: InertiaEntry) -> Inertia:
     else:
         profile = SpeedProfile(sp[:, 0], sp[:, 1], mo.order, mo.amplitude, field_prefix=f"{where}.motion")
     return Inertia(i.name, 0.0, "driven", profile)
+
+
+def read_speed_csv(path: str, field: str) -> tuple[np.ndarray, np.ndarray]:
+    """A measured flywheel speed record: CSV with a header, columns ``t`` [s] and either
+    ``omega`` [rad/s] or ``speed_rpm`` [rpm]; strictly increasing times. The path is taken
+    relative to the working directory (case-file build functions do not know the case's
+    directory). Returns (t [s], ω [rad/s])."""
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise InputError(field, path, f"cannot be read as CSV ({exc})") from None
+    if "t" not in frame.columns or not ({"omega", "speed_rpm"} & set(frame.columns)):
+        raise InputError(field, path, f"needs columns 't' and 'omega' or 'speed_rpm' (has {list(frame.columns)})")
+    t = frame["t"].to_numpy(dtype=float)
+    w = frame["omega"].to_numpy(dtype=float) if "omega" in frame.columns else \
+        frame["speed_rpm"].to_numpy(dtype=float) * (2 * math.pi / 60)
+    if len(t) < 2 or not np.all(np.isfinite(t)) or not np.all(np.isfinite(w)) or np.any(np.diff(t) <= 0):
+        raise InputError(field, path, "needs >= 2 finite rows with strictly increasing t")
+    return t, w
 
 
 def _apply_beta(model: ChainModel, doc: ChainDocument) -> ChainModel:
