@@ -212,7 +212,7 @@ def test_random_chains_match_open_torsion_property():
     from opentorsion.elements.disk_element import Disk
     from opentorsion.elements.shaft_element import Shaft
 
-    @settings(max_examples=25, deadline=None)
+    @settings(max_examples=25, deadline=None, derandomize=True)  # reproducible in CI
     @given(st.integers(2, 6), st.booleans(), st.integers(0, 2 ** 31 - 1))
     def check(n, grounded, seed):
         rng = np.random.default_rng(seed)
