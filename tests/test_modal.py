@@ -16,7 +16,8 @@ from designcalc.chain.modal import (closed_form_frequencies, closed_form_latex, 
 from designcalc.cli import main
 from designcalc.damper import ClutchDamper
 
-CASES = ["cases/saleh2015-a1-3dof.toml", "cases/saleh2015-a1-3dof-refined.toml", "cases/li2015-truck-4dof.toml"]
+CASES = ["cases/saleh2015-a1-3dof.toml", "cases/saleh2015-a1-3dof-refined.toml", "cases/li2015-truck-4dof.toml",
+         "cases/li2015-truck-sdof.toml"]
 
 
 @pytest.mark.parametrize("path", CASES)
