@@ -57,8 +57,6 @@ class _Runner:
         self.Gp = self.G[:, self.p]
         self.clutches = model.clutch_indices
         self.contacts = model.contact_indices
-        self.moving = any(i.kind == "driven" for i in model.inertias)
-        self._u_const = np.zeros(model.n_inputs)
         self._fired_now = set()
 
     # ---------------------------------------------------------------- helpers
