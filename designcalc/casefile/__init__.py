@@ -116,3 +116,4 @@ def _load_registry() -> None:
     """Import the modules that register model kinds (kept lazy to avoid import cycles)."""
     from . import sdof  # noqa: F401
     from . import rig  # noqa: F401
+    from . import chain  # noqa: F401
