@@ -1,0 +1,1 @@
+"""Signal processing of measured or simulated records (envelopes, damping identification)."""
