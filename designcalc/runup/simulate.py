@@ -125,7 +125,7 @@ def integrate_params(params: RunupParams, method: str = "fast", steps_per_period
 
 def run_runup(params: RunupParams, method: str = "fast", steps_per_period: int = 64,
               decimation: int = 1, record_events: bool = True, rtol: float = 1e-10,
-              edge_periods: float = 3.0) -> RunupResult:
+              edge_periods: float = 1.0) -> RunupResult:
     """Integrate a start-up case and measure E(t), Emax and Ωp.
 
     Parameters
@@ -139,18 +139,24 @@ def run_runup(params: RunupParams, method: str = "fast", steps_per_period: int =
     decimation : int
         Keep every n-th grid point.
     edge_periods : float
-        Width of the record-edge regions, in periods of the local excitation, where the Hilbert
-        envelope is distrusted (a maximum there is reported with a warning).
+        Width of the record-edge regions, in periods (see
+        :func:`designcalc.signal.envelope.hilbert_envelope`), where the Hilbert envelope is
+        distrusted; Emax is the maximum outside them, with a warning when it sits on their
+        border.
 
     Notes
     -----
-    The envelope is taken of θ minus its running mean (a zero-phase moving average over one
-    local excitation period, :func:`designcalc.signal.envelope.hilbert_envelope`), Emax = max E,
-    Ωp = Ω(t at Emax) (Li 2015, "Illustrative design studies").
+    The envelope is taken of θ minus its local mean (midpoint of the spline envelopes through
+    the extrema, :func:`designcalc.signal.envelope.hilbert_envelope`), Emax = max E,
+    Ωp = Ω(t at Emax) (Li 2015, "Illustrative design studies").  Two alternatives were rejected
+    by the linear check against the slow-flow curve: a moving average over one excitation period
+    leaks the free vibration at ω_n ≠ Ω after the passage (sinc(πω/Ω)), and a low-pass filter's
+    transient is longer than the record at large ᾱ (both biased Emax by 5–13 %).
     """
     traj, n_ev = integrate_params(params, method, steps_per_period, decimation, record_events, rtol)
     omega = params.frequency(traj.t)
-    env = hilbert_envelope(traj.t, traj.x, mean="moving", reference_frequency=omega)
+    env = hilbert_envelope(traj.t, traj.x, mean="extrema", reference_frequency=omega,
+                           edge_periods=edge_periods)
     peak = envelope_peak(env, excitation_frequency=omega, edge_periods=edge_periods)
     return RunupResult(params=params, method=method, t=traj.t, theta=traj.x, theta_dot=traj.v,
                        slip=traj.slip, segment=traj.segment, excitation_frequency=omega,

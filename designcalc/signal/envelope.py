@@ -32,7 +32,7 @@ from scipy.signal import butter, hilbert, sosfiltfilt
 
 from ..errors import InputError
 
-MEAN_MODES = ("lowpass", "moving", "constant", "none")
+MEAN_MODES = ("extrema", "lowpass", "moving", "constant", "none")
 
 
 def _check_signal(t, x):
@@ -91,34 +91,93 @@ def _moving_mean(t, x, period):
     return (np.interp(hi, t, cum) - np.interp(lo, t, cum)) / width
 
 
+def _extrema_mean(t, x):
+    """Local mean as the midpoint of the upper and lower envelopes through the local maxima and
+    minima (cubic splines, as in one sifting step of the empirical mode decomposition), held
+    constant beyond the first and last extremum.  Works on records only a few cycles long and
+    follows a slowly drifting centre of oscillation (e.g. a bilinear spring)."""
+    from scipy.interpolate import CubicSpline
+
+    d = np.diff(x)
+    imax = np.nonzero((d[:-1] > 0) & (d[1:] <= 0))[0] + 1
+    imin = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0] + 1
+    if imax.size < 2 or imin.size < 2:
+        return np.full_like(x, x.mean())
+
+    def env(idx):
+        tt, yy = t[idx], x[idx]
+        f = CubicSpline(tt, yy, bc_type="natural") if idx.size >= 3 else None
+        out = np.interp(t, tt, yy) if f is None else f(np.clip(t, tt[0], tt[-1]))
+        return out
+
+    return 0.5 * (env(imax) + env(imin))
+
+
 def _padded_filter(sos, x, n_pad):
     """Zero-phase filter with odd-reflection padding of ``n_pad`` samples per side."""
     n_pad = int(min(max(n_pad, 3), x.size - 1))
     return sosfiltfilt(sos, x, padtype="odd", padlen=n_pad)
 
 
-def _analytic(x, n_pad):
-    """Analytic signal with odd-reflection padding (continuous value and slope at the ends)
-    tapered to zero over the pad, then trimmed back to the record."""
+def _ar_extend(x, n_fit, n_ext, order):
+    """Forward linear-prediction extension of ``x`` by ``n_ext`` samples.
+
+    An AR(order) model is fitted by least squares (covariance method) to the last ``n_fit``
+    samples; a locally sinusoidal record (a few components with slowly varying amplitude) is
+    continued smoothly, which removes the truncation jump that causes the Hilbert edge
+    artefacts.  Poles outside the unit circle are reflected inside (no growth).  Returns None
+    when the fit is not possible.
+    """
+    n_fit = int(min(n_fit, x.size))
+    if n_fit < 4 * order:
+        return None
+    seg = x[-n_fit:]
+    A = np.column_stack([seg[order - i - 1: n_fit - i - 1] for i in range(order)])
+    y = seg[order:]
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    roots = np.roots(np.concatenate([[1.0], -coef]))
+    if np.any(np.abs(roots) > 1.0):
+        roots = np.where(np.abs(roots) > 1.0, roots / np.abs(roots) ** 2, roots)
+        coef = -np.real(np.poly(roots))[1:]
+    out = np.empty(n_ext)
+    hist = list(seg[-order:][::-1])
+    for i in range(n_ext):
+        v = float(np.dot(coef, hist))
+        out[i] = v
+        hist.pop()
+        hist.insert(0, v)
+    if not np.all(np.isfinite(out)):
+        return None
+    return out
+
+
+def _analytic(x, n_pad, n_fit, order=12):
+    """Analytic signal of ``x``; the record is first extended at both ends by linear prediction
+    (``n_pad`` samples, fitted on ``n_fit`` samples; even reflection when the fit fails), the
+    extensions tapered to zero (cosine) so that the FFT's periodic continuation is smooth, and
+    the result trimmed back to the record."""
     n = x.size
-    n_pad = int(min(max(n_pad, 0), n - 1))
+    n_pad = int(max(n_pad, 0))
     if n_pad == 0:
         return hilbert(x)
-    left = 2.0 * x[0] - x[n_pad:0:-1]
-    right = 2.0 * x[-1] - x[-2:-n_pad - 2:-1]
-    # taper the pads (cosine) so that the padded record is periodic for the FFT
-    ramp = 0.5 * (1.0 - np.cos(np.pi * np.arange(1, n_pad + 1) / (n_pad + 1)))
-    left = left * ramp
-    right = right * ramp[::-1]
-    y = np.concatenate([left, x, right])
+    right = _ar_extend(x, n_fit, n_pad, order)
+    left = _ar_extend(x[::-1], n_fit, n_pad, order)
+    k = min(n_pad, n - 1)
+    if right is None:
+        right = np.concatenate([x[-2:-k - 2:-1], np.zeros(n_pad - k)])
+    if left is None:
+        left = np.concatenate([x[1:k + 1], np.zeros(n_pad - k)])
+    ramp = 0.5 * (1.0 + np.cos(np.pi * np.arange(1, n_pad + 1) / (n_pad + 1)))
+    y = np.concatenate([(left * ramp)[::-1], x, right * ramp])
     n_fft = 1 << int(math.ceil(math.log2(y.size)))
     z = hilbert(y, N=n_fft)[: y.size]
     return z[n_pad:n_pad + n]
 
 
-def hilbert_envelope(t, x, mean: str | np.ndarray = "lowpass", reference_frequency=None,
+def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequency=None,
                      cutoff: float | None = None, band: tuple[float, float] | None = None,
-                     pad: bool = True, pad_periods: float = 4.0, edge_periods: float = 3.0) -> Envelope:
+                     pad: bool = True, pad_periods: float = 4.0, fit_periods: float = 6.0,
+                     edge_periods: float = 1.0) -> Envelope:
     """Hilbert envelope and instantaneous frequency of a record about its mean.
 
     Parameters
@@ -127,10 +186,14 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "lowpass", reference_frequen
         Uniform sample times [s or -].
     x : ndarray
         The signal (e.g. θ [rad]).
-    mean : {'lowpass', 'moving', 'constant', 'none'} or ndarray
-        Quasi-static part to remove: 'lowpass' = zero-phase 4th-order Butterworth low-pass at
-        ``cutoff``; 'moving' = average over one local reference period 2π/Ω(t) (removes a
-        sinusoid at Ω exactly); 'constant' = the record mean; 'none'; or an array to subtract.
+    mean : {'extrema', 'lowpass', 'moving', 'constant', 'none'} or ndarray
+        Quasi-static part to remove: 'extrema' (default) = midpoint of the spline envelopes
+        through the local maxima and minima (robust on short records and for a drifting centre);
+        'lowpass' = zero-phase 4th-order Butterworth low-pass at ``cutoff`` (needs a record many
+        times 2π/cutoff long, otherwise its transient corrupts the mean); 'moving' = average over
+        one local reference period 2π/Ω(t) (removes a sinusoid at Ω exactly, but leaks
+        components at other frequencies, e.g. the free vibration after a resonance passage);
+        'constant' = the record mean; 'none'; or an array to subtract.
     reference_frequency : float or ndarray, optional
         The excited frequency Ω(t) [rad per time unit] (scalar or per sample). Sets the default
         low-pass cutoff (0.5·min Ω), the moving window, the pad length and the edge regions.
@@ -141,10 +204,14 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "lowpass", reference_frequen
         Band-limit the centered signal to [lo, hi] [rad per time unit] (zero-phase 4th-order
         Butterworth band-pass) — e.g. around the excited order.
     pad : bool
-        Pad with an odd reflection (tapered) of ``pad_periods`` reference periods per side
-        before the FFT Hilbert transform.
+        Extend the record by ``pad_periods`` reference periods per side before the FFT Hilbert
+        transform, by linear prediction (AR(12) fitted on the last ``fit_periods`` periods),
+        tapered to zero.
     edge_periods : float
-        Width of the edge regions flagged in ``valid`` [reference periods].
+        Width of the edge regions flagged in ``valid``, in periods of the faster of the
+        reference frequency and the signal's own frequency at that end (with the
+        linear-prediction padding the artefact is ≈ 1e-3 of the amplitude at the very edge for a
+        smooth AM/FM record, see the tests).
 
     Returns
     -------
@@ -154,7 +221,8 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "lowpass", reference_frequen
     -----
     E(t) = |x_c(t) + i H[x_c](t)|, φ(t) = arg(·) unwrapped, ω(t) = dφ/dt (centered differences).
     The FFT-based transform treats the record as periodic; the jump between its ends leaks into
-    the envelope over a few periods, which padding reduces and ``valid`` flags.  Validated on
+    the envelope over a few periods; the linear-prediction padding removes most of it for
+    locally sinusoidal records and ``valid`` flags what remains.  Validated on
     analytic AM/FM signals (``tests/test_envelope.py``).
     """
     t, x, dt = _check_signal(t, x)
@@ -171,7 +239,9 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "lowpass", reference_frequen
     if isinstance(mean, str):
         if mean not in MEAN_MODES:
             raise InputError("mean", mean, f"must be one of {MEAN_MODES} or an array")
-        if mean == "lowpass":
+        if mean == "extrema":
+            m = _extrema_mean(t, x)
+        elif mean == "lowpass":
             wc = 0.5 * float(ref.min()) if cutoff is None else float(cutoff)
             if not (0 < wc < nyq):
                 raise InputError("cutoff", wc, f"must be in (0, {nyq:g}) rad per time unit")
@@ -193,12 +263,17 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "lowpass", reference_frequen
         sos = butter(4, [lo / nyq, hi / nyq], btype="band", output="sos")
         xc = _padded_filter(sos, xc, int(4 * 2 * math.pi / lo / dt))
     n_pad = int(pad_periods * period[[0, -1]].max() / dt) if pad else 0
-    z = _analytic(xc, n_pad)
+    n_fit = int(fit_periods * period[[0, -1]].max() / dt)
+    z = _analytic(xc, n_pad, n_fit)
     env = np.abs(z)
     phase = np.unwrap(np.angle(z))
     freq = np.gradient(phase, dt)
-    edge_lo = t[0] + edge_periods * period[0]
-    edge_hi = t[-1] - edge_periods * period[-1]
+    # edge width: edge_periods periods of the faster of the reference and the signal itself
+    n_end = max(int(0.05 * x.size), 8)
+    w_lo = max(float(ref[0]), float(np.median(np.abs(freq[:n_end]))))
+    w_hi = max(float(ref[-1]), float(np.median(np.abs(freq[-n_end:]))))
+    edge_lo = t[0] + edge_periods * 2 * math.pi / w_lo
+    edge_hi = t[-1] - edge_periods * 2 * math.pi / w_hi
     valid = (t >= edge_lo) & (t <= edge_hi)
     return Envelope(t=t, centered=xc, mean=m, envelope=env, phase=phase, frequency=freq, valid=valid)
 
@@ -210,7 +285,7 @@ class EnvelopePeak:
     Attributes
     ----------
     value : float
-        Emax = max E.
+        Emax = max E over the trusted part of the record (outside the edge regions).
     time : float
         Time of the maximum (parabolic refinement between samples).
     index : int
@@ -218,7 +293,8 @@ class EnvelopePeak:
     frequency : float
         Ωp: the excitation frequency at the maximum when given, else the instantaneous frequency.
     in_edge : bool
-        The maximum lies in an edge region (E is not trustworthy there).
+        The maximum over the trusted part lies on its border (E still rises into an edge
+        region, where it is not trustworthy).
     warnings : tuple of str
     """
 
@@ -243,7 +319,13 @@ def envelope_peak(env: Envelope, excitation_frequency=None, edge_periods: float 
         Unused when None (the ``valid`` mask of ``env`` defines the edges).
     """
     E = env.envelope
-    i = int(np.argmax(E))
+    i_all = int(np.argmax(E))
+    if env.valid.any():
+        idx = np.nonzero(env.valid)[0]
+        i = int(idx[np.argmax(E[idx])])
+        at_border = i in (int(idx[0]), int(idx[-1]))
+    else:
+        i, at_border = i_all, True
     tp, Ep = float(env.t[i]), float(E[i])
     if 0 < i < E.size - 1:  # parabolic refinement
         y0, y1, y2 = E[i - 1], E[i], E[i + 1]
@@ -259,12 +341,13 @@ def envelope_peak(env: Envelope, excitation_frequency=None, edge_periods: float 
         Wp = float(excitation_frequency(tp))
     else:
         Wp = float(np.interp(tp, env.t, np.broadcast_to(excitation_frequency, env.t.shape)))
-    in_edge = not bool(env.valid[i])
+    in_edge = bool(at_border)
     warns = ()
     if in_edge:
         where = "start" if i < E.size // 2 else "end"
-        warns = (f"envelope maximum at t = {tp:.6g} lies in the {where} edge region of the record, "
-                 "where the Hilbert envelope has edge artefacts: extend the frequency range",)
+        warns = (f"the envelope maximum (t = {tp:.6g}) lies at the {where} edge region of the "
+                 "record, where the Hilbert envelope is not trustworthy: extend the frequency "
+                 "range",)
     return EnvelopePeak(value=Ep, time=tp, index=i, frequency=Wp, in_edge=in_edge, warnings=warns)
 
 
