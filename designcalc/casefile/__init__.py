@@ -115,3 +115,4 @@ def load_case(path: str | Path) -> Case:
 def _load_registry() -> None:
     """Import the modules that register model kinds (kept lazy to avoid import cycles)."""
     from . import sdof  # noqa: F401
+    from . import runup  # noqa: F401

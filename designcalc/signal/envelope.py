@@ -209,7 +209,8 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
         tapered to zero.
     edge_periods : float
         Width of the edge regions flagged in ``valid``, in periods of the faster of the
-        reference frequency and the signal's own frequency at that end (with the
+        reference frequency at that end and the record's dominant frequency (the instantaneous
+        frequency weighted by E²) (with the
         linear-prediction padding the artefact is ≈ 1e-3 of the amplitude at the very edge for a
         smooth AM/FM record, see the tests).
 
@@ -268,10 +269,14 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
     env = np.abs(z)
     phase = np.unwrap(np.angle(z))
     freq = np.gradient(phase, dt)
-    # edge width: edge_periods periods of the faster of the reference and the signal itself
-    n_end = max(int(0.05 * x.size), 8)
-    w_lo = max(float(ref[0]), float(np.median(np.abs(freq[:n_end]))))
-    w_hi = max(float(ref[-1]), float(np.median(np.abs(freq[-n_end:]))))
+    # edge width: edge_periods periods of the faster of the reference frequency at that end and
+    # the dominant frequency of the record (instantaneous frequency weighted by E²): the
+    # artefact matters for the components that are large, and a slow quasi-static start (e.g.
+    # Ω0 = 0.1 at a fast sweep) must not declare the whole record untrustworthy
+    w2 = env * env
+    w_dom = float(np.sum(w2 * np.abs(freq)) / max(float(np.sum(w2)), 1e-300))
+    w_lo = max(float(ref[0]), w_dom)
+    w_hi = max(float(ref[-1]), w_dom)
     edge_lo = t[0] + edge_periods * 2 * math.pi / w_lo
     edge_hi = t[-1] - edge_periods * 2 * math.pi / w_hi
     valid = (t >= edge_lo) & (t <= edge_hi)

@@ -1,0 +1,61 @@
+"""Analyse a run-up case: simulation + formula, as one frozen result (used by the CLI and the
+report data)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .formula import FormulaResult, formula
+from .model import RunupParams
+from .simulate import RunupResult, run_runup
+
+
+@dataclass(frozen=True)
+class RunupAnalysis:
+    """Numerical result and formula estimate of one case."""
+
+    params: RunupParams
+    result: RunupResult
+    estimate: FormulaResult
+
+    @property
+    def formula_error(self) -> float:
+        """Relative error of the formula's Emax against the numerical Emax [-]."""
+        return self.estimate.Emax / self.result.Emax - 1.0
+
+    @property
+    def omega_p_error(self) -> float:
+        """Relative error of the formula's Ωp [-]."""
+        return self.estimate.Omega_p / self.result.Omega_p - 1.0
+
+    @property
+    def warnings(self) -> list[str]:
+        return list(self.result.peak.warnings) + list(self.estimate.warnings)
+
+    def to_dict(self) -> dict:
+        """The ``runup.json`` numbers (without case metadata)."""
+        p, r, f = self.params, self.result, self.estimate
+        return {
+            "Emax": r.Emax, "Omega_p": r.Omega_p, "t_p": r.peak.time,
+            "Emax_formula": f.Emax, "Omega_p_formula": f.Omega_p,
+            "formula_error": self.formula_error, "Omega_p_formula_error": self.omega_p_error,
+            "warnings": self.warnings,
+            "peak_in_edge_region": r.peak.in_edge,
+            "method": r.method, "n_events": r.n_events, "n_samples": int(r.t.size),
+            "duration": p.duration,
+            "formula": f.to_dict(),
+            "parameters": {"zeta": p.zeta, "stiffness_ratio": p.stiffness_ratio,
+                           "transition": p.transition, "preload": p.preload,
+                           "hysteresis": p.hysteresis, "mean_torque": p.mean_torque,
+                           "alternating_torque": p.alternating_torque,
+                           "sweep_rate": p.sweep_rate, "direction": p.direction,
+                           "start_frequency": p.start_frequency,
+                           "end_frequency": p.end_frequency},
+        }
+
+
+def analyse_runup(params: RunupParams, method: str = "fast", steps_per_period: int = 64,
+                  decimation: int = 2) -> RunupAnalysis:
+    """Integrate the case (:func:`.simulate.run_runup`) and evaluate :func:`.formula.formula`."""
+    res = run_runup(params, method=method, steps_per_period=steps_per_period, decimation=decimation)
+    return RunupAnalysis(params=params, result=res, estimate=formula(params))
