@@ -228,9 +228,11 @@ class RunupParams:
 
     def restoring(self, theta, theta_dot=None):
         """T1 + T2 (+ T3 when ``theta_dot`` is given) [-] (Li 2015, Eqs. 12–14 [RECON])."""
-        seg = self.segments
         theta = np.asarray(theta, dtype=float)
-        out = seg.restoring(theta)
+        eta, phi = self.stiffness_ratio, self.transition
+        outer = np.abs(theta) > phi
+        out = np.where(outer, theta - (1.0 - eta) * phi * np.sign(theta) + self.preload * np.sign(theta),
+                       eta * theta)  # Eqs. 12–13 [RECON]
         if theta_dot is not None:
             out = out + np.where(np.abs(theta) > self.transition,
                                  self.hysteresis * np.sign(theta_dot), 0.0)

@@ -114,9 +114,10 @@ def _extrema_mean(t, x):
 
 
 def _padded_filter(sos, x, n_pad):
-    """Zero-phase filter with odd-reflection padding of ``n_pad`` samples per side."""
+    """Zero-phase filter with even-reflection padding of ``n_pad`` samples per side (keeps the
+    local mean of an oscillation at the ends, unlike an odd reflection)."""
     n_pad = int(min(max(n_pad, 3), x.size - 1))
-    return sosfiltfilt(sos, x, padtype="odd", padlen=n_pad)
+    return sosfiltfilt(sos, x, padtype="even", padlen=n_pad)
 
 
 def _ar_extend(x, n_fit, n_ext, order):
@@ -210,7 +211,8 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
     edge_periods : float
         Width of the edge regions flagged in ``valid``, in periods of the faster of the
         reference frequency at that end and the record's dominant frequency (the instantaneous
-        frequency weighted by E²) (with the
+        frequency weighted by E²), plus two periods of the low-pass cutoff or the lower band
+        edge for the end transients of those filters (with the
         linear-prediction padding the artefact is ≈ 1e-3 of the amplitude at the very edge for a
         smooth AM/FM record, see the tests).
 
@@ -237,6 +239,7 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
         if not (np.all(np.isfinite(ref)) and np.all(ref > 0)):
             raise InputError("reference_frequency", "...", "must be finite and > 0")
     period = 2 * math.pi / ref
+    settle = 0.0  # extra edge width for a filter's end transient
     if isinstance(mean, str):
         if mean not in MEAN_MODES:
             raise InputError("mean", mean, f"must be one of {MEAN_MODES} or an array")
@@ -248,6 +251,7 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
                 raise InputError("cutoff", wc, f"must be in (0, {nyq:g}) rad per time unit")
             sos = butter(4, wc / nyq, btype="low", output="sos")
             m = _padded_filter(sos, x, int(4 * 2 * math.pi / wc / dt))
+            settle = 2 * 2 * math.pi / wc
         elif mean == "moving":
             m = _moving_mean(t, x, period)
         elif mean == "constant":
@@ -263,6 +267,7 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
             raise InputError("band", band, f"must satisfy 0 < lo < hi < {nyq:g}")
         sos = butter(4, [lo / nyq, hi / nyq], btype="band", output="sos")
         xc = _padded_filter(sos, xc, int(4 * 2 * math.pi / lo / dt))
+        settle = max(settle, 2 * 2 * math.pi / lo)
     n_pad = int(pad_periods * period[[0, -1]].max() / dt) if pad else 0
     n_fit = int(fit_periods * period[[0, -1]].max() / dt)
     z = _analytic(xc, n_pad, n_fit)
@@ -277,8 +282,8 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
     w_dom = float(np.sum(w2 * np.abs(freq)) / max(float(np.sum(w2)), 1e-300))
     w_lo = max(float(ref[0]), w_dom)
     w_hi = max(float(ref[-1]), w_dom)
-    edge_lo = t[0] + edge_periods * 2 * math.pi / w_lo
-    edge_hi = t[-1] - edge_periods * 2 * math.pi / w_hi
+    edge_lo = t[0] + edge_periods * 2 * math.pi / w_lo + settle
+    edge_hi = t[-1] - edge_periods * 2 * math.pi / w_hi - settle
     valid = (t >= edge_lo) & (t <= edge_hi)
     return Envelope(t=t, centered=xc, mean=m, envelope=env, phase=phase, frequency=freq, valid=valid)
 

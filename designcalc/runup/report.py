@@ -1,0 +1,131 @@
+"""Data for the run-up section of the case report (the report issue renders it; no templates here).
+
+:func:`runup_report_data` returns plain numbers, lists and strings only (JSON-serialisable):
+the numerical and formula results, decimated arrays for the envelope chart and the Emax-vs-ᾱ
+design chart, the equations as LaTeX strings with their citation and status tag ([RECON] for the
+reconstructed model, [DERIVED] for this project's derivations, "this project" for the formula),
+and the references.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .analysis import analyse_runup
+from .formula import formula
+from .model import RunupParams
+
+REFERENCES = [
+    {"key": "Li2015", "text": "L. Li, R. Singh, Start-up transient vibration analysis of a vehicle "
+     "powertrain system equipped with a nonlinear clutch damper, SAE Int. J. Passeng. Cars - Mech. "
+     "Syst. 8(2), 2015."},
+    {"key": "MarkertSeidler2001", "text": "M. Markert, M. Seidler, Analytically based estimation of "
+     "the maximum amplitude during passage through resonance, Int. J. Solids Struct. 38, "
+     "1975-1992, 2001."},
+    {"key": "Feldman1994", "text": "M. Feldman, Non-linear system vibration analysis using Hilbert "
+     "transform - I. Free vibration analysis method 'FREEVIB', Mech. Syst. Signal Process. 8(2), "
+     "119-127, 1994."},
+    {"key": "notes", "text": "designcalc notes/equations.md, sections 4-6 (reconstructions)."},
+]
+
+EQUATIONS = [
+    {"name": "start-up model", "tag": "[RECON]", "citation": "Li 2015, Eqs. 8-14 (reconstructed)",
+     "latex": r"\theta'' + 2\zeta\theta' + T_1(\theta) + T_2(\theta) + T_3(\theta,\theta') = "
+              r"\gamma_m + \gamma_a\cos\psi,\quad \psi = \bar\Omega_0 t \pm \tfrac12\bar\alpha t^2"},
+    {"name": "two-stage stiffness", "tag": "[RECON]", "citation": "Li 2015, Eq. 12 (reconstructed)",
+     "latex": r"T_1 = \begin{cases}\eta\theta & |\theta|\le\phi\\ \theta-(1-\eta)\phi\,"
+              r"\mathrm{sgn}\,\theta & |\theta|>\phi\end{cases}"},
+    {"name": "preload and hysteresis", "tag": "[RECON]", "citation": "Li 2015, Eqs. 13-14 (reconstructed)",
+     "latex": r"T_2 = T_p\,\mathrm{sgn}\,\theta\,[|\theta|>\phi],\quad "
+              r"T_3 = T_h\,\mathrm{sgn}\,\theta'\,[|\theta|>\phi]"},
+    {"name": "flywheel-driven SDOF", "tag": "[RECON]", "citation": "Li 2015, Eq. 7 (reconstructed)",
+     "latex": r"I\ddot\delta + C\dot\delta + T_{CD}(\delta,\dot\delta) = I\ddot\theta_f + T_d,"
+              r"\quad \delta = \theta_f - \theta"},
+    {"name": "Hilbert envelope", "tag": "[SEED]", "citation": "Li 2015; notes 5",
+     "latex": r"E(t) = \left|\tilde\theta + i\,\mathcal{H}[\tilde\theta]\right|,\ "
+              r"E_{max} = \max_t E,\ \Omega_p = \Omega(t_{E_{max}})"},
+    {"name": "slow flow", "tag": "[DERIVED]", "citation": "notes 5; Markert & Seidler 2001",
+     "latex": r"\frac{dB}{du} = -xB - \frac{i}{2}e^{iu^2/2},\quad x = \zeta/\sqrt{\bar\alpha},"
+              r"\quad E\sqrt{\bar\alpha}/\gamma_a = |B|"},
+    {"name": "slow flow, closed form", "tag": "[DERIVED]", "citation": "this project (Faddeeva function w)",
+     "latex": r"|B(u)| = \tfrac12\sqrt{\pi/2}\,\left|w\!\left(e^{-3i\pi/4}(u-ix)/\sqrt2\right)\right|,"
+              r"\ G(x)=\max_u|B|,\ D(x)=\arg\max_u|B|"},
+    {"name": "Emax/Omega_p formula", "tag": "this project (not Li 2015 Eq. 15)",
+     "citation": "designcalc.runup.formula; built on Markert & Seidler 2001",
+     "latex": r"E_{max} = k_{dir}\,G(x)\,\frac{\gamma_a - F_h(E_{max})}{\omega_e(E_{max})\sqrt{\bar\alpha}},"
+              r"\quad \Omega_p = \omega_e\sqrt{1-2\zeta^2/\omega_e^2} \pm D(x)\sqrt{\bar\alpha}"},
+]
+
+
+def _params_of(case) -> RunupParams:
+    if isinstance(case, RunupParams):
+        return case
+    model = getattr(case, "model", None)
+    if isinstance(model, RunupParams):
+        return model
+    raise TypeError("runup_report_data needs a runup-sdof Case or RunupParams")
+
+
+def _decimate(n: int, max_points: int) -> slice:
+    return slice(None, None, max(1, int(np.ceil(n / max_points))))
+
+
+def runup_report_data(case, max_points: int = 4000, design_chart: bool = True,
+                      chart_sweep_rates=(1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2)) -> dict:
+    """Everything the report needs for a run-up case, as plain data.
+
+    Parameters
+    ----------
+    case : designcalc.casefile.Case or RunupParams
+        A ``runup-sdof`` case.
+    max_points : int
+        Maximum number of points of each chart array (decimated).
+    design_chart : bool
+        Also compute the Emax-vs-ᾱ chart (numerical and formula at ``chart_sweep_rates``, same
+        direction and parameters as the case; a few seconds).
+
+    Returns
+    -------
+    dict
+        ``numbers`` (Emax, Omega_p, formula values and errors, warnings), ``envelope_chart``
+        (t, Omega, theta, envelope, Emax marker), ``design_chart`` (sweep_rate, Emax_numerical,
+        Emax_formula), ``equations`` (LaTeX with citation and tag), ``references``, ``labels``.
+    """
+    p = _params_of(case)
+    an = analyse_runup(p)
+    r = an.result
+    sl = _decimate(r.t.size, max_points)
+    out = {
+        "title": "Run-up transient (dimensionless start-up model, [RECON])",
+        "case_id": getattr(getattr(case, "info", None), "id", None),
+        "parameters": an.to_dict()["parameters"],
+        "numbers": {k: v for k, v in an.to_dict().items() if k not in ("parameters",)},
+        "envelope_chart": {
+            "t": r.t[sl].tolist(), "Omega": r.excitation_frequency[sl].tolist(),
+            "theta": r.theta[sl].tolist(), "envelope": r.envelope[sl].tolist(),
+            "Emax": r.Emax, "t_p": r.peak.time, "Omega_p": r.Omega_p,
+            "Emax_formula": an.estimate.Emax, "Omega_p_formula": an.estimate.Omega_p,
+            "x_label": "excitation frequency Omega [-]", "y_label": "theta, E(t) [-]",
+        },
+        "equations": [dict(e) for e in EQUATIONS],
+        "references": [dict(r_) for r_ in REFERENCES],
+        "labels": {"model": "[RECON] reconstruction of Li 2015 Eqs. 8-14 (notes 4), not the "
+                   "authors' published form",
+                   "formula": "this project's formula built on the linear passage-through-"
+                   "resonance theory; NOT the paper's lost Eq. 15"},
+    }
+    if design_chart:
+        from .simulate import run_runup
+
+        rates, num, frm = [], [], []
+        for a in chart_sweep_rates:
+            q = dataclasses.replace(p, sweep_rate=float(a))
+            rates.append(float(a))
+            num.append(run_runup(q, record_events=False).Emax)
+            frm.append(formula(q).Emax)
+        out["design_chart"] = {"sweep_rate": rates, "Emax_numerical": num, "Emax_formula": frm,
+                               "x_label": "sweep rate alpha-bar [-]", "y_label": "Emax [-]",
+                               "x_scale": "log"}
+    return out
