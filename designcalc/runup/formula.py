@@ -34,9 +34,13 @@ Derivation
    π γa A = 2π ζ ω_e A² + W_h(A), W_h = 2 Th · (length of [θ−, θ+] with |θ| > φ), so the
    friction acts like an opposing first-harmonic force F_h(A) = W_h/(πA): F_h = 2Th/π when only
    the stage-II+ side is reached (the notes' [RECON] value), → 4Th/π when both sides are.
+   (4b) During a passage the forcing reduction is not complete: the slow flow with a constant
+   friction force, dC/du = −(x+iu)C − (r/2)C/|C| − i/2 (r = F_h/γa), gives
+   max|C| = (1 − κ r) G(x) with κ(x) = 1 − 0.092 e^{−x} (fit, |error| < 0.5 % for r ≤ 0.6;
+   κ → 1 for slow sweeps, 0.91 for x → 0).
 5. *Combination* (fixed point in A, a few iterations):
 
-       A = k_dir G(x) (γa − F_h(A)) / (ω_e(A) √ᾱ),        Emax = A,
+       A = k_dir G(x) (γa − κ(x) F_h(A)) / (ω_e(A) √ᾱ),        Emax = A,
        Ωp = ω_e(A) r(ζ/ω_e(A)) ± D(x) √ᾱ.
 
    The preload Tp enters through V (step 3); γm through the equilibrium and the orbit.
@@ -45,8 +49,9 @@ Validity and error
 ------------------
 Goal: median |error| ≤ 3 % and max ≤ 10 % for Emax, ≤ 2 % for Ωp over η ∈ [0.1, 1], Th ∈ [0, 0.1]
 (γa = 0.2), ᾱ ∈ [1e-4, 3e-2], ζ ∈ [0.01, 0.1], run-up and run-down.  Where the error map shows it
-is not met, the region is published in :data:`FAILURE_REGIONS` (also in
-``docs/runup-formula-regions.json``) and :func:`formula` returns a warning for cases inside it.
+is not met, the region is published in :data:`FAILURE_REGIONS` (module
+:mod:`designcalc.runup.formula_regions` and ``docs/runup-formula-regions.json``, both written by
+``benchmarks/runup_error_map.py``) and :func:`formula` returns a warning for cases inside it.
 
 References
 ----------
@@ -57,10 +62,8 @@ References
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
@@ -71,18 +74,31 @@ from .slowflow import D_of_x, G_of_x
 #: Second-order sweep correction k_dir = 1 + c √ᾱ (fitted to direct integration, linear model).
 SWEEP_CORRECTION = {"up": -0.20, "down": 0.25}
 
-#: Regions of the design grid where the error goal is not met (filled from the error map; see
-#: ``benchmarks/runup_error_map.py``).  Each: dict of parameter ranges [lo, hi] and a message.
-REGIONS_FILE = Path(__file__).with_name("formula_regions.json")
+#: Friction efficiency κ(x) = 1 − KAPPA_A exp(−x / KAPPA_X): fit (|error| < 0.5 %) to the
+#: maximum of the slow flow with a constant first-harmonic friction force,
+#: dC/du = −(x+iu)C − (r/2) C/|C| − i/2, r = F_h/γa, for r ≤ 0.6 (``tests/test_runup_formula.py``).
+KAPPA_A = 0.092
+KAPPA_X = 1.0
 
+def friction_efficiency(x: float) -> float:
+    """κ(x) of step 4b: the share of the steady-state friction reduction γa → γa − F_h that acts
+    during a passage at x = ζ/√ᾱ (1 for slow sweeps, ≈ 0.91 for x → 0)."""
+    return 1.0 - KAPPA_A * math.exp(-x / KAPPA_X)
 
 def _load_regions() -> list[dict]:
+    """The failure regions published by ``benchmarks/runup_error_map.py`` (module
+    :mod:`designcalc.runup.formula_regions`, regenerated with the map; also written as
+    ``docs/runup-formula-regions.json``)."""
     try:
-        return json.loads(REGIONS_FILE.read_text(encoding="utf-8"))["regions"]
-    except FileNotFoundError:
+        from .formula_regions import REGIONS
+    except ImportError:  # not generated yet
         return []
+    return list(REGIONS)
 
 
+#: Regions of the design grid where the error goal is not met; each a dict with ``ranges``
+#: (parameter -> [lo, hi] or the direction string), ``max_abs_err_Emax``,
+#: ``max_abs_err_Omega_p`` and ``message``.
 FAILURE_REGIONS: list[dict] = _load_regions()
 
 
@@ -240,9 +256,10 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
     it = 0
     bb = backbone(params, A)
     Fh = friction_force(params, bb)
+    kappa = friction_efficiency(x)
     for it in range(1, max_iter + 1):
         bb = backbone(params, A)
-        Fh = friction_force(params, bb)
+        Fh = kappa * friction_force(params, bb)
         A_new = kdir * G * max(ga - Fh, 0.0) / (bb.frequency * sq)
         if A_new <= 0:
             A_new = 1e-3 * A
@@ -251,7 +268,7 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
             break
         A = 0.5 * (A + A_new)
     bb = backbone(params, A)
-    Fh = friction_force(params, bb)
+    Fh = kappa * friction_force(params, bb)
     if Fh >= ga:
         warns.append(f"hysteresis force F_h = {Fh:.4g} >= gamma_a = {ga:.4g}: friction stops the "
                      "resonant growth; the estimate is not meaningful")

@@ -91,24 +91,40 @@ def _moving_mean(t, x, period):
     return (np.interp(hi, t, cum) - np.interp(lo, t, cum)) / width
 
 
-def _extrema_mean(t, x):
+def _extrema_mean(t, x, period=None):
     """Local mean as the midpoint of the upper and lower envelopes through the local maxima and
     minima (cubic splines, as in one sifting step of the empirical mode decomposition), held
     constant beyond the first and last extremum.  Works on records only a few cycles long and
-    follows a slowly drifting centre of oscillation (e.g. a bilinear spring)."""
-    from scipy.interpolate import CubicSpline
+    follows a slowly drifting centre of oscillation (e.g. a bilinear spring).
 
-    d = np.diff(x)
-    imax = np.nonzero((d[:-1] > 0) & (d[1:] <= 0))[0] + 1
-    imin = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0] + 1
+    Extrema whose prominence is below 5 % of the local swing (max − min over two reference
+    periods) are ignored: plateaus of a stick–slip response carry tiny wiggles that would
+    otherwise pull both envelopes onto the plateau.
+    """
+    from scipy.interpolate import CubicSpline
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+    from scipy.signal import find_peaks
+
+    dt = t[1] - t[0]
+    if period is None:
+        P = float(t[-1] - t[0]) / 8
+    else:
+        P = float(np.median(period))
+    win = int(min(max(2 * P / dt, 3), x.size))
+    swing = maximum_filter1d(x, win) - minimum_filter1d(x, win)
+    thr = 0.05 * float(np.median(swing)) if np.all(swing == 0) else None
+    imax, pmax = find_peaks(x, prominence=0.0)
+    imin, pmin = find_peaks(-x, prominence=0.0)
+    imax = imax[pmax["prominences"] >= 0.05 * swing[imax]] if thr is None else imax
+    imin = imin[pmin["prominences"] >= 0.05 * swing[imin]] if thr is None else imin
     if imax.size < 2 or imin.size < 2:
         return np.full_like(x, x.mean())
 
     def env(idx):
         tt, yy = t[idx], x[idx]
-        f = CubicSpline(tt, yy, bc_type="natural") if idx.size >= 3 else None
-        out = np.interp(t, tt, yy) if f is None else f(np.clip(t, tt[0], tt[-1]))
-        return out
+        if idx.size < 3:
+            return np.interp(t, tt, yy)
+        return CubicSpline(tt, yy, bc_type="natural")(np.clip(t, tt[0], tt[-1]))
 
     return 0.5 * (env(imax) + env(imin))
 
@@ -244,7 +260,7 @@ def hilbert_envelope(t, x, mean: str | np.ndarray = "extrema", reference_frequen
         if mean not in MEAN_MODES:
             raise InputError("mean", mean, f"must be one of {MEAN_MODES} or an array")
         if mean == "extrema":
-            m = _extrema_mean(t, x)
+            m = _extrema_mean(t, x, period)
         elif mean == "lowpass":
             wc = 0.5 * float(ref.min()) if cutoff is None else float(cutoff)
             if not (0 < wc < nyq):
