@@ -41,7 +41,9 @@ def test_runup_outputs(tmp_path, capsys):
     assert doc["formula_error"] == pytest.approx(doc["Emax_formula"] / doc["Emax"] - 1)
     ts = pd.read_csv(tmp_path / "timeseries.csv")
     assert list(ts.columns) == ["t", "theta", "envelope", "frequency"]
-    assert ts["envelope"].max() >= doc["Emax"] * (1 - 1e-6)
+    # Emax is refined parabolically between samples (32 per period): above the sampled max by
+    # O((π/32)²·…) ≪ 1e-3
+    assert ts["envelope"].max() >= doc["Emax"] * (1 - 1e-3)
     assert doc["case_id"] == "li2015-fig7-th005" and len(doc["case_sha256"]) == 64
     assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporaries
 
