@@ -13,7 +13,9 @@ Writes
   inside them;
 * docs/figures/runup_fig7.png (Emax vs ᾱ, Th = 0.05 and 0.1, run-up and run-down: Li 2015
   Fig. 7 setting) and docs/figures/runup_eta_th.png (Emax and its error over (η, Th)).
-Prints the median and maximum errors.
+Prints the median and maximum errors of the closed-form formula (designcalc.runup.formula) and of
+the nonlinear slow flow (designcalc.runup.averaged); the failure regions are those of the
+closed-form formula (the contract's Emax_formula / Omega_p_formula).
 """
 
 from __future__ import annotations
@@ -110,6 +112,8 @@ def figures(df, out_dir):
             for z, mk in zip((0.01, 0.03, 0.1), ("o", "s", "^")):
                 s = sel[sel.zeta == z].sort_values("sweep_rate")
                 line, = ax.plot(s.sweep_rate, s.Emax_formula, "-", label=f"formula, zeta={z}")
+                ax.plot(s.sweep_rate, s.Emax_slowflow, ":", color=line.get_color(),
+                        label=f"nonlinear slow flow, zeta={z}")
                 ax.plot(s.sweep_rate, s.Emax_num, mk, color=line.get_color(), mfc="none",
                         label=f"numerical, zeta={z}")
             ax.set_xscale("log")
@@ -167,16 +171,19 @@ def main(argv=None):
     elapsed = time.perf_counter() - t0
     s = summary(df)
     print(f"{len(df)} cases in {elapsed:.1f} s on {args.processes} process(es)")
-    for key, st in s.items():
-        print(f"  {key:16s} n = {st['n']:3d}: Emax |err| median {100 * st['median_abs_err_Emax']:.2f} %, "
-              f"max {100 * st['max_abs_err_Emax']:.1f} %; Omega_p |err| median "
-              f"{100 * st['median_abs_err_Omega_p']:.2f} %, max {100 * st['max_abs_err_Omega_p']:.1f} %")
-    for d in ("up", "down"):
-        for eta in sorted(df.stiffness_ratio.unique()):
-            g = df[(df.direction == d) & (df.stiffness_ratio == eta)]
-            print(f"  run-{d:4s} eta = {eta:g}: Emax |err| median {100 * g.err_Emax.abs().median():.2f} %, "
-                  f"max {100 * g.err_Emax.abs().max():.1f} %; Omega_p median "
-                  f"{100 * g.err_Omega_p.abs().median():.2f} %, max {100 * g.err_Omega_p.abs().max():.1f} %")
+    for tag, label in (("", "closed-form formula"), ("_slowflow", "nonlinear slow flow")):
+        print(f" {label}:")
+        for key, st in s.items():
+            print(f"  {key:16s} n = {st['n']:3d}: Emax |err| median {100 * st['median_abs_err_Emax' + tag]:.2f} %, "
+                  f"max {100 * st['max_abs_err_Emax' + tag]:.1f} %; Omega_p |err| median "
+                  f"{100 * st['median_abs_err_Omega_p' + tag]:.2f} %, max {100 * st['max_abs_err_Omega_p' + tag]:.1f} %")
+        for d in ("up", "down"):
+            for eta in sorted(df.stiffness_ratio.unique()):
+                g = df[(df.direction == d) & (df.stiffness_ratio == eta)]
+                eE, eW = g["err_Emax" + tag].abs(), g["err_Omega_p" + tag].abs()
+                print(f"  run-{d:4s} eta = {eta:g}: Emax |err| median {100 * eE.median():.2f} %, "
+                      f"max {100 * eE.max():.1f} %; Omega_p median {100 * eW.median():.2f} %, "
+                      f"max {100 * eW.max():.1f} %")
     regions = failure_regions(df)
     inside = np.zeros(len(df), dtype=bool)
     print(f"  {len(regions)} failure regions (|err Emax| > {100 * GOAL_EMAX_MAX:.0f} % or |err Omega_p| > "

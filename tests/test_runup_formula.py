@@ -101,3 +101,34 @@ def test_failure_regions_warn():
                             sweep_rate=float(np.sqrt(reg["sweep_rate"][0] * reg["sweep_rate"][1])))
     msgs = in_failure_region(p)
     assert msgs and msgs[0] in formula(p).warnings
+
+
+def test_nonlinear_slow_flow_reduces_to_the_linear_curve():
+    from designcalc.runup.averaged import averaged_estimate
+    from designcalc.runup.slowflow import D_of_x
+
+    p = dataclasses.replace(FIG7, hysteresis=0.0, sweep_rate=1e-3, start_frequency=0.1,
+                            end_frequency=2.0)
+    a = averaged_estimate(p)
+    x = 0.03 / math.sqrt(1e-3)
+    # (NSF) with ω_e = 1, F_h = 0 is (SF): the quasi-steady start at Ω0 = 0.1 and the RK4 step
+    # leave < 1e-3 relative
+    assert a.Emax == pytest.approx(0.2 * G_of_x(x) / math.sqrt(1e-3), rel=1e-3)
+    assert a.Omega_p == pytest.approx(1 + D_of_x(x) * math.sqrt(1e-3), abs=2e-3)
+    b = averaged_estimate(p, step=0.05)
+    assert a.Emax == pytest.approx(b.Emax, rel=1e-6)
+
+
+def test_nonlinear_slow_flow_hardening_asymmetry():
+    from designcalc.runup.averaged import averaged_estimate
+
+    # η = 0.4, slow sweep, light damping: the amplitude reaches the opposite stage II (hardening);
+    # the error map's numerical Emax is 8.73 (run-up) vs 4.45 (run-down); the nonlinear slow flow
+    # gives 8.78 / 4.48, the closed form 7.58 / 7.64 (it cannot see the asymmetry)
+    up = dataclasses.replace(FIG7, stiffness_ratio=0.4, mean_torque=0.4, hysteresis=0.0, zeta=0.01,
+                             sweep_rate=4e-4, start_frequency=0.1, end_frequency=2.0)
+    down = dataclasses.replace(up, direction="down", start_frequency=2.0, end_frequency=0.1)
+    a_up, a_down = averaged_estimate(up), averaged_estimate(down)
+    assert a_up.Emax == pytest.approx(8.73, rel=0.02)
+    assert a_down.Emax == pytest.approx(4.45, rel=0.02)
+    assert formula(up).Emax == pytest.approx(formula(down).Emax, rel=0.01)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .averaged import AveragedEstimate, averaged_estimate
 from .formula import FormulaResult, formula
 from .model import RunupParams
 from .simulate import RunupResult, run_runup
@@ -17,6 +18,7 @@ class RunupAnalysis:
     params: RunupParams
     result: RunupResult
     estimate: FormulaResult
+    slowflow: AveragedEstimate
 
     @property
     def formula_error(self) -> float:
@@ -39,6 +41,8 @@ class RunupAnalysis:
             "Emax": r.Emax, "Omega_p": r.Omega_p, "t_p": r.peak.time,
             "Emax_formula": f.Emax, "Omega_p_formula": f.Omega_p,
             "formula_error": self.formula_error, "Omega_p_formula_error": self.omega_p_error,
+            "Emax_slowflow": self.slowflow.Emax, "Omega_p_slowflow": self.slowflow.Omega_p,
+            "slowflow_error": self.slowflow.Emax / r.Emax - 1.0,
             "warnings": self.warnings,
             "peak_in_edge_region": r.peak.in_edge,
             "method": r.method, "n_events": r.n_events, "n_samples": int(r.t.size),
@@ -56,6 +60,8 @@ class RunupAnalysis:
 
 def analyse_runup(params: RunupParams, method: str = "fast", steps_per_period: int = 64,
                   decimation: int = 2) -> RunupAnalysis:
-    """Integrate the case (:func:`.simulate.run_runup`) and evaluate :func:`.formula.formula`."""
+    """Integrate the case (:func:`.simulate.run_runup`), evaluate the closed-form
+    :func:`.formula.formula` and the nonlinear slow flow :func:`.averaged.averaged_estimate`."""
     res = run_runup(params, method=method, steps_per_period=steps_per_period, decimation=decimation)
-    return RunupAnalysis(params=params, result=res, estimate=formula(params))
+    return RunupAnalysis(params=params, result=res, estimate=formula(params),
+                         slowflow=averaged_estimate(params))

@@ -17,6 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pandas as pd
 
+from .averaged import averaged_estimate
 from .formula import formula
 from .model import RunupParams
 from .simulate import run_runup
@@ -64,12 +65,15 @@ def evaluate_case(case: dict, steps_per_period: int = 48) -> dict:
     p = case_params(case)
     r = run_runup(p, steps_per_period=steps_per_period, record_events=False)
     f = formula(p)
+    a = averaged_estimate(p)
     row = dict(case)
     row.update({
         "Emax_num": r.Emax, "Omega_p_num": r.Omega_p, "edge_warning": bool(r.peak.in_edge),
         "Emax_formula": f.Emax, "Omega_p_formula": f.Omega_p, "omega_e": f.omega_e,
         "x": f.x, "friction_force": f.friction_force,
         "err_Emax": f.Emax / r.Emax - 1.0, "err_Omega_p": f.Omega_p / r.Omega_p - 1.0,
+        "Emax_slowflow": a.Emax, "Omega_p_slowflow": a.Omega_p,
+        "err_Emax_slowflow": a.Emax / r.Emax - 1.0, "err_Omega_p_slowflow": a.Omega_p / r.Omega_p - 1.0,
         "n_events": r.n_events,
     })
     return row
@@ -92,12 +96,17 @@ def error_map(cases: list[dict] | None = None, processes: int = 1) -> pd.DataFra
 
 
 def summary(df: pd.DataFrame) -> dict:
-    """Median and maximum |error| of Emax and Ωp (all cases and without edge warnings)."""
+    """Median and maximum |error| of Emax and Ωp of the closed-form formula and of the nonlinear
+    slow flow (all cases and without edge warnings)."""
     ok = df[~df["edge_warning"]]
+
     def stats(d):
-        return {"n": int(len(d)),
-                "median_abs_err_Emax": float(np.median(np.abs(d["err_Emax"]))) if len(d) else math.nan,
-                "max_abs_err_Emax": float(np.max(np.abs(d["err_Emax"]))) if len(d) else math.nan,
-                "median_abs_err_Omega_p": float(np.median(np.abs(d["err_Omega_p"]))) if len(d) else math.nan,
-                "max_abs_err_Omega_p": float(np.max(np.abs(d["err_Omega_p"]))) if len(d) else math.nan}
+        out = {"n": int(len(d))}
+        for tag, suffix in (("", ""), ("_slowflow", "_slowflow")):
+            for q in ("Emax", "Omega_p"):
+                col = d[f"err_{q}{suffix}"].abs()
+                out[f"median_abs_err_{q}{tag}"] = float(col.median()) if len(d) else math.nan
+                out[f"max_abs_err_{q}{tag}"] = float(col.max()) if len(d) else math.nan
+        return out
+
     return {"all": stats(df), "no_edge_warning": stats(ok)}

@@ -56,6 +56,10 @@ EQUATIONS = [
      "citation": "designcalc.runup.formula; built on Markert & Seidler 2001",
      "latex": r"E_{max} = k_{dir}\,G(x)\,\frac{\gamma_a - F_h(E_{max})}{\omega_e(E_{max})\sqrt{\bar\alpha}},"
               r"\quad \Omega_p = \omega_e\sqrt{1-2\zeta^2/\omega_e^2} \pm D(x)\sqrt{\bar\alpha}"},
+    {"name": "nonlinear slow flow", "tag": "this project [DERIVED]",
+     "citation": "designcalc.runup.averaged (first-order averaging of the [RECON] model)",
+     "latex": r"b' = -\zeta b - \frac{F_h(|b|)}{2\omega_e}\frac{b}{|b|} - \frac{i\gamma_a}{2\omega_e}"
+              r"e^{i(\psi-\varphi)},\quad \varphi' = \omega_e(|b|)"},
 ]
 
 
@@ -107,6 +111,7 @@ def runup_report_data(case, max_points: int = 4000, design_chart: bool = True,
             "theta": r.theta[sl].tolist(), "envelope": r.envelope[sl].tolist(),
             "Emax": r.Emax, "t_p": r.peak.time, "Omega_p": r.Omega_p,
             "Emax_formula": an.estimate.Emax, "Omega_p_formula": an.estimate.Omega_p,
+            "Emax_slowflow": an.slowflow.Emax, "Omega_p_slowflow": an.slowflow.Omega_p,
             "x_label": "excitation frequency Omega [-]", "y_label": "theta, E(t) [-]",
         },
         "equations": [dict(e) for e in EQUATIONS],
@@ -119,13 +124,17 @@ def runup_report_data(case, max_points: int = 4000, design_chart: bool = True,
     if design_chart:
         from .simulate import run_runup
 
-        rates, num, frm = [], [], []
+        from .averaged import averaged_estimate
+
+        rates, num, frm, sfl = [], [], [], []
         for a in chart_sweep_rates:
             q = dataclasses.replace(p, sweep_rate=float(a))
             rates.append(float(a))
             num.append(run_runup(q, record_events=False).Emax)
             frm.append(formula(q).Emax)
+            sfl.append(averaged_estimate(q).Emax)
         out["design_chart"] = {"sweep_rate": rates, "Emax_numerical": num, "Emax_formula": frm,
+                               "Emax_slowflow": sfl,
                                "x_label": "sweep rate alpha-bar [-]", "y_label": "Emax [-]",
                                "x_scale": "log"}
     return out
