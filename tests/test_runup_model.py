@@ -147,3 +147,30 @@ def test_two_stage_segments_continuity():
     seg = two_stage_segments(3.0, 0.25, 0.1, 0.0, 0.0)
     for i, e in enumerate(seg.edges):
         assert seg.k[i] * e + seg.a[i] == pytest.approx(seg.k[i + 1] * e + seg.a[i + 1])
+
+
+def test_random_cases_fast_vs_reference():
+    # seeded random parameters incl. preload, large hysteresis, starts in the preload gap
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        eta, phi = rng.uniform(0.1, 1), rng.uniform(0.3, 1.5)
+        tp = float(rng.choice([0.0, rng.uniform(0, 0.1)]))
+        d = str(rng.choice(["up", "down"]))
+        p = RunupParams(zeta=rng.uniform(0.005, 0.1), stiffness_ratio=eta, transition=phi,
+                        preload=tp, hysteresis=rng.uniform(0, 0.15),
+                        mean_torque=rng.uniform(0, 1.5) * eta * phi, alternating_torque=0.2,
+                        sweep_rate=10 ** rng.uniform(-2, -1.5), direction=d,
+                        start_frequency=0.2 if d == "up" else 1.8,
+                        end_frequency=1.8 if d == "up" else 0.2)
+        f = run_runup(p, steps_per_period=96)
+        r = run_runup(p, method="reference", steps_per_period=96)
+        assert f.n_events == r.n_events
+        assert f.Emax == pytest.approx(r.Emax, rel=1e-6)
+        assert np.max(np.abs(f.theta - r.theta)) < 1e-5
+
+
+def test_start_in_preload_gap_is_at_rest():
+    p = params(stiffness_ratio=0.5, preload=0.1, mean_torque=0.5 + 0.02, alternating_torque=0.01,
+               hysteresis=0.0)
+    x0, v0 = p.initial_state()
+    assert x0 == p.transition and v0 == 0.0

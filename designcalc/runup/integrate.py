@@ -190,8 +190,10 @@ def run_reference(m: float, c: float, seg: Segments, forcing, x0: float, v0: flo
         if sol.status == 1:
             times = [(sol.t_events[i][0], name) for i, (name, _) in enumerate(evs)
                      if len(sol.t_events[i]) and sol.t_events[i][0] > t]
-            if not times:
-                raise SimulationError(f"reference run-up solver: event at its start point t = {t}")
+            if not times:  # an event exactly at the start point (e.g. starting on an edge):
+                # process it now; the rest decision at the edge picks a consistent direction
+                times = [(sol.t_events[i][0], name) for i, (name, _) in enumerate(evs)
+                         if len(sol.t_events[i])]
             hit = min(times)[1]
         final = hit is None
         while idx < ns and (samples[idx] < t1 or (final and samples[idx] <= t_end)):

@@ -265,14 +265,18 @@ class RunupParams:
         or at a preload is consistent) and θ'(0) = −Ω0 Im A.  For a linear system this is the
         exact harmonic steady state; starting from it (instead of from rest) avoids a free
         transient at ω_n that decays only as e^{−ζt} and would contaminate E(t) near resonance
-        at large ᾱ.  Hysteresis is ignored in the start state.
+        at large ᾱ.  Hysteresis is ignored in the start state; a start inside the preload gap
+        is at rest on the stage bound.
         """
         x_peak = self.static_angle(self.mean_torque + self.alternating_torque)
         k0 = self.stiffness_ratio if abs(x_peak) < self.transition else 1.0
         w = self.start_frequency
         amp = self.alternating_torque / complex(k0 - w * w, 2.0 * self.zeta * w)
         # θ_osc = Re(A e^{iψ}), ψ(0) = 0, ψ'(0) = Ω0
-        return self.static_angle(self.mean_torque + k0 * amp.real), -w * amp.imag
+        x0 = self.static_angle(self.mean_torque + k0 * amp.real)
+        if abs(x0) == self.transition and self.preload > 0:
+            return x0, 0.0  # held by the preload at the stage bound
+        return x0, -w * amp.imag
 
 
 @dataclass(frozen=True)
