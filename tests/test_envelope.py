@@ -121,3 +121,15 @@ def test_freevib_viscous():
     # FREEVIB is exact for viscous decay up to the smoothing/differentiation error
     assert np.median(fv.damping_ratio[inner]) == pytest.approx(zeta, rel=0.02)
     assert np.median(fv.natural_frequency[inner]) == pytest.approx(1.0, rel=2e-3)
+
+
+def test_decay_regression_with_measurement_noise():
+    rng = np.random.default_rng(42)
+    t = np.arange(0.0, 150.0, 0.01)
+    x = coulomb_viscous_decay(0.015, 0.008, 1.0, t) + 1e-3 * rng.standard_normal(t.size)
+    reg = decay_regression(t, x, prominence=0.01, min_swing=0.05)
+    # noise of 1e-3 on swings of 0.05..2 biases each extremum by ~1e-3: ζ within 10 %, H/K
+    # within 1e-3 rad
+    assert reg.zeta == pytest.approx(0.015, rel=0.1)
+    assert reg.friction_ratio == pytest.approx(0.008, abs=1e-3)
+    assert reg.r_squared > 0.9

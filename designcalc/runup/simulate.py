@@ -157,7 +157,7 @@ def run_runup(params: RunupParams, method: str = "fast", steps_per_period: int =
     omega = params.frequency(traj.t)
     env = hilbert_envelope(traj.t, traj.x, mean="extrema", reference_frequency=omega,
                            edge_periods=edge_periods)
-    peak = envelope_peak(env, excitation_frequency=omega, edge_periods=edge_periods)
+    peak = envelope_peak(env, excitation_frequency=omega)
     return RunupResult(params=params, method=method, t=traj.t, theta=traj.x, theta_dot=traj.v,
                        slip=traj.slip, segment=traj.segment, excitation_frequency=omega,
                        envelope=env.envelope, frequency=env.frequency, mean=env.mean, peak=peak,

@@ -338,7 +338,7 @@ class EnvelopePeak:
     warnings: tuple[str, ...] = field(default=())
 
 
-def envelope_peak(env: Envelope, excitation_frequency=None, edge_periods: float | None = None) -> EnvelopePeak:
+def envelope_peak(env: Envelope, excitation_frequency=None) -> EnvelopePeak:
     """Emax, t_p and Ωp of an :class:`Envelope`; warns when the maximum is in an edge region.
 
     Parameters
@@ -347,8 +347,8 @@ def envelope_peak(env: Envelope, excitation_frequency=None, edge_periods: float 
     excitation_frequency : ndarray or callable, optional
         Ω(t) of the excitation [rad per time unit]; Ωp = Ω(t_p) (Li 2015). Without it Ωp is the
         instantaneous frequency of the signal at t_p.
-    edge_periods : float, optional
-        Unused when None (the ``valid`` mask of ``env`` defines the edges).
+
+    The edge regions are those of ``env.valid`` (set by :func:`hilbert_envelope`).
     """
     E = env.envelope
     i_all = int(np.argmax(E))
@@ -482,30 +482,49 @@ class DecayRegression:
     extremum_times: np.ndarray
 
 
-def _extrema(t, x):
-    """Times and values of the local extrema (parabolic refinement) of a sampled signal."""
-    d = np.diff(x)
-    s = np.sign(d)
-    # propagate zeros (flat parts) so a plateau counts once
-    idx = np.nonzero(s[1:] * s[:-1] < 0)[0] + 1
-    times, values = [], []
+def _extrema(t, x, prominence: float = 0.0):
+    """Alternating local extrema (times, values; parabolic refinement) of a sampled signal.
+
+    Extrema with a prominence below ``prominence`` (absolute) are ignored, and of two successive
+    maxima (minima) only the larger (smaller) is kept, so measurement noise does not create
+    spurious swings.
+    """
+    from scipy.signal import find_peaks
+
+    imax, _ = find_peaks(x, prominence=prominence if prominence > 0 else None)
+    imin, _ = find_peaks(-x, prominence=prominence if prominence > 0 else None)
+    idx = np.concatenate([imax, imin])
+    kind = np.concatenate([np.ones(imax.size), -np.ones(imin.size)])
+    order = np.argsort(idx)
+    idx, kind = idx[order], kind[order]
+    keep_i: list[int] = []
+    keep_k: list[float] = []
+    for i, k in zip(idx, kind):
+        if keep_k and keep_k[-1] == k:  # same kind twice: keep the more extreme one
+            if k * x[i] > k * x[keep_i[-1]]:
+                keep_i[-1] = int(i)
+            continue
+        keep_i.append(int(i))
+        keep_k.append(float(k))
     dt = t[1] - t[0]
-    for i in idx:
-        y0, y1, y2 = x[i - 1], x[i], x[i + 1]
-        den = y0 - 2 * y1 + y2
-        if den != 0:
-            dd = 0.5 * (y0 - y2) / den
-            if abs(dd) <= 1:
-                times.append(t[i] + dd * dt)
-                values.append(y1 - 0.25 * (y0 - y2) * dd)
-                continue
+    times, values = [], []
+    for i in keep_i:
+        if 0 < i < x.size - 1:
+            y0, y1, y2 = x[i - 1], x[i], x[i + 1]
+            den = y0 - 2 * y1 + y2
+            if den != 0:
+                dd = 0.5 * (y0 - y2) / den
+                if abs(dd) <= 1:
+                    times.append(t[i] + dd * dt)
+                    values.append(y1 - 0.25 * (y0 - y2) * dd)
+                    continue
         times.append(t[i])
-        values.append(y1)
+        values.append(x[i])
     return np.array(times), np.array(values)
 
 
 def decay_regression(t, x, stiffness: float | None = None, min_swing: float = 1e-3,
-                     max_swings: int | None = None) -> DecayRegression:
+                     max_swings: int | None = None, prominence: float = 0.0) -> DecayRegression:
     """Separate viscous and Coulomb damping in a free decay from its extrema.
 
     Parameters
@@ -520,6 +539,9 @@ def decay_regression(t, x, stiffness: float | None = None, min_swing: float = 1e
         Swings below ``min_swing`` × the first swing are ignored (the motion has stuck) [-].
     max_swings : int, optional
         Use at most this many swings.
+    prominence : float
+        Ignore extrema less prominent than this [rad] (set it to a few times the noise level of
+        a measured record; 0 = every sign change of the slope).
 
     Returns
     -------
@@ -541,7 +563,7 @@ def decay_regression(t, x, stiffness: float | None = None, min_swing: float = 1e
     piecewise stiffness apply it to the part of the decay inside one stage.
     """
     t, x, _ = _check_signal(t, x)
-    te, xe = _extrema(t, x)
+    te, xe = _extrema(t, x, prominence)
     if te.size < 4:
         raise InputError("x", te.size, "needs at least 4 extrema (2 cycles) of a free decay")
     P = np.abs(np.diff(xe))
