@@ -38,12 +38,21 @@ Derivation
    friction force, dC/du = −(x+iu)C − (r/2)C/|C| − i/2 (r = F_h/γa), gives
    max|C| = (1 − κ r) G(x) with κ(x) = 1 − 0.092 e^{−x} (fit, |error| < 0.5 % for r ≤ 0.6;
    κ → 1 for slow sweeps, 0.91 for x → 0).
-5. *Combination* (fixed point in A, a few iterations):
+5. *Backbone drift* (this project, calibrated): while the envelope grows from ≈ 0 to A the
+   resonance moves by Δω = ω_e(A) − ω_e(0) (hardening when the amplitude reaches the opposite
+   stage II).  Over a passage of duration ≈ c/√ᾱ (c = 3) the excitation sweeps at ᾱ relative to a
+   resonance that itself moves by Δω, so the effective sweep rate is
+   ᾱ_e = ᾱ (1 ∓ Δω/(c√ᾱ)) (− run-up, + run-down; clipped to [0.05, 5] ᾱ) and x_e = ζ/√ᾱ_e.
+   A run-up of a hardening damper "rides" the backbone (slower relative sweep, larger Emax), a
+   run-down meets it faster.  The estimate is capped at the steady-state backbone peak
+   (γa − κF_h)/(2ζω_e√(1−ζ_e²)).
+6. *Combination* (fixed point in A, a few iterations):
 
-       A = k_dir G(x) (γa − κ(x) F_h(A)) / (ω_e(A) √ᾱ),        Emax = A,
-       Ωp = ω_e(A) r(ζ/ω_e(A)) ± D(x) √ᾱ.
+       A = min( k_dir G(x_e) (γa − κ(x_e) F_h(A)) / (ω_e(A) √ᾱ_e),  A_ss(A) ),   Emax = A,
+       Ωp = ω_e(A) r(ζ/ω_e(A)) ± D(x_e) √ᾱ_e.
 
-   The preload Tp enters through V (step 3); γm through the equilibrium and the orbit.
+   The preload Tp enters through V (step 3); γm through the equilibrium and the orbit.  For
+   η = 1 (linear stiffness) Δω = 0 and step 5 does nothing.
 
 Validity and error
 ------------------
@@ -79,6 +88,11 @@ SWEEP_CORRECTION = {"up": -0.20, "down": 0.25}
 #: dC/du = −(x+iu)C − (r/2) C/|C| − i/2, r = F_h/γa, for r ≤ 0.6 (``tests/test_runup_formula.py``).
 KAPPA_A = 0.092
 KAPPA_X = 1.0
+
+#: Step 6: the backbone drifts by Δω = ω_e(Emax) − ω_e(0) during a passage that lasts about
+#: BACKBONE_DRIFT_C/√ᾱ; calibrated on the error map (2, 3, 4 and 8 tried; 3 is best).
+BACKBONE_DRIFT_C = 3.0
+
 
 def friction_efficiency(x: float) -> float:
     """κ(x) of step 4b: the share of the steady-state friction reduction γa → γa − F_h that acts
@@ -191,7 +205,7 @@ class FormulaResult:
 
     Emax: float
     Omega_p: float
-    x: float
+    x: float  # effective ζ/√ᾱ_e (step 5)
     G: float
     D: float
     omega_e: float
@@ -247,7 +261,6 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
     sq = math.sqrt(ab)
     x = za / sq
     G = float(G_of_x(x))
-    D = float(D_of_x(x))
     kdir = 1.0 + SWEEP_CORRECTION[params.direction] * sq
     warns: list[str] = []
     # start from the linear estimate with the stiffness at the mean
@@ -256,11 +269,20 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
     it = 0
     bb = backbone(params, A)
     Fh = friction_force(params, bb)
-    kappa = friction_efficiency(x)
+    a_small = backbone(params, 1e-3 * max(A, 1e-6)).frequency  # ω_e at vanishing amplitude
+    x_eff, sq_eff = x, sq
     for it in range(1, max_iter + 1):
         bb = backbone(params, A)
-        Fh = kappa * friction_force(params, bb)
-        A_new = kdir * G * max(ga - Fh, 0.0) / (bb.frequency * sq)
+        # step 6: backbone drift during the passage -> effective sweep rate
+        ratio = 1.0 - params.sign * (bb.frequency - a_small) / (BACKBONE_DRIFT_C * sq)
+        ratio = min(max(ratio, 0.05), 5.0)
+        sq_eff = sq * math.sqrt(ratio)
+        x_eff = za / sq_eff
+        Fh = friction_efficiency(x_eff) * friction_force(params, bb)
+        A_new = kdir * float(G_of_x(x_eff)) * max(ga - Fh, 0.0) / (bb.frequency * sq_eff)
+        ze = za / bb.frequency
+        A_ss = max(ga - Fh, 0.0) / (2.0 * za * bb.frequency * math.sqrt(max(1.0 - ze * ze, 1e-12)))
+        A_new = min(A_new, A_ss)  # never above the steady-state peak on the backbone
         if A_new <= 0:
             A_new = 1e-3 * A
         if abs(A_new - A) <= 1e-10 * A:
@@ -268,14 +290,16 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
             break
         A = 0.5 * (A + A_new)
     bb = backbone(params, A)
-    Fh = kappa * friction_force(params, bb)
+    Fh = friction_efficiency(x_eff) * friction_force(params, bb)
+    G = float(G_of_x(x_eff))
+    D = float(D_of_x(x_eff))
     if Fh >= ga:
         warns.append(f"hysteresis force F_h = {Fh:.4g} >= gamma_a = {ga:.4g}: friction stops the "
                      "resonant growth; the estimate is not meaningful")
     we = bb.frequency
     zeta_e = za / we
     r = math.sqrt(max(1.0 - 2.0 * zeta_e ** 2, 0.0))
-    Wp = we * r + params.sign * D * sq
+    Wp = we * r + params.sign * D * sq_eff
     grid = {"stiffness_ratio": (0.1, 1.0), "hysteresis": (0.0, 0.1), "sweep_rate": (1e-4, 3e-2),
             "zeta": (0.01, 0.1)}
     for key, (lo, hi) in grid.items():
@@ -287,5 +311,5 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
         warns.append("the error map covers gamma_a = 0.2, gamma_m = eta*phi, Tp = 0 only; the "
                      "formula is applied outside it")
     warns.extend(in_failure_region(params))
-    return FormulaResult(Emax=A, Omega_p=Wp, x=x, G=G, D=D, omega_e=we, friction_force=Fh,
+    return FormulaResult(Emax=A, Omega_p=Wp, x=x_eff, G=G, D=D, omega_e=we, friction_force=Fh,
                          sweep_factor=kdir, iterations=it, warnings=tuple(warns))

@@ -5,137 +5,167 @@ GOAL = {'emax_max': 0.1,
  'emax_median': 0.03,
  'n_cases': 360,
  'omega_p_max': 0.02,
- 'summary': {'all': {'max_abs_err_Emax': 2.0148868678946936,
+ 'summary': {'all': {'max_abs_err_Emax': 1.525037969431776,
                      'max_abs_err_Emax_slowflow': 1.74534445188389,
-                     'max_abs_err_Omega_p': 4.632314928861452,
+                     'max_abs_err_Omega_p': 4.613914384145355,
                      'max_abs_err_Omega_p_slowflow': 4.799307752984125,
-                     'median_abs_err_Emax': 0.03730574725139274,
+                     'median_abs_err_Emax': 0.029679704094853265,
                      'median_abs_err_Emax_slowflow': 0.02007809921441578,
-                     'median_abs_err_Omega_p': 0.014511624575325732,
+                     'median_abs_err_Omega_p': 0.014058666992906532,
                      'median_abs_err_Omega_p_slowflow': 0.011838148968158047,
                      'n': 360},
-             'no_edge_warning': {'max_abs_err_Emax': 2.0148868678946936,
+             'no_edge_warning': {'max_abs_err_Emax': 1.395990300787675,
                                  'max_abs_err_Emax_slowflow': 1.6617001418058055,
-                                 'max_abs_err_Omega_p': 4.632314928861452,
+                                 'max_abs_err_Omega_p': 4.613914384145355,
                                  'max_abs_err_Omega_p_slowflow': 4.799307752984125,
-                                 'median_abs_err_Emax': 0.03603716592400885,
+                                 'median_abs_err_Emax': 0.029086683443267813,
                                  'median_abs_err_Emax_slowflow': 0.01934604636186965,
-                                 'median_abs_err_Omega_p': 0.013540187198514575,
+                                 'median_abs_err_Omega_p': 0.0133720603227101,
                                  'median_abs_err_Omega_p_slowflow': 0.011560671225956054,
                                  'n': 351}}}
 
-REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
-  'max_abs_err_Omega_p': 0.5428843539189292,
+REGIONS = [{'max_abs_err_Emax': 1.395990300787675,
+  'max_abs_err_Omega_p': 0.6705062694697915,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.03): Emax error up to 201 %, Omega_p error up to 54.3 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 140 %, Omega_p error up to 67.1 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 1.6882274094640954,
-  'max_abs_err_Omega_p': 0.3690506881135365,
+ {'max_abs_err_Emax': 1.525037969431776,
+  'max_abs_err_Omega_p': 0.4275827827328601,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.03): Emax error up to 169 %, Omega_p error up to 36.9 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 153 %, Omega_p error up to 42.8 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.4795656879532306,
-  'max_abs_err_Omega_p': 1.069329023793625,
+ {'max_abs_err_Emax': 0.46574156837874003,
+  'max_abs_err_Omega_p': 1.0417426523788729,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0, zeta ~ 0.1, '
-             'alpha-bar 0.0001..0.03): Emax error up to 48 %, Omega_p error up to 106.9 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 47 %, Omega_p error up to 104.2 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 1.4975549458604278,
-  'max_abs_err_Omega_p': 0.4789788743151471,
+ {'max_abs_err_Emax': 0.9933912067855766,
+  'max_abs_err_Omega_p': 0.4032907316735359,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.03): Emax error up to 150 %, Omega_p error up to 47.9 % in the '
+             'alpha-bar 0.0001..0.002): Emax error up to 99 %, Omega_p error up to 40.3 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.1, 0.25],
-             'sweep_rate': [0.0001, 0.03],
+             'sweep_rate': [0.0001, 0.004],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.52589024072787,
-  'max_abs_err_Omega_p': 1.7405057198656597,
+ {'max_abs_err_Emax': 0.7829481133165284,
+  'max_abs_err_Omega_p': 0.45247284372485497,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Emax error up to 78 %, Omega_p error up to 45.2 % in the '
+             'error map; trust the numerical result',
+  'ranges': {'direction': 'down',
+             'hysteresis': [0.025, 0.07500000000000001],
+             'stiffness_ratio': [0.1, 0.25],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.4599288533223591,
+  'max_abs_err_Omega_p': 1.653464321718968,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.03): Emax error up to 53 %, Omega_p error up to 174.1 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 46 %, Omega_p error up to 165.3 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.5843722300474254,
-  'max_abs_err_Omega_p': 0.9215463300065461,
+ {'max_abs_err_Emax': 0.5768770643395493,
+  'max_abs_err_Omega_p': 0.9022046108776165,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.1, '
-             'alpha-bar 0.0001..0.03): Emax error up to 58 %, Omega_p error up to 92.2 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 58 %, Omega_p error up to 90.2 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.618264132220554,
-  'max_abs_err_Omega_p': 2.9292325743111647,
+ {'max_abs_err_Emax': 0.3555614717536808,
+  'max_abs_err_Omega_p': 2.228133067483376,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.1, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.03): Emax error up to 62 %, Omega_p error up to 292.9 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 36 %, Omega_p error up to 222.8 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.3473701285587323,
-  'max_abs_err_Omega_p': 2.647027201037568,
+ {'max_abs_err_Emax': 0.3082631500482149,
+  'max_abs_err_Omega_p': 2.4403390307538455,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.1, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.03): Emax error up to 35 %, Omega_p error up to 264.7 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 31 %, Omega_p error up to 244.0 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.47624523973147725,
-  'max_abs_err_Omega_p': 1.007686969838856,
+ {'max_abs_err_Emax': 0.47630101902672306,
+  'max_abs_err_Omega_p': 0.9544098589169612,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.1, Th ~ 0.1, zeta ~ 0.1, '
-             'alpha-bar 0.0001..0.03): Emax error up to 48 %, Omega_p error up to 100.8 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 48 %, Omega_p error up to 95.4 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.9950391135808934,
-  'max_abs_err_Omega_p': 0.12751412389450878,
+ {'max_abs_err_Emax': 0.5382842678618771,
+  'max_abs_err_Omega_p': 0.08374405667634943,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.008): Emax error up to 100 %, Omega_p error up to 12.8 % in the '
+             'alpha-bar 0.0001..0.002): Emax error up to 54 %, Omega_p error up to 8.4 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0001, 0.015491933384829668],
+             'sweep_rate': [0.0001, 0.004],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.14217675641963834,
-  'max_abs_err_Omega_p': 0.07134798937611131,
-  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.03): Emax error up to 14 %, Omega_p error up to 7.1 % in the '
-             'error map; trust the numerical result',
+ {'max_abs_err_Emax': 0.04245277561667227,
+  'max_abs_err_Omega_p': 0.03964087927259574,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 4.0 % in the error map; trust the '
+             'numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0001, 0.03],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.0851605118233083,
+  'max_abs_err_Omega_p': 0.03872283871395066,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0, zeta ~ 0.03, '
+             'alpha-bar 0.0001..0.002): Omega_p error up to 3.9 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'down',
+             'hysteresis': [0.0, 0.025],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.0001, 0.004],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.03137889568533225,
-  'max_abs_err_Omega_p': 0.020620163741243647,
+ {'max_abs_err_Emax': 0.017500432414342404,
+  'max_abs_err_Omega_p': 0.060283668441018956,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0, zeta ~ 0.03, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 6.0 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'down',
+             'hysteresis': [0.0, 0.025],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.02, 0.065]}},
+ {'max_abs_err_Emax': 0.03137853388463907,
+  'max_abs_err_Omega_p': 0.02061967521634589,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0, zeta ~ 0.1, '
              'alpha-bar 0.008..0.008): Omega_p error up to 2.1 % in the error map; trust the '
              'numerical result',
@@ -144,28 +174,38 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.004, 0.015491933384829668],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.7279011182421373,
-  'max_abs_err_Omega_p': 0.11441802573552584,
+ {'max_abs_err_Emax': 0.36871752710151795,
+  'max_abs_err_Omega_p': 0.0675685153844443,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.03): Emax error up to 73 %, Omega_p error up to 11.4 % in the '
+             'alpha-bar 0.0001..0.0004): Emax error up to 37 %, Omega_p error up to 6.8 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0001, 0.03],
+             'sweep_rate': [0.0001, 0.0008944271909999159],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.07838815499083984,
-  'max_abs_err_Omega_p': 0.049728483150886627,
-  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.002): Omega_p error up to 5.0 % in the error map; trust the '
+ {'max_abs_err_Emax': 0.0031453396491230023,
+  'max_abs_err_Omega_p': 0.10258038683181925,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 10.3 % in the error map; trust the '
              'numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0001, 0.004],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.04004675867989027,
+  'max_abs_err_Omega_p': 0.022246372661393066,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.03, '
+             'alpha-bar 0.0001..0.0001): Omega_p error up to 2.2 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'down',
+             'hysteresis': [0.025, 0.07500000000000001],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.0001, 0.0002],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.026117824598323125,
-  'max_abs_err_Omega_p': 0.09387610426778759,
+ {'max_abs_err_Emax': 0.026120145173835763,
+  'max_abs_err_Omega_p': 0.09387379656453854,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 9.4 % in the error map; trust the '
              'numerical result',
@@ -174,8 +214,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.025224121841516456,
-  'max_abs_err_Omega_p': 0.051435226173586646,
+ {'max_abs_err_Emax': 0.025223769892024683,
+  'max_abs_err_Omega_p': 0.051435752981920935,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.1, '
              'alpha-bar 0.002..0.008): Omega_p error up to 5.1 % in the error map; trust the '
              'numerical result',
@@ -184,28 +224,28 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.0008944271909999159, 0.015491933384829668],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.43219788559425254,
-  'max_abs_err_Omega_p': 0.1427948984694668,
+ {'max_abs_err_Emax': 0.1907144595090493,
+  'max_abs_err_Omega_p': 0.04349971006523856,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.03): Emax error up to 43 %, Omega_p error up to 14.3 % in the '
+             'alpha-bar 0.0001..0.0004): Emax error up to 19 %, Omega_p error up to 4.3 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0001, 0.03],
+             'sweep_rate': [0.0001, 0.0008944271909999159],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.026054778543238344,
-  'max_abs_err_Omega_p': 0.026324955394182448,
-  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.0004): Omega_p error up to 2.6 % in the error map; trust the '
+ {'max_abs_err_Emax': 0.039274993712361095,
+  'max_abs_err_Omega_p': 0.1427944834671332,
+  'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 14.3 % in the error map; trust the '
              'numerical result',
   'ranges': {'direction': 'down',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0001, 0.0008944271909999159],
-             'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.010509758292674531,
-  'max_abs_err_Omega_p': 0.10938577205136757,
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.010512023547723404,
+  'max_abs_err_Omega_p': 0.1093835032952909,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 10.9 % in the error map; trust the '
              'numerical result',
@@ -214,7 +254,7 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.0873217929832063,
+ {'max_abs_err_Emax': 0.08732147533385404,
   'max_abs_err_Omega_p': 0.061567827717831536,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.1, '
              'alpha-bar 0.002..0.03): Omega_p error up to 6.2 % in the error map; trust the '
@@ -224,16 +264,6 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.0008944271909999159, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.29748912816242723,
-  'max_abs_err_Omega_p': 0.026658226122547424,
-  'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.002): Emax error up to 30 %, Omega_p error up to 2.7 % in the '
-             'error map; trust the numerical result',
-  'ranges': {'direction': 'down',
-             'hysteresis': [0.0, 0.025],
-             'stiffness_ratio': [0.55, 0.85],
-             'sweep_rate': [0.0001, 0.004],
-             'zeta': [0.01, 0.02]}},
  {'max_abs_err_Emax': 0.06815222321001357,
   'max_abs_err_Omega_p': 0.06507534999522069,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0, zeta ~ 0.01, '
@@ -244,8 +274,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.03637256354394269,
-  'max_abs_err_Omega_p': 0.06388451112497417,
+ {'max_abs_err_Emax': 0.036373461864673384,
+  'max_abs_err_Omega_p': 0.06388380469955668,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 6.4 % in the error map; trust the '
              'numerical result',
@@ -254,8 +284,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.029173794495688576,
-  'max_abs_err_Omega_p': 0.03247927955450125,
+ {'max_abs_err_Emax': 0.029173022114475144,
+  'max_abs_err_Omega_p': 0.03247821744721213,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 3.2 % in the error map; trust the '
              'numerical result',
@@ -264,17 +294,7 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.21411859443921855,
-  'max_abs_err_Omega_p': 0.018672786095613958,
-  'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.0004): Emax error up to 21 % in the error map; trust the '
-             'numerical result',
-  'ranges': {'direction': 'down',
-             'hysteresis': [0.025, 0.07500000000000001],
-             'stiffness_ratio': [0.55, 0.85],
-             'sweep_rate': [0.0001, 0.0008944271909999159],
-             'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.04187102259268394,
+ {'max_abs_err_Emax': 0.04187102135309284,
   'max_abs_err_Omega_p': 0.07810726247940103,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.01, '
              'alpha-bar 0.03..0.03): Omega_p error up to 7.8 % in the error map; trust the '
@@ -284,8 +304,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.017083457424312387,
-  'max_abs_err_Omega_p': 0.06531737796428039,
+ {'max_abs_err_Emax': 0.017084336353014207,
+  'max_abs_err_Omega_p': 0.06531668024628301,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 6.5 % in the error map; trust the '
              'numerical result',
@@ -294,8 +314,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.03534416807347107,
-  'max_abs_err_Omega_p': 0.16133174077575285,
+ {'max_abs_err_Emax': 0.03534405286439557,
+  'max_abs_err_Omega_p': 0.16133302438550268,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.1, '
              'alpha-bar 0.008..0.03): Omega_p error up to 16.1 % in the error map; trust the '
              'numerical result',
@@ -304,18 +324,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.004, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.1090192969670174,
-  'max_abs_err_Omega_p': 0.011596526004586272,
-  'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.01, '
-             'alpha-bar 0.0001..0.0001): Emax error up to 11 % in the error map; trust the '
-             'numerical result',
-  'ranges': {'direction': 'down',
-             'hysteresis': [0.07500000000000001, 0.1],
-             'stiffness_ratio': [0.55, 0.85],
-             'sweep_rate': [0.0001, 0.0002],
-             'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.04759248975307184,
-  'max_abs_err_Omega_p': 0.08515589837636495,
+ {'max_abs_err_Emax': 0.05257279262336312,
+  'max_abs_err_Omega_p': 0.08515590117170047,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.01, '
              'alpha-bar 0.008..0.03): Omega_p error up to 8.5 % in the error map; trust the '
              'numerical result',
@@ -324,8 +334,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.004, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.005683390816999312,
-  'max_abs_err_Omega_p': 0.06011388567152054,
+ {'max_abs_err_Emax': 0.005684256286451861,
+  'max_abs_err_Omega_p': 0.06011318406924193,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 6.0 % in the error map; trust the '
              'numerical result',
@@ -334,8 +344,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.10281145423127713,
-  'max_abs_err_Omega_p': 0.17332975708256093,
+ {'max_abs_err_Emax': 0.10281134802503455,
+  'max_abs_err_Omega_p': 0.17333104511914899,
   'message': 'formula outside its error goal here (run-down, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.1, '
              'alpha-bar 0.008..0.03): Emax error up to 10 %, Omega_p error up to 17.3 % in the '
              'error map; trust the numerical result',
@@ -344,8 +354,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.004, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.027830713563885334,
-  'max_abs_err_Omega_p': 0.035400210629133344,
+ {'max_abs_err_Emax': 0.027831185452885432,
+  'max_abs_err_Omega_p': 0.035399918131134855,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0, zeta ~ 0.01, '
              'alpha-bar 0.03..0.03): Omega_p error up to 3.5 % in the error map; trust the '
              'numerical result',
@@ -354,8 +364,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.011451694557229164,
-  'max_abs_err_Omega_p': 0.027209717470535577,
+ {'max_abs_err_Emax': 0.01145261405389375,
+  'max_abs_err_Omega_p': 0.027209054497947416,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 2.7 % in the error map; trust the '
              'numerical result',
@@ -364,8 +374,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.02027745860318242,
-  'max_abs_err_Omega_p': 0.044805911272608245,
+ {'max_abs_err_Emax': 0.020277926539550295,
+  'max_abs_err_Omega_p': 0.04480562869140081,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0.05, zeta ~ 0.01, '
              'alpha-bar 0.03..0.03): Omega_p error up to 4.5 % in the error map; trust the '
              'numerical result',
@@ -374,8 +384,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.009374749049491538,
-  'max_abs_err_Omega_p': 0.047501419526472244,
+ {'max_abs_err_Emax': 0.009375667877413285,
+  'max_abs_err_Omega_p': 0.04750077997951763,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0.05, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 4.8 % in the error map; trust the '
              'numerical result',
@@ -384,8 +394,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.06244633473674299,
-  'max_abs_err_Omega_p': 0.07837653580258941,
+ {'max_abs_err_Emax': 0.062445087971964464,
+  'max_abs_err_Omega_p': 0.07837501774961775,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0.05, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 7.8 % in the error map; trust the '
              'numerical result',
@@ -394,8 +404,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.02667717042648521,
-  'max_abs_err_Omega_p': 0.04942027811370109,
+ {'max_abs_err_Emax': 0.026677640610182074,
+  'max_abs_err_Omega_p': 0.04941999689759147,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0.1, zeta ~ 0.01, '
              'alpha-bar 0.03..0.03): Omega_p error up to 4.9 % in the error map; trust the '
              'numerical result',
@@ -404,8 +414,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.004629613540278799,
-  'max_abs_err_Omega_p': 0.1125718055510826,
+ {'max_abs_err_Emax': 0.00463052366011496,
+  'max_abs_err_Omega_p': 0.11257120075416238,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0.1, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 11.3 % in the error map; trust the '
              'numerical result',
@@ -414,8 +424,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.11047093787115203,
-  'max_abs_err_Omega_p': 0.08173463142851733,
+ {'max_abs_err_Emax': 0.11046978215829129,
+  'max_abs_err_Omega_p': 0.08173311890683621,
   'message': 'formula outside its error goal here (run-down, eta ~ 1, Th ~ 0.1, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Emax error up to 11 %, Omega_p error up to 8.2 % in the error '
              'map; trust the numerical result',
@@ -424,118 +434,128 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.3267594779444246,
-  'max_abs_err_Omega_p': 0.0408396856847425,
+ {'max_abs_err_Emax': 0.569838754942869,
+  'max_abs_err_Omega_p': 0.07224336359507066,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0, zeta ~ 0.01, '
-             'alpha-bar 0.0004..0.03): Emax error up to 33 %, Omega_p error up to 4.1 % in the '
+             'alpha-bar 0.0004..0.03): Emax error up to 57 %, Omega_p error up to 7.2 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0002, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.14705071415471027,
-  'max_abs_err_Omega_p': 0.012897477884499686,
+ {'max_abs_err_Emax': 0.24392234010389857,
+  'max_abs_err_Omega_p': 0.05805178840666514,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0, zeta ~ 0.03, '
-             'alpha-bar 0.002..0.008): Emax error up to 15 % in the error map; trust the numerical '
-             'result',
-  'ranges': {'direction': 'up',
-             'hysteresis': [0.0, 0.025],
-             'stiffness_ratio': [0.1, 0.25],
-             'sweep_rate': [0.0008944271909999159, 0.015491933384829668],
-             'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.24160801854996927,
-  'max_abs_err_Omega_p': 4.632314928861452,
-  'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0, zeta ~ 0.1, '
-             'alpha-bar 0.0001..0.002): Emax error up to 24 %, Omega_p error up to 463.2 % in the '
+             'alpha-bar 0.002..0.03): Emax error up to 24 %, Omega_p error up to 5.8 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.1, 0.25],
-             'sweep_rate': [0.0001, 0.004],
-             'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.18437172614657382,
-  'max_abs_err_Omega_p': 0.019461249144240078,
+             'sweep_rate': [0.0008944271909999159, 0.03],
+             'zeta': [0.02, 0.065]}},
+ {'max_abs_err_Emax': 0.24158696213883524,
+  'max_abs_err_Omega_p': 4.613914384145355,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0, zeta ~ 0.1, '
-             'alpha-bar 0.03..0.03): Emax error up to 18 % in the error map; trust the numerical '
-             'result',
+             'alpha-bar 0.0001..0.03): Emax error up to 24 %, Omega_p error up to 461.4 % in the '
+             'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.1, 0.25],
-             'sweep_rate': [0.015491933384829668, 0.03],
+             'sweep_rate': [0.0001, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.2816529941805178,
-  'max_abs_err_Omega_p': 0.06804797862089607,
+ {'max_abs_err_Emax': 0.5162287620079031,
+  'max_abs_err_Omega_p': 0.050897576598445404,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.01, '
-             'alpha-bar 0.0004..0.03): Emax error up to 28 %, Omega_p error up to 6.8 % in the '
+             'alpha-bar 0.0004..0.03): Emax error up to 52 %, Omega_p error up to 5.1 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0002, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.1253868474186679,
-  'max_abs_err_Omega_p': 0.14678476875156288,
+ {'max_abs_err_Emax': 0.1986769928895773,
+  'max_abs_err_Omega_p': 0.10809427820188988,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.03, '
-             'alpha-bar 0.008..0.03): Emax error up to 13 %, Omega_p error up to 14.7 % in the '
+             'alpha-bar 0.002..0.03): Emax error up to 20 %, Omega_p error up to 10.8 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.1, 0.25],
-             'sweep_rate': [0.004, 0.03],
+             'sweep_rate': [0.0008944271909999159, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.3049746827631804,
-  'max_abs_err_Omega_p': 4.001598322418343,
+ {'max_abs_err_Emax': 0.3049585039567725,
+  'max_abs_err_Omega_p': 3.9346399912602275,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0.05, zeta ~ 0.1, '
-             'alpha-bar 0.0001..0.03): Emax error up to 30 %, Omega_p error up to 400.2 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 30 %, Omega_p error up to 393.5 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.21795164186758087,
-  'max_abs_err_Omega_p': 0.1884034980357907,
+ {'max_abs_err_Emax': 0.43206086918403663,
+  'max_abs_err_Omega_p': 0.1489730807595726,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0.1, zeta ~ 0.01, '
-             'alpha-bar 0.0004..0.03): Emax error up to 22 %, Omega_p error up to 18.8 % in the '
+             'alpha-bar 0.002..0.03): Emax error up to 43 %, Omega_p error up to 14.9 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.1, 0.25],
-             'sweep_rate': [0.0002, 0.03],
+             'sweep_rate': [0.0008944271909999159, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.18935173794131321,
-  'max_abs_err_Omega_p': 2.6546769497195113,
+ {'max_abs_err_Emax': 0.18838054463665288,
+  'max_abs_err_Omega_p': 2.5296718265614837,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0.1, zeta ~ 0.03, '
-             'alpha-bar 0.0001..0.03): Emax error up to 19 %, Omega_p error up to 265.5 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 19 %, Omega_p error up to 253.0 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.37982166836391795,
-  'max_abs_err_Omega_p': 2.087047739812313,
+ {'max_abs_err_Emax': 0.37980957611505994,
+  'max_abs_err_Omega_p': 2.0265743034965418,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.1, Th ~ 0.1, zeta ~ 0.1, '
-             'alpha-bar 0.0001..0.03): Emax error up to 38 %, Omega_p error up to 208.7 % in the '
+             'alpha-bar 0.0001..0.03): Emax error up to 38 %, Omega_p error up to 202.7 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.1, 0.25],
              'sweep_rate': [0.0001, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.2111021922941756,
-  'max_abs_err_Omega_p': 0.02634282460792292,
+ {'max_abs_err_Emax': 0.4902556566402314,
+  'max_abs_err_Omega_p': 0.03548044557626051,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0, zeta ~ 0.01, '
-             'alpha-bar 0.0004..0.03): Emax error up to 21 %, Omega_p error up to 2.6 % in the '
+             'alpha-bar 0.0004..0.002): Emax error up to 49 %, Omega_p error up to 3.5 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0002, 0.03],
+             'sweep_rate': [0.0002, 0.004],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.001760401459790062,
-  'max_abs_err_Omega_p': 0.025441896210439463,
+ {'max_abs_err_Emax': 0.03545217934252998,
+  'max_abs_err_Omega_p': 0.02222748839550648,
+  'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 2.2 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'up',
+             'hysteresis': [0.0, 0.025],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.06942941919456413,
+  'max_abs_err_Omega_p': 0.030196923510953044,
+  'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0, zeta ~ 0.03, '
+             'alpha-bar 0.002..0.002): Omega_p error up to 3.0 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'up',
+             'hysteresis': [0.0, 0.025],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.0008944271909999159, 0.004],
+             'zeta': [0.02, 0.065]}},
+ {'max_abs_err_Emax': 0.0017610807464653044,
+  'max_abs_err_Omega_p': 0.02544220389603713,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 2.5 % in the error map; trust the '
              'numerical result',
@@ -554,18 +574,28 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.004, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.20518846972493698,
-  'max_abs_err_Omega_p': 0.02286041157350649,
+ {'max_abs_err_Emax': 0.40692557039798816,
+  'max_abs_err_Omega_p': 0.024752112767884027,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.01, '
-             'alpha-bar 0.0004..0.03): Emax error up to 21 %, Omega_p error up to 2.3 % in the '
+             'alpha-bar 0.0004..0.002): Emax error up to 41 %, Omega_p error up to 2.5 % in the '
              'error map; trust the numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0002, 0.03],
+             'sweep_rate': [0.0002, 0.004],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.015562176037871689,
-  'max_abs_err_Omega_p': 0.02691490573610178,
+ {'max_abs_err_Emax': 0.011934930929315968,
+  'max_abs_err_Omega_p': 0.020968326711700014,
+  'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 2.1 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'up',
+             'hysteresis': [0.025, 0.07500000000000001],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.015561483456812741,
+  'max_abs_err_Omega_p': 0.0269152212626822,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 2.7 % in the error map; trust the '
              'numerical result',
@@ -574,7 +604,7 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.010198859868730481,
+ {'max_abs_err_Emax': 0.010199929443079903,
   'max_abs_err_Omega_p': 0.1401774150957169,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.05, zeta ~ 0.1, '
              'alpha-bar 0.008..0.03): Omega_p error up to 14.0 % in the error map; trust the '
@@ -584,27 +614,37 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.004, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.18739696569303932,
-  'max_abs_err_Omega_p': 0.03667369172221102,
+ {'max_abs_err_Emax': 0.2879651719329446,
+  'max_abs_err_Omega_p': 0.014970465295508495,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.01, '
-             'alpha-bar 0.0004..0.03): Emax error up to 19 %, Omega_p error up to 3.7 % in the '
-             'error map; trust the numerical result',
+             'alpha-bar 0.002..0.002): Emax error up to 29 % in the error map; trust the numerical '
+             'result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0002, 0.03],
+             'sweep_rate': [0.0008944271909999159, 0.004],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.07280440557818979,
-  'max_abs_err_Omega_p': 0.033238082992613105,
-  'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.03, '
-             'alpha-bar 0.002..0.03): Omega_p error up to 3.3 % in the error map; trust the '
+ {'max_abs_err_Emax': 0.015685709025283878,
+  'max_abs_err_Omega_p': 0.03667417144925689,
+  'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 3.7 % in the error map; trust the '
              'numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.25, 0.55],
-             'sweep_rate': [0.0008944271909999159, 0.03],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.04821192487756776,
+  'max_abs_err_Omega_p': 0.03323840169562842,
+  'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.03, '
+             'alpha-bar 0.008..0.03): Omega_p error up to 3.3 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'up',
+             'hysteresis': [0.07500000000000001, 0.1],
+             'stiffness_ratio': [0.25, 0.55],
+             'sweep_rate': [0.004, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.014325223099352802,
+ {'max_abs_err_Emax': 0.01432625373126506,
   'max_abs_err_Omega_p': 0.13539855178212545,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.4, Th ~ 0.1, zeta ~ 0.1, '
              'alpha-bar 0.008..0.03): Omega_p error up to 13.5 % in the error map; trust the '
@@ -614,18 +654,18 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.25, 0.55],
              'sweep_rate': [0.004, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.14897995328500668,
-  'max_abs_err_Omega_p': 0.0052160669038077145,
+ {'max_abs_err_Emax': 0.23173059121293926,
+  'max_abs_err_Omega_p': 0.019008557860557884,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0, zeta ~ 0.01, '
-             'alpha-bar 0.002..0.002): Emax error up to 15 % in the error map; trust the numerical '
-             'result',
+             'alpha-bar 0.0004..0.0004): Emax error up to 23 % in the error map; trust the '
+             'numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.0, 0.025],
              'stiffness_ratio': [0.55, 0.85],
-             'sweep_rate': [0.0008944271909999159, 0.004],
+             'sweep_rate': [0.0002, 0.0008944271909999159],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.0032522942010477784,
-  'max_abs_err_Omega_p': 0.04398961354735831,
+ {'max_abs_err_Emax': 0.0032502798767337637,
+  'max_abs_err_Omega_p': 0.04399120348445651,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 4.4 % in the error map; trust the '
              'numerical result',
@@ -634,18 +674,28 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.14628807672875466,
-  'max_abs_err_Omega_p': 0.031406452104320026,
+ {'max_abs_err_Emax': 0.18567579725462724,
+  'max_abs_err_Omega_p': 0.016083802476284825,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.01, '
-             'alpha-bar 0.002..0.03): Emax error up to 15 %, Omega_p error up to 3.1 % in the '
-             'error map; trust the numerical result',
+             'alpha-bar 0.0004..0.0004): Emax error up to 19 % in the error map; trust the '
+             'numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.025, 0.07500000000000001],
              'stiffness_ratio': [0.55, 0.85],
-             'sweep_rate': [0.0008944271909999159, 0.03],
+             'sweep_rate': [0.0002, 0.0008944271909999159],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.000907123182946501,
-  'max_abs_err_Omega_p': 0.02357551409707659,
+ {'max_abs_err_Emax': 0.0020046123669456017,
+  'max_abs_err_Omega_p': 0.031406452104320026,
+  'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.01, '
+             'alpha-bar 0.03..0.03): Omega_p error up to 3.1 % in the error map; trust the '
+             'numerical result',
+  'ranges': {'direction': 'up',
+             'hysteresis': [0.025, 0.07500000000000001],
+             'stiffness_ratio': [0.55, 0.85],
+             'sweep_rate': [0.015491933384829668, 0.03],
+             'zeta': [0.01, 0.02]}},
+ {'max_abs_err_Emax': 0.0009075003048906183,
+  'max_abs_err_Omega_p': 0.02357567463358423,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 2.4 % in the error map; trust the '
              'numerical result',
@@ -654,8 +704,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.015401710591911644,
-  'max_abs_err_Omega_p': 0.04472361846792983,
+ {'max_abs_err_Emax': 0.01540365697185997,
+  'max_abs_err_Omega_p': 0.04472520775715494,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.05, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 4.5 % in the error map; trust the '
              'numerical result',
@@ -664,18 +714,18 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.13579069458088755,
+ {'max_abs_err_Emax': 0.042256733745067,
   'max_abs_err_Omega_p': 0.04896586435348538,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.01, '
-             'alpha-bar 0.002..0.03): Emax error up to 14 %, Omega_p error up to 4.9 % in the '
-             'error map; trust the numerical result',
+             'alpha-bar 0.008..0.03): Omega_p error up to 4.9 % in the error map; trust the '
+             'numerical result',
   'ranges': {'direction': 'up',
              'hysteresis': [0.07500000000000001, 0.1],
              'stiffness_ratio': [0.55, 0.85],
-             'sweep_rate': [0.0008944271909999159, 0.03],
+             'sweep_rate': [0.004, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.05473555029524246,
-  'max_abs_err_Omega_p': 0.05339378443249143,
+ {'max_abs_err_Emax': 0.05473590750090351,
+  'max_abs_err_Omega_p': 0.053393942001690675,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.03, '
              'alpha-bar 0.03..0.03): Omega_p error up to 5.3 % in the error map; trust the '
              'numerical result',
@@ -684,8 +734,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.55, 0.85],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.02, 0.065]}},
- {'max_abs_err_Emax': 0.04253301105662011,
-  'max_abs_err_Omega_p': 0.0463754788625923,
+ {'max_abs_err_Emax': 0.042534874318326144,
+  'max_abs_err_Omega_p': 0.04637706639514705,
   'message': 'formula outside its error goal here (run-up, eta ~ 0.7, Th ~ 0.1, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 4.6 % in the error map; trust the '
              'numerical result',
@@ -703,8 +753,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.0844563946359691,
-  'max_abs_err_Omega_p': 0.02623892681763995,
+ {'max_abs_err_Emax': 0.08445700247505694,
+  'max_abs_err_Omega_p': 0.026239129250233306,
   'message': 'formula outside its error goal here (run-up, eta ~ 1, Th ~ 0.05, zeta ~ 0.01, '
              'alpha-bar 0.03..0.03): Omega_p error up to 2.6 % in the error map; trust the '
              'numerical result',
@@ -713,8 +763,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.01, 0.02]}},
- {'max_abs_err_Emax': 0.029978805577382417,
-  'max_abs_err_Omega_p': 0.06193703056951105,
+ {'max_abs_err_Emax': 0.029978803552916822,
+  'max_abs_err_Omega_p': 0.06193701912357241,
   'message': 'formula outside its error goal here (run-up, eta ~ 1, Th ~ 0.05, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 6.2 % in the error map; trust the '
              'numerical result',
@@ -723,8 +773,8 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.015491933384829668, 0.03],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.09185239919902621,
-  'max_abs_err_Omega_p': 0.03213783192347086,
+ {'max_abs_err_Emax': 0.09185300124711915,
+  'max_abs_err_Omega_p': 0.03213803551966321,
   'message': 'formula outside its error goal here (run-up, eta ~ 1, Th ~ 0.1, zeta ~ 0.01, '
              'alpha-bar 0.03..0.03): Omega_p error up to 3.2 % in the error map; trust the '
              'numerical result',
@@ -753,7 +803,7 @@ REGIONS = [{'max_abs_err_Emax': 2.0148868678946936,
              'stiffness_ratio': [0.85, 1.0],
              'sweep_rate': [0.0008944271909999159, 0.004],
              'zeta': [0.065, 0.1]}},
- {'max_abs_err_Emax': 0.07456707368533722,
+ {'max_abs_err_Emax': 0.07456707604419699,
   'max_abs_err_Omega_p': 0.07406794433542441,
   'message': 'formula outside its error goal here (run-up, eta ~ 1, Th ~ 0.1, zeta ~ 0.1, '
              'alpha-bar 0.03..0.03): Omega_p error up to 7.4 % in the error map; trust the '
