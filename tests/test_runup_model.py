@@ -1,7 +1,6 @@
 """Start-up model: validation of inputs, segment table, integrators against each other and physics."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest

@@ -14,7 +14,6 @@ import itertools
 import math
 from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
 import pandas as pd
 
 from .averaged import averaged_estimate
