@@ -125,7 +125,7 @@ def test_nonlinear_slow_flow_hardening_asymmetry():
     # η = 0.4, slow sweep, light damping: the amplitude reaches the opposite stage II (hardening);
     # the error map's numerical Emax is 8.73 (run-up) vs 4.45 (run-down); the nonlinear slow flow
     # gives 8.78 / 4.48; the closed form sees the asymmetry only through its backbone-drift step
-    # (10.2 / 5.5; without that step 7.58 / 7.64)
+    # (10.2 / 4.2; without that step 7.58 / 7.64)
     up = dataclasses.replace(FIG7, stiffness_ratio=0.4, mean_torque=0.4, hysteresis=0.0, zeta=0.01,
                              sweep_rate=4e-4, start_frequency=0.1, end_frequency=2.0)
     down = dataclasses.replace(up, direction="down", start_frequency=2.0, end_frequency=0.1)

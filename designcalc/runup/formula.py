@@ -41,8 +41,10 @@ Derivation
 5. *Backbone drift* (this project, calibrated): while the envelope grows from ≈ 0 to A the
    resonance moves by Δω = ω_e(A) − ω_e(0) (hardening when the amplitude reaches the opposite
    stage II).  Over a passage of duration ≈ c/√ᾱ (c = 3) the excitation sweeps at ᾱ relative to a
-   resonance that itself moves by Δω, so the effective sweep rate is
-   ᾱ_e = ᾱ (1 ∓ Δω/(c√ᾱ)) (− run-up, + run-down; clipped to [0.05, 5] ᾱ) and x_e = ζ/√ᾱ_e.
+   resonance that itself moves by Δω, so to first order the effective sweep rate is
+   ᾱ(1 ∓ Δω/(c√ᾱ)) (− run-up, + run-down); the exponential form
+   ᾱ_e = ᾱ exp(∓Δω/(c√ᾱ)) keeps it positive for large drifts (it was better on the error map
+   than the clipped linear form and than 1/(1 ± ·)), and x_e = ζ/√ᾱ_e.
    A run-up of a hardening damper "rides" the backbone (slower relative sweep, larger Emax), a
    run-down meets it faster.  The estimate is capped at the steady-state backbone peak
    (γa − κF_h)/(2ζω_e√(1−ζ_e²)).
@@ -89,8 +91,8 @@ SWEEP_CORRECTION = {"up": -0.20, "down": 0.25}
 KAPPA_A = 0.092
 KAPPA_X = 1.0
 
-#: Step 6: the backbone drifts by Δω = ω_e(Emax) − ω_e(0) during a passage that lasts about
-#: BACKBONE_DRIFT_C/√ᾱ; calibrated on the error map (2, 3, 4 and 8 tried; 3 is best).
+#: Step 5: the backbone drifts by Δω = ω_e(Emax) − ω_e(0) during a passage that lasts about
+#: BACKBONE_DRIFT_C/√ᾱ; calibrated on the error map (2, 3 and 4 tried; 3 is best).
 BACKBONE_DRIFT_C = 3.0
 
 
@@ -274,8 +276,8 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
     for it in range(1, max_iter + 1):
         bb = backbone(params, A)
         # step 6: backbone drift during the passage -> effective sweep rate
-        ratio = 1.0 - params.sign * (bb.frequency - a_small) / (BACKBONE_DRIFT_C * sq)
-        ratio = min(max(ratio, 0.05), 5.0)
+        drift = params.sign * (bb.frequency - a_small) / (BACKBONE_DRIFT_C * sq)
+        ratio = math.exp(-min(max(drift, -5.0), 5.0))
         sq_eff = sq * math.sqrt(ratio)
         x_eff = za / sq_eff
         Fh = friction_efficiency(x_eff) * friction_force(params, bb)
