@@ -9,7 +9,7 @@ numerical integration over the design grid by ``benchmarks/runup_error_map.py`` 
 
 Derivation
 ----------
-1. *Linear oscillator* θ'' + 2ζθ' + ω²θ = γa ω_s² cos ψ, Ω = ω ± ᾱ t.  In units of its own
+1. *Linear oscillator* θ'' + 2ζθ' + ω²θ = γa cos ψ, Ω = ω ± ᾱ t.  In units of its own
    natural frequency (t' = ωt, ᾱ' = ᾱ/ω², ζ' = ζ/ω) the slow flow (:mod:`.slowflow`) gives
    Emax = (γa/ω²) G(x)/√ᾱ' with x = ζ'/√ᾱ' = ζ/√ᾱ (x is invariant under the rescaling), i.e.
 
@@ -27,8 +27,8 @@ Derivation
    [θ−, θ+ = θ− + 2A] has equal potential V(θ−) = V(θ+) with V = ∫(T1 + T2 − γm) dθ; inside each
    segment j the motion is harmonic about e_j (k_j e_j + a_j = γm), so the period is the exact sum
    of arcsine arcs 2 Σ_j [arcsin((q − e_j)/R_j) − arcsin((p − e_j)/R_j)]/√k_j with
-   R_j² = 2(V(θ+) − V(e_j))/k_j.  For the Fig. 7 setting (γm = ηφ: mean at the stage bound) and
-   2A ≤ ... (no excursion beyond −φ) this is the bilinear ω_e = 2√η/(1+√η) of the notes;
+   R_j² = 2(V(θ+) − V(e_j))/k_j.  For the Fig. 7 setting (γm = ηφ: mean at the stage bound),
+   as long as the orbit stays above −φ, this is the bilinear ω_e = 2√η/(1+√η) of the notes;
    larger amplitudes reach the opposite stage II and stiffen the oscillation.
 4. *Hysteresis* as a reduction of the forcing (energy balance over one cycle at resonance):
    π γa A = 2π ζ ω_e A² + W_h(A), W_h = 2 Th · (length of [θ−, θ+] with |θ| > φ), so the
@@ -243,7 +243,7 @@ def in_failure_region(params: RunupParams, regions: list[dict] | None = None) ->
 
 
 def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
-    """This project's closed-form Emax and Ωp estimate (see the module docstring, steps 1–5).
+    """This project's closed-form Emax and Ωp estimate (see the module docstring, steps 1–6).
 
     Parameters
     ----------
