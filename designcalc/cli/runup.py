@@ -45,4 +45,5 @@ def runup(
         typer.echo(f"warning: {w}", err=True)
     typer.echo(f"{case.id}: Emax = {an.result.Emax:.4g} at Omega_p = {an.result.Omega_p:.4g}; "
                f"formula {an.estimate.Emax:.4g} at {an.estimate.Omega_p:.4g} "
-               f"({100 * an.formula_error:+.1f} %) -> {out_dir}")
+               f"({100 * an.formula_error:+.1f} %); nonlinear slow flow {an.slowflow.Emax:.4g} "
+               f"at {an.slowflow.Omega_p:.4g} -> {out_dir}")
