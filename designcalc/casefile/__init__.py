@@ -117,3 +117,4 @@ def _load_registry() -> None:
     from . import sdof  # noqa: F401
     from . import rig  # noqa: F401
     from . import chain  # noqa: F401
+    from . import runup  # noqa: F401

@@ -58,6 +58,7 @@ def _register_verbs() -> None:
     from . import simulate  # noqa: F401
     from . import size  # noqa: F401
     from . import modal  # noqa: F401
+    from . import runup  # noqa: F401
 
 
 if __name__ == "__main__":  # pragma: no cover
