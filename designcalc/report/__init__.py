@@ -1,0 +1,61 @@
+"""Design reports of a case: ``report.html`` (self-contained, offline) and ``report.pdf``.
+
+Both are made from the same jinja2 templates (``templates/report.html.j2``); the PDF is the HTML
+laid out for paper by WeasyPrint, with running headers, footers and page numbers from the CSS
+``@page`` rules. Contents: the title block, the inputs, then the sections that apply to the case
+(:mod:`designcalc.report.registry`), then the references.
+
+Layering: this package sits above results and io; matplotlib, ziamath and WeasyPrint are imported
+lazily, only when a report is made.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .blocks import (Check, Checklist, Column, Equation, Figure, Paragraph, Section, Table,  # noqa: F401
+                     Value)
+from .generic import inputs_section, title_block
+from .references import resolve
+from .registry import OptionalProvider, ReportContext, build_sections, register_optional, register_section  # noqa: F401
+from .render import environment
+
+REPORT_FILES = ("report.html", "report.pdf")
+
+
+def report_document(case) -> dict:
+    """Everything the template needs, computed (the templates only format)."""
+    ctx = ReportContext(case)
+    sections = [inputs_section(case)] + build_sections(ctx)
+    refs = []
+    for s in sections:
+        refs.extend(s.references)
+    return {"title": title_block(case), "sections": sections, "references": resolve(refs)}
+
+
+def render_html(case) -> str:
+    """The report of ``case`` as one self-contained HTML document (str)."""
+    return environment().get_template("report.html.j2").render(**report_document(case))
+
+
+def html_to_pdf(html: str) -> bytes:
+    """Lay out report HTML for print with WeasyPrint; no network access (every resource is a
+    ``data:`` URI, and other URLs are refused)."""
+    import weasyprint
+    from weasyprint.urls import URLFetcher
+
+    # only data: URIs may be fetched, and a failed fetch is an error, not a silent blank
+    fetcher = URLFetcher(allowed_protocols={"data"}, fail_on_errors=True)
+    return weasyprint.HTML(string=html, url_fetcher=fetcher).write_pdf()
+
+
+def write_report(case, out_dir: str | Path) -> tuple[Path, Path]:
+    """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically)."""
+    from ..io import atomic_write_bytes, atomic_write_text
+
+    out_dir = Path(out_dir)
+    html = render_html(case)
+    pdf = html_to_pdf(html)
+    html_path = atomic_write_text(out_dir / "report.html", html)
+    pdf_path = atomic_write_bytes(out_dir / "report.pdf", pdf)
+    return html_path, pdf_path

@@ -1,0 +1,52 @@
+"""Equations of the reports: sympy expression -> LaTeX (``sympy.latex``) -> SVG (ziamath).
+
+No network and no JavaScript: ziamath typesets the LaTeX with its bundled STIX Two Math font into
+an SVG, embedded as a base64 ``data:image/svg+xml`` URI. The LaTeX string is kept as the image's
+alt text.
+"""
+
+from __future__ import annotations
+
+import base64
+from functools import lru_cache
+
+import sympy as sp
+
+from .blocks import Equation
+
+
+@lru_cache(maxsize=256)
+def latex_svg_uri(latex: str, size: float = 15.0) -> str:
+    """Typeset a LaTeX math string with ziamath and return an SVG data URI."""
+    import ziamath
+
+    svg = ziamath.Math.fromlatex(latex, size=size).svg()
+    return "data:image/svg+xml;base64," + base64.b64encode(svg.encode("utf-8")).decode("ascii")
+
+
+def to_latex(expr) -> str:
+    """LaTeX of a sympy expression, keeping the written order of terms; strings pass through."""
+    if isinstance(expr, str):
+        return expr
+    return sp.latex(expr, order="none")
+
+
+def equation(expr, description: str, citation: str, status: str = "SEED", note: str = "") -> Equation:
+    """An :class:`~designcalc.report.blocks.Equation` block.
+
+    Parameters
+    ----------
+    expr : sympy expression or str
+        The equation (a ``sympy.Eq`` or any expression); a string is taken as LaTeX.
+    description : str
+        What it is, in words.
+    citation : str
+        Where it comes from, e.g. ``"Krak 2016, Eq. 15"``.
+    status : {'SEED', 'FIX', 'DERIVED', 'RECON'}
+        Tag of ``equations.md``: FIX and RECON are marked in the report.
+    note : str
+        What was corrected or reconstructed.
+    """
+    latex = to_latex(expr)
+    return Equation(data_uri=latex_svg_uri(latex), latex=latex, description=description,
+                    citation=citation, status=status, note=note)

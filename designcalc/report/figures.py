@@ -1,0 +1,65 @@
+"""Figures of the reports: matplotlib (Agg backend, imported lazily) -> inline SVG data URIs.
+
+matplotlib is imported only inside these functions so that importing designcalc (or running the
+numerical core) never pulls in a plotting stack. Figures are written as SVG with text converted
+to paths (identical in the browser and in WeasyPrint, no font lookup) and embedded as base64
+``data:image/svg+xml`` URIs: the HTML stays self-contained and offline.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+
+from .blocks import Figure
+
+#: regime shading colours (DS double-sided, SS single-sided, NI no impact; Krak 2016, Section 5)
+REGIME_COLOURS = {"DS": "#f4b6b6", "SS": "#f7e2a6", "NI": "#bfe3c0"}
+
+
+def pyplot():
+    """matplotlib.pyplot with the non-interactive Agg backend (lazy import)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({
+        "svg.fonttype": "path",
+        "svg.hashsalt": "designcalc",  # stable ids -> reproducible SVG
+        "font.size": 9,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "figure.dpi": 100,
+    })
+    return plt
+
+
+def svg_data_uri(fig) -> str:
+    """Render a matplotlib figure to an SVG ``data:`` URI and close it."""
+    plt = pyplot()
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+    finally:
+        plt.close(fig)
+    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def figure_block(fig, caption: str, alt: str = "") -> Figure:
+    """A :class:`~designcalc.report.blocks.Figure` block from a matplotlib figure (closed after)."""
+    return Figure(data_uri=svg_data_uri(fig), caption=caption, alt=alt or caption)
+
+
+def shade_regimes(ax, regimes, label: bool = False) -> None:
+    """Shade the response regimes on an axis whose x is the normalized time t̄ [-].
+
+    ``regimes`` is ``StepMetrics.regimes``: dicts with ``regime``, ``t_start``, ``t_end`` (t̄).
+    """
+    for r in regimes:
+        ax.axvspan(r["t_start"], r["t_end"], color=REGIME_COLOURS.get(r["regime"], "#dddddd"),
+                   alpha=0.55, lw=0, zorder=0)
+        if label:
+            mid = 0.5 * (r["t_start"] + r["t_end"])
+            ax.text(mid, 0.97, r["regime"], transform=ax.get_xaxis_transform(), ha="center",
+                    va="top", fontsize=8, fontweight="bold", color="#444444")

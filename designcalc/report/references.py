@@ -1,0 +1,42 @@
+"""Bibliography of the reports (keys used by :attr:`designcalc.report.blocks.Section.references`)."""
+
+from __future__ import annotations
+
+#: key -> (short name used in citations, full reference)
+BIBLIOGRAPHY: dict[str, tuple[str, str]] = {
+    "krak2016": (
+        "Krak 2016",
+        "Krak, M. D., Dreyer, J. T., and Singh, R., \u201cStep-response of a torsional device with "
+        "multiple discontinuous non-linearities: Formulation of a vibratory experiment,\u201d 2016.",
+    ),
+    "saleh2015": (
+        "Saleh 2015",
+        "Saleh, A., Krak, M., Dreyer, J., and Singh, R., \u201cDevelopment of Refined Clutch-Damper "
+        "Subsystem Dynamic Models Suitable for Time Domain Studies,\u201d SAE Int. J. Passeng. Cars - "
+        "Mech. Syst. 8(2), 2015, doi:10.4271/2015-01-2180.",
+    ),
+    "li2015": (
+        "Li 2015",
+        "Li, L. and Singh, R., \u201cStart-Up Transient Vibration Analysis of a Vehicle Powertrain "
+        "System Equipped with a Nonlinear Clutch Damper,\u201d SAE Int. J. Passeng. Cars - Mech. Syst. "
+        "8(2), 2015, doi:10.4271/2015-01-2179.",
+    ),
+    "equations": (
+        "designcalc equations notes",
+        "designcalc project notes \u201cEquations: recovered, corrected, reconstructed\u201d "
+        "(equations.md): the [FIX], [DERIVED] and [RECON] forms used here.",
+    ),
+}
+
+
+def resolve(keys) -> list[dict]:
+    """Ordered, de-duplicated reference entries ``{"key", "short", "text"}`` for the given keys;
+    a key not in the bibliography is taken as a full citation string."""
+    out, seen = [], set()
+    for key in keys:
+        if key in seen:
+            continue
+        seen.add(key)
+        short, text = BIBLIOGRAPHY.get(key, (key, key))
+        out.append({"key": key, "short": short, "text": text})
+    return out

@@ -1,0 +1,172 @@
+"""Jinja2 environment of the reports: template location, number filters with units.
+
+Templates live in the top-level ``templates/`` directory of the repository (HTML and PDF are made
+from the same templates). They are found, in order:
+
+1. ``$DESIGNCALC_TEMPLATES`` when set (a directory);
+2. ``<repository>/templates`` next to the package (a source checkout or an editable install);
+3. ``<sys.prefix>/share/designcalc/templates`` (a regular install: ``pyproject.toml`` ships the
+   directory there with ``[tool.setuptools.data-files]``).
+
+Templates only format: the environment uses ``StrictUndefined`` (a missing value is an error, never
+an empty string) and autoescape; all arithmetic is done in Python before rendering and numbers
+reach the templates in SI, to be printed through the filters below, which convert to the display
+unit and append it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from functools import lru_cache
+from pathlib import Path
+
+import jinja2
+
+from ..units import to_unit
+
+#: quantity kind -> (pint unit used for display, printed unit)
+DISPLAY_UNITS: dict[str, tuple[str, str]] = {
+    "angle": ("deg", "deg"),
+    "torque": ("N*m", "N·m"),
+    "inertia": ("kg*m^2", "kg·m²"),
+    "stiffness": ("N*m/deg", "N·m/deg"),
+    "damping": ("N*m*s/rad", "N·m·s/rad"),
+    "time": ("ms", "ms"),
+    "angular_velocity": ("rad/s", "rad/s"),
+    "angular_acceleration": ("rad/s^2", "rad/s²"),
+    "frequency": ("Hz", "Hz"),
+    "length": ("mm", "mm"),
+    "mass": ("kg", "kg"),
+    "density": ("kg/m^3", "kg/m³"),
+    "pressure": ("kPa", "kPa"),
+    "modulus": ("GPa", "GPa"),
+    "force": ("N", "N"),
+    "linear_stiffness": ("N/m", "N/m"),
+    "linear_damping": ("N*s/m", "N·s/m"),
+    "acceleration": ("m/s^2", "m/s²"),
+    "velocity": ("m/s", "m/s"),
+    "energy": ("J", "J"),
+    "dimensionless": ("", ""),
+}
+
+_PRETTY = {"*": "·", "^2": "²", "^3": "³"}
+
+
+def pretty_unit(unit: str) -> str:
+    """``"N*m/deg"`` -> ``"N·m/deg"``."""
+    for a, b in _PRETTY.items():
+        unit = unit.replace(a, b)
+    return unit
+
+
+def significant(x: float, digits: int = 4) -> str:
+    """``x`` with ``digits`` significant digits, positional for 1e-3 <= |x| < 1e6, else ``a×10ⁿ``."""
+    if x == 0:
+        return "0"
+    mag = abs(x)
+    if 1e-3 <= mag < 1e6:
+        decimals = max(0, digits - 1 - int(math.floor(math.log10(mag))))
+        text = f"{x:.{decimals}f}"
+        # rounding can carry into a new digit (9.9996 -> 10.000): recompute once
+        if decimals and len(text.replace("-", "").replace(".", "").lstrip("0")) > digits:
+            text = f"{x:.{decimals - 1}f}"
+        return text.replace("-", "−")
+    exp = int(math.floor(math.log10(mag)))
+    mant = x / 10 ** exp
+    if round(abs(mant), digits - 1) >= 10:
+        mant /= 10
+        exp += 1
+    return f"{mant:.{digits - 1}f}×10^{exp}".replace("-", "−")
+
+
+def _missing(x) -> bool:
+    return x is None or (isinstance(x, float) and not math.isfinite(x))
+
+
+def fmt_number(x, digits: int = 4) -> str:
+    """Plain number with significant digits; None/NaN -> "—"; strings pass through."""
+    if _missing(x):
+        return "—"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int,)) and not isinstance(x, bool):
+        return str(x)
+    if isinstance(x, str):
+        return x
+    return significant(float(x), digits)
+
+
+def display_unit(kind: str | None = None, unit: str | None = None) -> str:
+    """Printed unit of a kind (or of an explicit pint unit)."""
+    if unit is not None:
+        return pretty_unit(unit)
+    if kind is None:
+        return ""
+    return DISPLAY_UNITS[kind][1]
+
+
+def in_display_unit(x: float, kind: str | None = None, unit: str | None = None) -> float:
+    """SI value converted to the display unit of ``kind`` (or to ``unit``)."""
+    target = unit if unit is not None else (DISPLAY_UNITS[kind][0] if kind else "")
+    if not target:
+        return float(x)
+    return to_unit(float(x), target)
+
+
+def fmt_quantity(x, kind: str | None = None, digits: int = 4, unit: str | None = None,
+                 with_unit: bool = True) -> str:
+    """Format an SI value in the display unit of ``kind`` and append the unit: ``0.1396`` with
+    ``"angle"`` -> ``"8.000 deg"``. None/NaN -> "—"; strings pass through."""
+    if _missing(x) or isinstance(x, (str, bool)):
+        return fmt_number(x, digits)
+    text = significant(in_display_unit(x, kind, unit), digits)
+    shown = display_unit(kind, unit)
+    return f"{text} {shown}" if (with_unit and shown) else text
+
+
+def fmt_cell(x, column) -> str:
+    """Format a table cell under a :class:`~designcalc.report.blocks.Column` (unit in the heading)."""
+    if hasattr(x, "si") and hasattr(x, "kind"):  # a blocks.Value: unit in the cell
+        return fmt_quantity(x.si, x.kind, x.digits, x.unit)
+    if column.kind is None and column.unit is None:
+        return fmt_number(x, column.digits)
+    return fmt_quantity(x, column.kind, column.digits, column.unit, with_unit=False)
+
+
+def heading(column) -> str:
+    """Column heading with its display unit in brackets."""
+    unit = display_unit(column.kind, column.unit)
+    return f"{column.heading} [{unit}]" if unit else column.heading
+
+
+def template_dir() -> Path:
+    """The directory holding the report templates (see the module docstring)."""
+    env = os.environ.get("DESIGNCALC_TEMPLATES")
+    candidates = [Path(env)] if env else []
+    candidates.append(Path(__file__).resolve().parents[2] / "templates")
+    candidates.append(Path(sys.prefix) / "share" / "designcalc" / "templates")
+    for path in candidates:
+        if (path / "report.html.j2").is_file():
+            return path
+    raise FileNotFoundError("report templates not found; looked in " + ", ".join(map(str, candidates)))
+
+
+@lru_cache(maxsize=4)
+def _environment(path: str) -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(path),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters.update(num=fmt_number, qty=fmt_quantity, cell=fmt_cell, heading=heading)
+    return env
+
+
+def environment() -> jinja2.Environment:
+    """The report's jinja2 environment (StrictUndefined, autoescape, unit filters)."""
+    return _environment(str(template_dir()))
