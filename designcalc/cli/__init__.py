@@ -57,6 +57,7 @@ def _register_verbs() -> None:
     """Import the verb modules; each registers its command on :data:`app`."""
     from . import simulate  # noqa: F401
     from . import report  # noqa: F401
+    from . import sweep  # noqa: F401
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -109,8 +109,9 @@ def damper_section(ctx: ReportContext) -> Section | None:
     summary = Table(
         columns=[Column("Quantity"), Column("Value")],
         rows=[["stage damping c_s (Saleh 2015, Eq. 11)", Value(damper.stage_damping, "time")],
-              ["clearance (θ_0−, θ_0+)", "none" if damper.clearance is None else
-               f"{damper.clearance[0] * DEG:.4g} deg, {damper.clearance[1] * DEG:.4g} deg"],
+              *([["clearance", "none"]] if damper.clearance is None else
+                [["clearance, coast end θ_0−", Value(damper.clearance[0], "angle")],
+                 ["clearance, drive end θ_0+", Value(damper.clearance[1], "angle")]]),
               ["hysteresis energy of one quasi-static cycle over the plotted range, 2∫H dθ",
                Value(energy, "energy")]],
         caption="")
@@ -234,7 +235,7 @@ def model_section(ctx: ReportContext) -> Section | None:
               ["final torque", "T_f", Value(model.excitation.final_torque, "torque")],
               ["ramp time", "t_e", Value(float(model.excitation.times[-1]), "time")],
               ["initial angle", "θ_o", Value(theta0, "angle")],
-              ["initial velocity", "θ̇_o", Value(omega0, "angular_velocity")],
+              ["initial velocity", "ω_o", Value(omega0, "angular_velocity")],
               ["simulated duration", "", Value(sim.duration, "time")],
               ["sample period", "τ_s", Value(sim.sample_period, "time")],
               ["solver", "", sim.solver]],

@@ -1,0 +1,751 @@
+"""Parametric sweeps: a case, some of its values varied over a grid, one row of metrics per point.
+
+A sweep is described by a base case and one or more ``PATH=START:STOP:N`` specifications
+(:func:`parse_vary`); several specifications make the full grid (the first varies slowest).
+Each point is the base case's TOML document with the values at PATH replaced
+(:func:`set_path`), validated exactly like a case file (:func:`case_from_document`) and analysed
+by the analysis registered for its model kind (:data:`ANALYSES`; for ``sdof-step`` the step
+response of :func:`designcalc.cli.simulate.simulate_case` and its metrics).
+
+Execution and files (all in the output directory):
+
+* ``sweep.manifest.json``: what the sweep is (base-case hash, grid); written first.
+* ``sweep.points.jsonl``: one JSON line per finished point, appended and fsync'ed as points finish,
+  in completion order. Memory does not grow with the number of points, and an interrupted sweep
+  resumes from this file: finished points are never recomputed. A truncated last line (a kill
+  during a write) is discarded.
+* ``sweep.csv`` and ``sweep.xlsx``: written atomically at the end, rows in point order, streamed
+  from the JSONL file. The xlsx has the sheets ``results`` (inputs then metrics, units in the
+  headers), ``base case`` and ``provenance``.
+
+A point that fails (bad value, solver error) records ``status = "error"`` and the message in its
+row; the sweep goes on. Points run in local worker processes (``concurrent.futures``), serially
+with ``jobs=1``, or on a dask.distributed cluster; each point is deterministic, so all executors
+give identical rows.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import datetime as _dt
+import hashlib
+import importlib
+import itertools
+import json
+import math
+import os
+import platform
+import re
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator
+
+import pydantic
+
+from .errors import InputError
+from .fields import field_at, si_unit, walk_fields
+from .io import jsonable
+
+MANIFEST = "sweep.manifest.json"
+POINTS = "sweep.points.jsonl"
+OUTPUTS = ("sweep.xlsx", "sweep.csv", MANIFEST, POINTS)
+MAX_POINTS = 1_000_000
+
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+# ------------------------------------------------------------------------------ specification
+@dataclass(frozen=True)
+class Vary:
+    """One varied value.
+
+    Attributes
+    ----------
+    path : str
+        Dotted path in the case document (``"inertia.J"``).
+    values : tuple
+        The values written into the document: floats (SI) or strings with the unit of START.
+    values_si : tuple of float
+        The same values in SI (filled by :func:`check_varies`).
+    unit : str
+        SI unit of the field (``"kg·m²"``), ``"-"`` for dimensionless, ``""`` for plain numbers.
+    spec : str
+        The specification as given.
+    """
+
+    path: str
+    values: tuple
+    spec: str
+    values_si: tuple = ()
+    unit: str = ""
+
+
+def parse_vary(spec: str) -> Vary:
+    """Parse ``PATH=START:STOP:N`` (N ≥ 1 evenly spaced values, START and STOP included).
+
+    START and STOP are bare numbers (SI, as in a case file) or quantities with a unit
+    (``excitation.initial_torque=800 N*m:1200 N*m:5``); STOP is converted to START's unit.
+    """
+    if "=" not in spec:
+        raise InputError("--vary", spec, "must be PATH=START:STOP:N, e.g. inertia.J=2.5:3.5:5")
+    path, _, rng = spec.partition("=")
+    path = path.strip()
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+", path):
+        raise InputError("--vary", spec, "PATH must be a dotted table.key path, e.g. damping.C")
+    parts = rng.split(":")
+    if len(parts) != 3:
+        raise InputError("--vary", spec, "the range must be START:STOP:N")
+    start, stop, n_text = (p.strip() for p in parts)
+    try:
+        n = int(n_text)
+    except ValueError:
+        raise InputError("--vary", spec, "N must be an integer >= 1") from None
+    if not 1 <= n <= MAX_POINTS:
+        raise InputError("--vary", spec, f"N must be an integer in 1..{MAX_POINTS}")
+    a, unit_a = _split_number(start, spec)
+    b, unit_b = _split_number(stop, spec)
+    if unit_a or unit_b:
+        if not unit_a:
+            raise InputError("--vary", spec, "give START with a unit when STOP has one")
+        b = _convert(b, unit_b or unit_a, unit_a, spec)
+    values = [a] if n == 1 else [a + (b - a) * k / (n - 1) for k in range(n)]
+    if unit_a:
+        return Vary(path, tuple(f"{v!r} {unit_a}" for v in values), spec)
+    return Vary(path, tuple(float(v) for v in values), spec)
+
+
+def _split_number(text: str, spec: str) -> tuple[float, str]:
+    m = _NUMBER.match(text)
+    if not m:
+        raise InputError("--vary", spec, f"'{text}' is not a number (optionally with a unit)")
+    value = float(m.group(1))
+    if not math.isfinite(value):
+        raise InputError("--vary", spec, "START and STOP must be finite")
+    return value, m.group(2)
+
+
+def _convert(value: float, unit_from: str, unit_to: str, spec: str) -> float:
+    from .units import _parse_string
+
+    try:
+        return float((value * _parse_string(unit_from)).to(_parse_string(unit_to)).magnitude)
+    except Exception:
+        raise InputError("--vary", spec, f"cannot convert '{unit_from}' to '{unit_to}'") from None
+
+
+def set_path(doc: dict, path: str, value: Any) -> dict:
+    """A deep copy of a TOML document with ``value`` at dotted ``path`` (tables created)."""
+    out = copy.deepcopy(doc)
+    cur = out
+    parts = path.split(".")
+    for part in parts[:-1]:
+        nxt = cur.get(part)
+        if nxt is None:
+            nxt = cur[part] = {}
+        if not isinstance(nxt, dict):
+            raise InputError(path, nxt, f"'{part}' is not a table")
+        cur = nxt
+    cur[parts[-1]] = value
+    return out
+
+
+def case_from_document(doc: dict, source: str = "<sweep point>", path: Path | None = None):
+    """Validate a TOML document (a dict) and build its model, like a case file.
+
+    Same rules and errors as :func:`designcalc.casefile.parse_case`; the ``sha256`` is that of the
+    document's canonical JSON (there is no file).
+    """
+    from . import casefile
+    from .casefile import Case, MODEL_LOADERS, lookup, parse_loc, validation_to_input_error
+
+    casefile._load_registry()
+    if "case" not in doc or not isinstance(doc["case"], dict):
+        raise InputError("case", None, "a [case] table with id, title, model and source is required", source)
+    model_name = doc["case"].get("model")
+    if model_name not in MODEL_LOADERS:
+        raise InputError("case.model", model_name, f"must be one of {sorted(MODEL_LOADERS)}", source)
+    schema, build = MODEL_LOADERS[model_name]
+    try:
+        validated = schema.model_validate(doc)
+        model = build(validated)
+    except pydantic.ValidationError as exc:
+        raise validation_to_input_error(exc, doc, model_name, schema).with_source(source) from None
+    except InputError as exc:
+        raw = lookup(doc, parse_loc(exc.field))
+        if raw is not None and not isinstance(raw, (dict, list)):
+            exc = InputError(exc.field, raw, exc.allowed)
+        raise exc.with_source(source) from None
+    digest = hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+    return Case(info=validated.case, model=model, validated=validated, document=doc, path=path,
+                sha256=digest)
+
+
+def check_varies(case, varies: list[Vary]) -> list[Vary]:
+    """Check each PATH names a numeric field of the case's model; fill ``values_si`` and ``unit``."""
+    from .units import parse_quantity
+
+    seen = set()
+    out = []
+    for v in varies:
+        if v.path in seen:
+            raise InputError("--vary", v.spec, "each PATH may be varied once")
+        seen.add(v.path)
+        info = field_at(case.validated, v.path)
+        if info is None:
+            allowed = ", ".join(f.path for f in walk_fields(case.validated, case.document)
+                                if _is_number_field(f))
+            raise InputError("--vary", v.spec, f"PATH is not a value of model '{case.info.model}'; "
+                                               f"numeric values: {allowed}")
+        if not _is_number_field(info):
+            raise InputError("--vary", v.spec, "PATH must name a single numeric value")
+        if info.kind is not None:
+            si = tuple(parse_quantity(x, info.kind, v.path) for x in v.values)
+        else:
+            if any(isinstance(x, str) for x in v.values):
+                raise InputError("--vary", v.spec, "this value is a plain number: give START and STOP without a unit")
+            si = tuple(float(x) for x in v.values)
+        out.append(Vary(v.path, v.values, v.spec, si, si_unit(info.kind) if info.kind else ""))
+    return out
+
+
+def _is_number_field(f) -> bool:
+    return f.element_kinds is None and (f.kind is not None or isinstance(f.value, (int, float))) \
+        and not isinstance(f.value, bool)
+
+
+def grid_size(varies: list[Vary]) -> int:
+    return math.prod(len(v.values) for v in varies)
+
+
+def grid(varies: list[Vary]) -> Iterator[tuple[int, tuple]]:
+    """(index, ((path, value, value_si), ...)) for every grid point, the first PATH slowest."""
+    axes = [list(zip(itertools.repeat(v.path), v.values, v.values_si)) for v in varies]
+    return enumerate(itertools.product(*axes))
+
+
+# ------------------------------------------------------------------------------ analyses
+@dataclass(frozen=True)
+class Analysis:
+    """The sweep analysis of a model kind: ``run(case) -> {column: value}`` and the SI unit of
+    each column (per-period columns ``NAME_pK`` take the unit of ``NAME``)."""
+
+    run: Callable[[Any], dict]
+    units: dict
+
+
+#: scalar metrics of a step response and their units
+STEP_UNITS = {
+    "natural_period": "s", "clearance_angle": "rad", "reference_stiffness": "N·m/rad",
+    "contact_angle_drive": "rad", "contact_angle_coast": "rad", "theta_initial": "rad",
+    "theta_final": "rad", "theta_bar_initial": "-", "theta_bar_final": "-", "t_ds_ss": "-",
+    "t_ss_ni": "-", "impact_interval": "s", "impact_interval_norm": "-", "n_impacts": "-",
+    "n_periods": "-", "n_events": "-", "p2p_alpha_norm": "-", "p2p_torque": "N·m",
+}
+_PER_PERIOD = ("p2p_alpha_norm", "p2p_torque")
+
+
+def step_sweep_metrics(case) -> dict:
+    """Metrics of the step response of an ``sdof-step`` case, flattened to scalar columns.
+
+    Scalar fields of :class:`~designcalc.metrics.StepMetrics` as they are; the per-period lists
+    (P-P normalized acceleration, P-P damper torque) as ``p2p_alpha_norm_p1``, ``_p2``, ...;
+    counts of impacts, complete periods and events.
+    """
+    from .cli.simulate import simulate_case
+
+    result = simulate_case(case)
+    metrics = result.metrics.to_dict()
+    row: dict = {}
+    for name, value in metrics.items():
+        if value is None or isinstance(value, (int, float)):
+            row[name] = value
+    row["n_impacts"] = len(metrics["impact_times"])
+    row["n_periods"] = len(metrics["p2p_alpha_norm"])
+    row["n_events"] = len(result.events)
+    for name in _PER_PERIOD:
+        for k, value in enumerate(metrics[name], start=1):
+            row[f"{name}_p{k}"] = value
+    return row
+
+
+#: model kind -> analysis. A capability adds its model here (see docs/sweep.md).
+ANALYSES: dict[str, Analysis] = {
+    "sdof-step": Analysis(step_sweep_metrics, STEP_UNITS),
+}
+
+#: analyses of capabilities that may be absent: (model kind, module, attribute holding an Analysis)
+OPTIONAL_ANALYSES: tuple[tuple[str, str, str], ...] = (
+    ("runup", "designcalc.runup", "SWEEP_ANALYSIS"),
+)
+
+
+def analysis_for(model_name: str) -> Analysis:
+    """The registered analysis of a model kind (optional ones imported when present)."""
+    if model_name in ANALYSES:
+        return ANALYSES[model_name]
+    for name, module, attr in OPTIONAL_ANALYSES:
+        if name != model_name:
+            continue
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name and (module == exc.name or module.startswith(exc.name + ".")):
+                break
+            raise
+        found = getattr(mod, attr, None)
+        if isinstance(found, Analysis):
+            return found
+    raise InputError("case.model", model_name,
+                     f"sweeps are available for the models {sorted(ANALYSES)}")
+
+
+def column_unit(name: str, units: dict) -> str:
+    if name in units:
+        return units[name]
+    m = re.fullmatch(r"(.*)_p\d+", name)
+    return units.get(m.group(1), "") if m else ""
+
+
+# ------------------------------------------------------------------------------ one point
+def run_point(base_doc: dict, assignment: tuple, index: int) -> dict:
+    """Compute one grid point; never raises for a bad point (the error goes into the row).
+
+    ``assignment`` is ``((path, value, value_si), ...)``. The row holds ``point``, the SI input
+    values under their paths, ``status`` (``"ok"`` or ``"error"``), ``error`` (None or the
+    message) and the metrics.
+    """
+    row: dict = {"point": index}
+    for path, _, value_si in assignment:
+        row[path] = value_si
+    doc = base_doc
+    try:
+        for path, value, _ in assignment:
+            doc = set_path(doc, path, value)
+        case = case_from_document(doc, source=f"sweep point {index}")
+        metrics = analysis_for(case.info.model).run(case)
+    except Exception as exc:  # a failing point is recorded, the sweep goes on
+        row["status"] = "error"
+        row["error"] = f"{type(exc).__name__}: {exc}"
+        return row
+    row["status"] = "ok"
+    row["error"] = None
+    row.update(metrics)
+    return row
+
+
+# ------------------------------------------------------------------------------ disk
+def manifest_of(case, varies: list[Vary]) -> dict:
+    return {
+        "format": "designcalc-sweep-1",
+        "case_id": case.id,
+        "model": case.info.model,
+        "base_sha256": case.sha256,
+        "vary": [{"path": v.path, "values": list(v.values), "spec": v.spec} for v in varies],
+        "n_points": grid_size(varies),
+    }
+
+
+def _same_sweep(a: dict, b: dict) -> bool:
+    keys = ("format", "model", "base_sha256", "n_points")
+    return all(a.get(k) == b.get(k) for k in keys) and \
+        [(v["path"], v["values"]) for v in a.get("vary", [])] == [(v["path"], v["values"]) for v in b.get("vary", [])]
+
+
+def recover_points(path: Path) -> set[int]:
+    """Indices of the points already in ``sweep.points.jsonl``; a truncated or corrupt tail (an
+    interrupted write) is cut off so that appending continues a valid file."""
+    done: set[int] = set()
+    if not path.exists():
+        return done
+    good_end = 0
+    with open(path, "rb") as fh:
+        offset = 0
+        for line in fh:
+            end = offset + len(line)
+            if not line.endswith(b"\n"):
+                break
+            try:
+                row = json.loads(line)
+                done.add(int(row["point"]))
+            except (ValueError, KeyError, TypeError):
+                break
+            good_end = end
+            offset = end
+    if good_end != path.stat().st_size:
+        with open(path, "r+b") as fh:
+            fh.truncate(good_end)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return done
+
+
+class PointWriter:
+    """Append rows to the JSONL file, one line each, flushed and fsync'ed."""
+
+    def __init__(self, path: Path):
+        self._fh = open(path, "a", encoding="utf-8")
+
+    def write(self, row: dict) -> None:
+        self._fh.write(json.dumps(jsonable(row), allow_nan=False, separators=(",", ":")) + "\n")
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+def _index_points(path: Path) -> tuple[list[str], list[tuple[int, int]]]:
+    """Pass 1 over the JSONL: column names in first-appearance order, and (point, offset) sorted."""
+    names: dict[str, None] = {}
+    offsets = []
+    with open(path, "rb") as fh:
+        offset = 0
+        for line in fh:
+            row = json.loads(line)
+            for k in row:
+                names.setdefault(k, None)
+            offsets.append((int(row["point"]), offset))
+            offset += len(line)
+    offsets.sort()
+    return list(names), offsets
+
+
+def _iter_rows(path: Path, offsets: list[tuple[int, int]]) -> Iterator[dict]:
+    """Pass 2: rows in point order (one row in memory at a time)."""
+    with open(path, "rb") as fh:
+        for _, off in offsets:
+            fh.seek(off)
+            yield json.loads(fh.readline())
+
+
+def ordered_columns(names: list[str], input_paths: list[str]) -> list[str]:
+    """point, inputs, status, error, then metrics in first-appearance order with the per-period
+    columns of one metric grouped and sorted by period."""
+    head = ["point", *input_paths, "status", "error"]
+    rest = [n for n in names if n not in head]
+    base_order: dict[str, int] = {}
+    keyed = []
+    for n in rest:
+        m = re.fullmatch(r"(.*)_p(\d+)", n)
+        base, k = (m.group(1), int(m.group(2))) if m else (n, 0)
+        base_order.setdefault(base, len(base_order))
+        keyed.append((base_order[base], k, n))
+    return head + [n for _, _, n in sorted(keyed)]
+
+
+def headers(columns: list[str], input_units: dict, metric_units: dict) -> list[str]:
+    """Column names with their units: ``"inertia.J [kg·m²]"``, ``"t_ds_ss [-]"``."""
+    out = []
+    for c in columns:
+        unit = input_units[c] if c in input_units else column_unit(c, metric_units)
+        out.append(f"{c} [{unit}]" if unit else c)
+    return out
+
+
+def load_points(out_dir: str | Path):
+    """The sweep table as a pandas DataFrame (point order, headers with units), read from the
+    JSONL file of ``out_dir``; the xlsx ``results`` sheet and the CSV hold the same table."""
+    import pandas as pd
+
+    out_dir = Path(out_dir)
+    manifest = json.loads((out_dir / MANIFEST).read_text())
+    input_paths = [v["path"] for v in manifest["vary"]]
+    names, offsets = _index_points(out_dir / POINTS)
+    columns = ordered_columns(names, input_paths)
+    rows = [[r.get(c) for c in columns] for r in _iter_rows(out_dir / POINTS, offsets)]
+    units = manifest.get("units", {})
+    return pd.DataFrame(rows, columns=headers(columns, units.get("inputs", {}), units.get("metrics", {})))
+
+
+# ------------------------------------------------------------------------------ progress
+class Progress:
+    """A tqdm bar on a terminal; otherwise a line at start, about every 25 % and at the end."""
+
+    def __init__(self, total: int, initial: int, stream=None, interactive: bool | None = None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.total, self.done, self.failed = total, initial, 0
+        self.t0 = time.monotonic()
+        if interactive is None:
+            interactive = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.bar = None
+        if interactive:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="point", file=self.stream, dynamic_ncols=True)
+        else:
+            self._next = 0
+            self._log()
+
+    def _log(self) -> None:
+        pct = 100.0 * self.done / self.total if self.total else 100.0
+        self.stream.write(f"sweep: {self.done}/{self.total} points ({pct:.0f} %), {self.failed} failed, "
+                          f"{time.monotonic() - self.t0:.0f} s\n")
+        self.stream.flush()
+        self._next = min(self.total, self.done + max(1, math.ceil(self.total / 4)))
+
+    def update(self, row: dict) -> None:
+        self.done += 1
+        if row.get("status") != "ok":
+            self.failed += 1
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+        elif self.done >= self._next and self.done < self.total:
+            self._log()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        else:
+            self._log()
+
+
+# ------------------------------------------------------------------------------ executors
+def _run_serial(base_doc, todo: Iterable) -> Iterator[dict]:
+    for index, assignment in todo:
+        yield run_point(base_doc, assignment, index)
+
+
+def _run_processes(base_doc, todo: Iterable, jobs: int) -> Iterator[dict]:
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    window = 4 * jobs  # bounded number of points in flight: memory independent of the grid size
+    todo = iter(todo)
+    ctx = multiprocessing.get_context("spawn")  # no fork of a possibly threaded parent
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        pending = set()
+        try:
+            for index, assignment in itertools.islice(todo, window):
+                pending.add(pool.submit(run_point, base_doc, assignment, index))
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    yield fut.result()
+                for index, assignment in itertools.islice(todo, len(finished)):
+                    pending.add(pool.submit(run_point, base_doc, assignment, index))
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+
+
+def _run_dask(base_doc, todo: Iterable, address: str, window: int) -> Iterator[dict]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise InputError("--dask-scheduler", address,
+                         "needs dask.distributed: pip install 'designcalc[dask]'") from None
+    try:
+        client = Client(address, timeout="20s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise InputError("--dask-scheduler", address, f"cannot connect to the scheduler ({exc})") from None
+    todo = iter(todo)
+    try:
+        base = client.scatter(base_doc, broadcast=True)
+        futures = [client.submit(run_point, base, a, i, pure=False) for i, a in itertools.islice(todo, window)]
+        queue = as_completed(futures)
+        for fut in queue:
+            row = fut.result()
+            fut.release()
+            yield row
+            for i, a in itertools.islice(todo, 1):
+                queue.add(client.submit(run_point, base, a, i, pure=False))
+    finally:
+        client.close()
+
+
+# ------------------------------------------------------------------------------ the sweep
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a call to :func:`run_sweep` did."""
+
+    n_points: int
+    n_from_disk: int
+    n_computed: int
+    n_failed: int
+    xlsx: Path
+    csv: Path
+
+
+def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = None,
+              dask_scheduler: str | None = None, progress: bool | None = None,
+              stream=None, command: str | None = None) -> SweepSummary:
+    """Run (or resume) a sweep and write ``sweep.xlsx`` and ``sweep.csv``.
+
+    Parameters
+    ----------
+    case : Case
+        The base case (:func:`designcalc.casefile.load_case`).
+    varies : list of Vary
+        From :func:`parse_vary`.
+    out_dir : path
+        Output directory; a sweep already there (same base case and grid) is resumed.
+    jobs : int, optional
+        Local worker processes (default: CPU count); 1 runs in this process.
+    dask_scheduler : str, optional
+        Address of a dask.distributed scheduler; the points run there instead.
+    progress : bool, optional
+        Force the tqdm bar on (True) or the log lines (False); default: bar on a terminal.
+    """
+    out_dir = Path(out_dir)
+    analysis = analysis_for(case.info.model)
+    varies = check_varies(case, varies)
+    n = grid_size(varies)
+    if n > MAX_POINTS:
+        raise InputError("--vary", " ".join(v.spec for v in varies), f"the grid has {n} points (max {MAX_POINTS})")
+    manifest = manifest_of(case, varies)
+    manifest["units"] = {"inputs": {v.path: v.unit for v in varies}, "metrics": analysis.units}
+    mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        if not _same_sweep(old, manifest):
+            raise InputError("--out", str(out_dir), "holds a different sweep (other base case or grid); "
+                                                    "choose another directory or delete it")
+    elif ppath.exists():
+        raise InputError("--out", str(out_dir), f"holds {POINTS} without {MANIFEST}; delete it or choose another directory")
+    else:
+        from .io import write_json
+
+        write_json(mpath, manifest)
+    done = recover_points(ppath)
+    n_from_disk = len(done)
+    todo = ((i, a) for i, a in grid(varies) if i not in done)
+    base_doc = case.document
+    if n_from_disk >= n:
+        rows: Iterator[dict] = iter(())
+    elif dask_scheduler:
+        rows = _run_dask(base_doc, todo, dask_scheduler, window=max(8, 4 * (jobs or 2)))
+    else:
+        jobs = jobs or os.cpu_count() or 1
+        if jobs < 1:
+            raise InputError("--jobs", jobs, "must be >= 1")
+        rows = _run_serial(base_doc, todo) if jobs == 1 else _run_processes(base_doc, todo, jobs)
+    bar = Progress(n, n_from_disk, stream, progress)
+    writer = PointWriter(ppath)
+    computed = 0
+    try:
+        for row in rows:
+            writer.write(row)
+            computed += 1
+            bar.update(row)
+    finally:
+        writer.close()
+        bar.close()
+    xlsx, csv_path, failed = write_outputs(case, varies, out_dir, manifest, analysis,
+                                           executor=_executor_text(jobs, dask_scheduler, n_from_disk >= n),
+                                           n_from_disk=n_from_disk, command=command)
+    return SweepSummary(n, n_from_disk, computed, failed, xlsx, csv_path)
+
+
+def _executor_text(jobs, dask_scheduler, nothing_to_do) -> str:
+    if nothing_to_do:
+        return "none (every point was already on disk)"
+    if dask_scheduler:
+        return f"dask.distributed at {dask_scheduler}"
+    return "serial (this process)" if jobs == 1 else f"local processes ({jobs} jobs)"
+
+
+def _atomic_path(target: Path):
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def _commit(tmp: Path, target: Path) -> None:
+    with open(tmp, "rb+") as fh:
+        os.fsync(fh.fileno())
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600 files; outputs get the usual mode
+    os.replace(tmp, target)
+
+
+def provenance(case, varies, manifest, executor: str, n_from_disk: int, n_failed: int,
+               command: str | None) -> list[tuple[str, str]]:
+    """Key/value rows of the provenance sheet."""
+    import numpy
+    import pandas
+    import scipy
+
+    from . import __version__
+
+    return [
+        ("tool", f"designcalc {__version__}"),
+        ("date", _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")),
+        ("command", command or " ".join(sys.argv)),
+        ("case id", case.id),
+        ("model", case.info.model),
+        ("case file", str(case.path) if case.path else "(none)"),
+        ("case file SHA-256", case.sha256),
+        *[(f"vary {k + 1}", f"{v.spec}  ->  {len(v.values)} values") for k, v in enumerate(varies)],
+        ("grid points", str(manifest["n_points"])),
+        ("points found on disk (resumed)", str(n_from_disk)),
+        ("failed points", str(n_failed)),
+        ("executor (last run)", executor),
+        ("analysis", "step response (designcalc.cli.simulate.simulate_case) and its metrics"
+         if case.info.model == "sdof-step" else f"sweep analysis of model '{case.info.model}'"),
+        ("python", sys.version.split()[0]),
+        ("platform", platform.platform()),
+        ("numpy / scipy / pandas", f"{numpy.__version__} / {scipy.__version__} / {pandas.__version__}"),
+        ("points file", POINTS),
+    ]
+
+
+def _cell(value):
+    """A value for openpyxl/CSV (lists or dicts should not occur; stringify defensively)."""
+    if isinstance(value, (list, dict, tuple)):
+        return json.dumps(value)
+    return value
+
+
+def write_outputs(case, varies, out_dir: Path, manifest: dict, analysis: Analysis, executor: str,
+                  n_from_disk: int, command: str | None = None) -> tuple[Path, Path, int]:
+    """Write ``sweep.csv`` and ``sweep.xlsx`` atomically, streaming rows from the JSONL file."""
+    from openpyxl import Workbook
+
+    ppath = out_dir / POINTS
+    names, offsets = _index_points(ppath) if ppath.exists() else ([], [])
+    columns = ordered_columns(names, [v.path for v in varies])
+    head = headers(columns, manifest["units"]["inputs"], analysis.units)
+    failed = 0
+    xlsx_target, csv_target = out_dir / "sweep.xlsx", out_dir / "sweep.csv"
+    tmp_csv, tmp_xlsx = _atomic_path(csv_target), _atomic_path(xlsx_target)
+    try:
+        wb = Workbook(write_only=True)
+        ws = wb.create_sheet("results")
+        ws.append(head)
+        with open(tmp_csv, "w", newline="", encoding="utf-8") as fh:
+            writer = csv.writer(fh, lineterminator="\n")
+            writer.writerow(head)
+            for row in _iter_rows(ppath, offsets):
+                if row.get("status") != "ok":
+                    failed += 1
+                values = [_cell(row.get(c)) for c in columns]
+                ws.append(values)
+                writer.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in values])
+        base = wb.create_sheet("base case")
+        base.append(["path", "as given", "value used (SI)", "unit"])
+        for key in ("id", "title", "model", "source", "notes"):
+            base.append([f"case.{key}", str(getattr(case.info, key)), None, None])
+        for f in walk_fields(case.validated, case.document):
+            given = "(default)" if f.given is None else (f.given if isinstance(f.given, (str, int, float)) else json.dumps(f.given))
+            used = f.value if isinstance(f.value, (int, float, str)) or f.value is None else json.dumps(jsonable(f.value))
+            base.append([f.path, given, used, si_unit(f.kind) if f.kind else (
+                ", ".join(si_unit(k) for k in f.element_kinds) if f.element_kinds else None)])
+        prov = wb.create_sheet("provenance")
+        prov.append(["key", "value"])
+        for k, v in provenance(case, varies, manifest, executor, n_from_disk, failed, command):
+            prov.append([k, v])
+        wb.save(tmp_xlsx)
+        _commit(tmp_csv, csv_target)
+        _commit(tmp_xlsx, xlsx_target)
+    finally:
+        for tmp in (tmp_csv, tmp_xlsx):
+            if tmp.exists():
+                tmp.unlink()
+    return xlsx_target, csv_target, failed

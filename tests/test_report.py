@@ -1,0 +1,239 @@
+"""Design reports: HTML and PDF rendering, escaping, offline-ness, section registry, a real
+browser's rendering (headless Chromium)."""
+
+from __future__ import annotations
+
+import base64
+import glob
+import html.parser
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from designcalc.casefile import load_case, parse_case
+from designcalc.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURE = ROOT / "tests" / "fixtures" / "rig-single.toml"
+SHIPPED = sorted(glob.glob(str(ROOT / "cases" / "*.toml")))
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    assert main(["report", str(FIXTURE), "--out", str(out)]) == 0
+    return out
+
+
+def _pdf_text(path: Path) -> tuple[int, str]:
+    pypdf = pytest.importorskip("pypdf", reason="pypdf is in the dev extra")
+    reader = pypdf.PdfReader(str(path))
+    return len(reader.pages), "\n".join(page.extract_text() for page in reader.pages)
+
+
+def test_report_writes_html_and_pdf(rendered):
+    html = (rendered / "report.html").read_text(encoding="utf-8")
+    assert html.startswith("<!DOCTYPE html>")
+    n_pages, text = _pdf_text(rendered / "report.pdf")
+    assert n_pages >= 2
+    assert "test-rig-single" in text
+    # a metric value as the report formats it: the natural period tau_n
+    from designcalc.cli.simulate import simulate_case
+    from designcalc.report.render import fmt_quantity
+
+    tau = simulate_case(load_case(FIXTURE)).metrics.natural_period
+    shown = fmt_quantity(tau, "time")  # e.g. "100.3 ms"
+    assert shown in html
+    assert shown.split()[0] in text
+    assert re.search(r"Page 2 of \d+", text), "page footer with page numbers"
+
+
+def test_report_contents(rendered):
+    html = (rendered / "report.html").read_text(encoding="utf-8")
+    case = load_case(FIXTURE)
+    for expected in (case.sha256, "designcalc version", "(Krak 2016, Eq. 15)", "(Krak 2016, Eq. 18)",
+                     "[FIX]", "(Krak 2016, Eq. 14)", "Saleh 2015, Eq. 10", "P-P normalized θ̈",
+                     "References", "Quasi-static curve", "t̄(DS→SS)", "2.92 kg*m^2"):
+        assert expected in html, expected
+    # sections of capabilities absent on this branch are absent, not faked
+    for absent in ('id="sizing"', 'id="modal"', 'id="runup"', 'id="diagnosis"'):
+        assert absent not in html
+
+
+class _Refs(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.urls: list[tuple[str, str, str]] = []
+        self.tags: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        for name, value in attrs:
+            if name in ("src", "href", "xlink:href", "action", "poster", "data", "srcset") and value:
+                self.urls.append((tag, name, value))
+
+
+def _network_refs(markup: str) -> list:
+    parser = _Refs()
+    parser.feed(markup)
+    bad = [u for u in parser.urls if not (u[2].startswith("data:") or u[2].startswith("#"))]
+    bad += re.findall(r"url\(\s*['\"]?(?!data:|#)[^)]*\)", markup)
+    bad += re.findall(r"@import", markup)
+    return bad
+
+
+def test_report_has_no_network_references(rendered):
+    markup = (rendered / "report.html").read_text(encoding="utf-8")
+    assert _network_refs(markup) == []
+    parser = _Refs()
+    parser.feed(markup)
+    assert "script" not in parser.tags and "link" not in parser.tags
+    # the embedded SVGs (figures, equations) only reference themselves
+    uris = [u[2] for u in parser.urls if u[2].startswith("data:image/svg+xml;base64,")]
+    assert len(uris) >= 8
+    for uri in uris:
+        svg = base64.b64decode(uri.split(",", 1)[1]).decode("utf-8")
+        refs = re.findall(r'(?:xlink:)?href="([^"]*)"', svg)
+        assert all(r.startswith("#") for r in refs), refs[:3]
+    # plain-text citations may contain addresses; attributes may not
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", markup)
+
+
+def _case_text(title: str) -> str:
+    text = FIXTURE.read_text(encoding="utf-8")
+    text = re.sub(r'^title = .*$', lambda m: "title = " + json.dumps(title), text, flags=re.M)
+    return text.replace('duration = "1.5 s"', 'duration = "0.4 s"')
+
+
+def test_title_with_script_is_escaped():
+    from designcalc.report import render_html
+
+    case = parse_case(_case_text("<script>alert('x')</script> & co"))
+    markup = render_html(case)
+    assert "<script>" not in markup
+    assert "&lt;script&gt;alert(" in markup
+    assert "&amp; co" in markup
+
+
+def test_templates_are_strict():
+    import jinja2
+
+    from designcalc.report.render import environment
+
+    with pytest.raises(jinja2.UndefinedError):
+        environment().from_string("{{ missing.value }}").render()
+    assert environment().from_string("{{ x }}").render(x="<b>") == "&lt;b&gt;"
+
+
+def test_number_filters():
+    from designcalc.report.render import fmt_quantity, significant
+
+    assert fmt_quantity(0.13962634015954636, "angle") == "8.000 deg"
+    assert fmt_quantity(0.1003, "time") == "100.3 ms"
+    assert fmt_quantity(11459.155902616463, "stiffness") == "200.0 N·m/deg"
+    assert fmt_quantity(None, "torque") == "—"
+    assert fmt_quantity(float("nan"), "torque") == "—"
+    assert significant(-0.012345, 3) == "−0.0123"
+    assert significant(9.99996, 4) == "10.00"
+    assert significant(2.5e-7, 3) == "2.50×10^−7"
+
+
+def test_optional_providers_absent_present_and_broken(monkeypatch):
+    from designcalc.report.blocks import Paragraph, Section
+    from designcalc.report.registry import OptionalProvider, ReportContext
+
+    ctx = ReportContext(case=None)
+    missing = OptionalProvider("x", 99, ("designcalc.no_such_capability",), "x_report_data")
+    assert missing.resolve() is None and missing.build(ctx) is None
+
+    mod = types.ModuleType("designcalc_test_capability")
+    mod.x_report_data = lambda case: {"title": "X", "blocks": [Paragraph("hello")]}
+    monkeypatch.setitem(sys.modules, "designcalc_test_capability", mod)
+    present = OptionalProvider("x", 99, ("designcalc.no_such_capability", "designcalc_test_capability"),
+                               "x_report_data")
+    section = present.build(ctx)
+    assert isinstance(section, Section) and section.title == "X"
+
+    mod.x_report_data = lambda case: None  # the capability does not apply to this case
+    assert present.build(ctx) is None
+
+    # a module that exists but whose own import fails on a missing dependency is an error
+    code = "import designcalc_dependency_that_is_missing\n"
+    monkeypatch.setattr(sys, "path", [str(_write_module(code))] + sys.path)
+    failing = OptionalProvider("y", 99, ("designcalc_test_failing",), "y_report_data")
+    with pytest.raises(ModuleNotFoundError):
+        failing.resolve()
+
+
+def _write_module(code: str) -> Path:
+    import tempfile
+
+    d = Path(tempfile.mkdtemp(prefix="dc-report-test-"))
+    (d / "designcalc_test_failing.py").write_text(code)
+    return d
+
+
+def test_generic_parts_work_for_any_model_kind(monkeypatch):
+    """A model kind the report knows nothing about still gets title, inputs and references."""
+    from designcalc.casefile import MODEL_LOADERS, common, register_model
+    from designcalc.report import render_html
+
+    class ToyTable(common.Table):
+        length: common.Length
+        count: int = 3
+
+    class ToyDocument(common.Table):
+        case: common.CaseInfo
+        toy: ToyTable
+
+    monkeypatch.setitem(MODEL_LOADERS, "toy-test", MODEL_LOADERS.get("toy-test"))
+    register_model("toy-test", ToyDocument)(lambda doc: object())
+    case = parse_case('[case]\nid = "toy"\ntitle = "Toy"\nmodel = "toy-test"\nsource = "test"\n'
+                      '[toy]\nlength = "250 mm"\n')
+    markup = render_html(case)
+    assert "toy.length" in markup and "250.00 mm" in markup and "toy.count" in markup
+    assert 'id="results"' not in markup and 'id="damper"' not in markup
+    assert case.sha256 in markup
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[Path(p).stem for p in SHIPPED])
+def test_every_shipped_case_renders(path, tmp_path):
+    assert main(["report", path, "--out", str(tmp_path)]) == 0
+    n_pages, text = _pdf_text(tmp_path / "report.pdf")
+    assert n_pages >= 2
+    assert load_case(path).id in text
+
+
+def _chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def test_report_renders_in_headless_chromium(rendered, tmp_path):
+    exe = _chromium()
+    if exe is None:
+        # CI installs it (scripts/install-system-deps.sh); a developer machine may not have it
+        pytest.skip("chromium is not installed (run scripts/install-system-deps.sh)")
+    from PIL import Image
+
+    shot = tmp_path / "shot.png"
+    profile = tmp_path / "profile"
+    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
+           f"--user-data-dir={profile}", "--window-size=1100,1600", f"--screenshot={shot}",
+           (rendered / "report.html").as_uri()]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=180,
+                          env={**os.environ, "HOME": str(tmp_path)})
+    assert shot.exists(), proc.stderr[-2000:]
+    image = Image.open(shot).convert("L")
+    assert image.size == (1100, 1600)
+    pixels = list(image.getdata())
+    dark = sum(1 for p in pixels if p < 200) / len(pixels)
+    assert dark > 0.01, "screenshot is (nearly) blank"
+    assert len(set(pixels)) > 20, "screenshot has almost no tones: nothing rendered"
