@@ -541,7 +541,7 @@ def _run_dask(base_doc, todo: Iterable, address: str, window: int) -> Iterator[d
         raise InputError("--dask-scheduler", address,
                          "needs dask.distributed: pip install 'designcalc[dask]'") from None
     try:
-        client = Client(address, timeout="20s", set_as_default=False)
+        client = Client(address, timeout="20s")
     except (OSError, TimeoutError) as exc:
         raise InputError("--dask-scheduler", address, f"cannot connect to the scheduler ({exc})") from None
     todo = iter(todo)
@@ -593,6 +593,7 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         Force the tqdm bar on (True) or the log lines (False); default: bar on a terminal.
     """
     out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     analysis = analysis_for(case.info.model)
     varies = check_varies(case, varies)
     n = grid_size(varies)

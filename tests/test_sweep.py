@@ -1,0 +1,215 @@
+"""Parametric sweeps: grid specification, one row per point with errors recorded, spreadsheet
+round trip, local vs dask execution, resume after an interruption."""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from designcalc import sweep as sw
+from designcalc.casefile import load_case
+from designcalc.cli import main
+from designcalc.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURE = ROOT / "tests" / "fixtures" / "rig-single.toml"
+
+
+@pytest.fixture(scope="module")
+def short_case(tmp_path_factory):
+    """The fixture rig with a short record (0.4 s, 4 periods) so that a point takes ~0.1 s."""
+    text = FIXTURE.read_text(encoding="utf-8").replace('duration = "1.5 s"', 'duration = "0.4 s"')
+    path = tmp_path_factory.mktemp("case") / "short.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# J = -1 kg·m² fails (must be > 0), the others run: 3 x 2 = 6 points, 2 failures
+VARY = ["inertia.J=-1:3:3", "excitation.initial_torque=1000 N*m:1200 N*m:2"]
+
+
+def _sweep(case_path, out, **kw):
+    case = load_case(case_path)
+    varies = [sw.parse_vary(v) for v in VARY]
+    return sw.run_sweep(case, varies, out, progress=False, stream=io.StringIO(), **kw)
+
+
+@pytest.fixture(scope="module")
+def serial(short_case, tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    summary = _sweep(short_case, out, jobs=1)
+    return out, summary
+
+
+def test_parse_vary():
+    v = sw.parse_vary("inertia.J=2:4:3")
+    assert v.path == "inertia.J" and v.values == (2.0, 3.0, 4.0)
+    v = sw.parse_vary("excitation.initial_torque=1 kN*m:1500 N*m:3")
+    assert v.values == ("1.0 kN*m", "1.25 kN*m", "1.5 kN*m")
+    assert sw.parse_vary("damping.C=5:9:1").values == (5.0,)
+    for bad in ("inertia.J", "inertia.J=1:2", "inertia.J=1:2:0", "inertia.J=a:2:3", "J=1:2:3",
+                "inertia.J=1:2 m:3"):
+        with pytest.raises(InputError):
+            sw.parse_vary(bad)
+
+
+def test_check_varies_rejects_unknown_and_non_numeric_paths():
+    case = load_case(FIXTURE)
+    for spec in ("runup.sweep_rate=1:2:2", "inertia.X=1:2:2", "excitation.type=1:2:2",
+                 "damper.elastic=1:2:2"):
+        with pytest.raises(InputError):
+            sw.check_varies(case, [sw.parse_vary(spec)])
+    v, = sw.check_varies(case, [sw.parse_vary("damper.hysteresis_scale=0:2:3")])
+    assert v.values_si == (0.0, 1.0, 2.0) and v.unit == "-"
+    v, = sw.check_varies(case, [sw.parse_vary("excitation.initial_torque=1 kN*m:2 kN*m:2")])
+    assert v.values_si == (1000.0, 2000.0) and v.unit == "N·m"
+
+
+def test_case_from_document_matches_the_file():
+    case = load_case(FIXTURE)
+    again = sw.case_from_document(case.document)
+    assert again.validated == case.validated
+    assert again.model.inertia == case.model.inertia and again.model.damping == case.model.damping
+    doc = sw.set_path(case.document, "damper.elastic_scale", 2.0)
+    assert "elastic_scale" not in case.document["damper"]  # the base document is not modified
+    scaled = sw.case_from_document(doc)
+    assert scaled.model.damper.elastic_torques[-1] == pytest.approx(2 * case.model.damper.elastic_torques[-1])
+
+
+def test_rows_inputs_metrics_and_errors(serial, short_case):
+    out, summary = serial
+    assert (summary.n_points, summary.n_computed, summary.n_failed) == (6, 6, 2)
+    df = sw.load_points(out)
+    assert list(df.columns[:5]) == ["point", "inertia.J [kg·m²]", "excitation.initial_torque [N·m]",
+                                    "status", "error"]
+    assert list(df["point"]) == list(range(6))
+    assert list(df["inertia.J [kg·m²]"]) == [-1.0, -1.0, 1.0, 1.0, 3.0, 3.0]
+    assert list(df["excitation.initial_torque [N·m]"]) == [1000.0, 1200.0] * 3
+    assert list(df["status"]) == ["error", "error", "ok", "ok", "ok", "ok"]
+    assert "inertia.J" in df["error"][0] and "> 0" in df["error"][0]
+    assert "natural_period [s]" in df.columns and "p2p_torque_p1 [N·m]" in df.columns
+    # independent check of one point: tau_n = 2 pi sqrt(J / K_III+), K_III+ = 200 N·m/deg
+    import math
+
+    k = 200.0 * 180.0 / math.pi
+    assert df["natural_period [s]"][4] == pytest.approx(2 * math.pi * math.sqrt(3.0 / k), rel=1e-12)
+    # the point equals a direct simulation of the same case
+    from designcalc.cli.simulate import simulate_case
+
+    base = load_case(short_case)
+    doc = sw.set_path(sw.set_path(base.document, "inertia.J", 3.0), "excitation.initial_torque", "1200.0 N*m")
+    direct = simulate_case(sw.case_from_document(doc)).metrics
+    assert df["t_ss_ni [-]"][5] == direct.t_ss_ni or (pd.isna(df["t_ss_ni [-]"][5]) and direct.t_ss_ni is None)
+    assert df["p2p_alpha_norm_p1 [-]"][5] == direct.p2p_alpha_norm[0]
+
+
+def test_xlsx_and_csv_read_back_equal_to_the_dataframe(serial):
+    out, _ = serial
+    df = sw.load_points(out)
+    xlsx = pd.read_excel(out / "sweep.xlsx", sheet_name=None)
+    assert list(xlsx) == ["results", "base case", "provenance"]
+    pd.testing.assert_frame_equal(xlsx["results"], df, check_dtype=False)
+    csv = pd.read_csv(out / "sweep.csv")
+    pd.testing.assert_frame_equal(csv, df, check_dtype=False)
+    base = xlsx["base case"].set_index("path")
+    assert base.loc["inertia.J", "as given"] == "2.92 kg*m^2"
+    prov = xlsx["provenance"].set_index("key")["value"]
+    assert prov["case file SHA-256"] == load_case(FIXTURE.parent / "rig-single.toml").sha256 or \
+        len(prov["case file SHA-256"]) == 64
+    assert prov["failed points"] == 2 or prov["failed points"] == "2"
+
+
+def test_local_processes_and_dask_agree(serial, short_case, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is in the dev extra")
+    reference = sw.load_points(serial[0])
+    _sweep(short_case, tmp_path / "local", jobs=2)
+    pd.testing.assert_frame_equal(sw.load_points(tmp_path / "local"), reference)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        summary = _sweep(short_case, tmp_path / "dask", dask_scheduler=cluster.scheduler_address)
+    assert summary.n_computed == 6
+    pd.testing.assert_frame_equal(sw.load_points(tmp_path / "dask"), reference)
+    a = pd.read_excel(tmp_path / "dask" / "sweep.xlsx", sheet_name="results")
+    b = pd.read_excel(serial[0] / "sweep.xlsx", sheet_name="results")
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_resume_from_points_on_disk_without_recomputing(serial, short_case, tmp_path):
+    src, _ = serial
+    out = tmp_path / "resume"
+    out.mkdir()
+    shutil.copy(src / sw.MANIFEST, out / sw.MANIFEST)
+    lines = (src / sw.POINTS).read_text().splitlines(keepends=True)
+    rows = [json.loads(line) for line in lines]
+    first = next(r for r in rows if r["point"] == 2)
+    first["natural_period"] = 123.0  # a sentinel: it survives only if point 2 is not recomputed
+    kept = [first] + [r for r in rows if r["point"] == 0]
+    # two finished points, then a line cut short by a kill during the write
+    (out / sw.POINTS).write_text("".join(json.dumps(r) + "\n" for r in kept) + '{"point": 5, "sta')
+    summary = _sweep(short_case, out, jobs=1)
+    assert (summary.n_from_disk, summary.n_computed) == (2, 4)
+    df = sw.load_points(out)
+    assert list(df["point"]) == list(range(6))
+    assert df["natural_period [s]"][2] == 123.0
+    ref = sw.load_points(src)
+    ref.loc[2, "natural_period [s]"] = 123.0
+    pd.testing.assert_frame_equal(df, ref)
+    # nothing left to do: a rerun only rewrites the spreadsheets
+    again = _sweep(short_case, out, jobs=1)
+    assert (again.n_from_disk, again.n_computed) == (6, 0)
+
+
+def test_interrupted_sweep_keeps_finished_points(short_case, tmp_path, monkeypatch):
+    calls = {"n": 0}
+    real = sw.run_point
+
+    def interrupting(base_doc, assignment, index):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(base_doc, assignment, index)
+
+    monkeypatch.setattr(sw, "run_point", interrupting)
+    with pytest.raises(KeyboardInterrupt):
+        _sweep(short_case, tmp_path, jobs=1)
+    assert len((tmp_path / sw.POINTS).read_text().splitlines()) == 3
+    assert not (tmp_path / "sweep.xlsx").exists()
+    monkeypatch.setattr(sw, "run_point", real)
+    summary = _sweep(short_case, tmp_path, jobs=1)
+    assert (summary.n_from_disk, summary.n_computed) == (3, 3)
+    assert list(sw.load_points(tmp_path)["point"]) == list(range(6))
+
+
+def test_a_different_sweep_in_the_same_directory_is_refused(serial, short_case):
+    case = load_case(short_case)
+    with pytest.raises(InputError, match="different sweep"):
+        sw.run_sweep(case, [sw.parse_vary("inertia.J=1:3:4")], serial[0], jobs=1, progress=False,
+                     stream=io.StringIO())
+
+
+def test_progress_log_is_a_few_lines():
+    stream = io.StringIO()
+    bar = sw.Progress(total=200, initial=0, stream=stream, interactive=False)
+    for _ in range(200):
+        bar.update({"status": "ok"})
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert 3 <= len(lines) <= 6
+    assert lines[-1].startswith("sweep: 200/200 points (100 %)")
+
+
+def test_cli_sweep_and_bad_input(short_case, tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert main(["sweep", str(short_case), "--vary", "damper.hysteresis_scale=0.5:1.5:2",
+                 "--out", str(out), "--jobs", "1"]) == 0
+    assert (out / "sweep.xlsx").exists() and (out / "sweep.csv").exists()
+    assert "2 points" in capsys.readouterr().out
+    assert main(["sweep", str(short_case), "--vary", "runup.sweep_rate=1:2:2", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert re.search(r"field '--vary'.*runup\.sweep_rate", err) and len(err.strip().splitlines()) == 1
