@@ -237,3 +237,12 @@ def test_report_renders_in_headless_chromium(rendered, tmp_path):
     dark = sum(1 for p in pixels if p < 200) / len(pixels)
     assert dark > 0.01, "screenshot is (nearly) blank"
     assert len(set(pixels)) > 20, "screenshot has almost no tones: nothing rendered"
+
+
+def test_plotting_and_pdf_stacks_are_imported_lazily():
+    code = ("import sys, designcalc.cli as c; c._register_verbs(); import designcalc.report, designcalc.sweep; "
+            "print(','.join(m for m in ('matplotlib', 'weasyprint', 'ziamath', 'openpyxl', 'distributed') "
+            "if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.stdout.strip() == ""
