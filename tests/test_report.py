@@ -246,3 +246,37 @@ def test_plotting_and_pdf_stacks_are_imported_lazily():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                           cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.stdout.strip() == ""
+
+
+def test_equations_follow_the_model_actually_simulated():
+    """Terms the case uses appear with their citations; terms it does not use are absent."""
+    from designcalc.report import render_html
+
+    base = _case_text("Variant")
+    plain = render_html(parse_case(base))
+    c_from_zeta = '<span class="cite">(Krak 2016, Section 6)</span>'
+    assert c_from_zeta in plain  # C from zeta
+    assert "Eq. 19a–b" not in plain and "Eq. 16; Saleh 2015, Eq. 11" not in plain and "T_c = " not in plain
+    assert 'class="mark mark-derived"' in plain  # the initial static equilibrium
+    variant = (base.replace("zeta = 0.015", "C = 5.0")
+               .replace("[simulation]", "[friction]\ncoulomb_torque = \"2 N*m\"\n\n[initial]\ntheta = \"9 deg\"\n\n[simulation]")
+               .replace('hysteresis = [', 'stage_damping = "0.5 ms"\nhysteresis = [')
+               .replace('duration = "0.4 s"', 'duration = "0.15 s"')
+               .replace('sample_period = "0.781 ms"', 'sample_period = "0.781 ms"\nsolver = "regularized"\n'
+                        'displacement_regularization = 2e4\nvelocity_regularization = 2e4'))
+    markup = render_html(parse_case(variant))
+    assert "Eq. 19a–b" in markup and "(Krak 2016, Eq. 16; Saleh 2015, Eq. 11)" in markup
+    assert "T_c = 2 N·m" in markup
+    assert c_from_zeta not in markup  # C is given directly
+    assert 'class="mark mark-derived"' not in markup  # the initial angle is given
+
+
+def test_status_marks_render():
+    from designcalc.report.equations import equation
+    from designcalc.report.render import environment
+
+    block = equation(r"E_{max} \approx G(x)", "equivalent-linear estimate", "Li 2015, Eq. 15", "RECON",
+                     "not the authors' form")
+    markup = environment().from_string('{% import "blocks.html.j2" as b %}{{ b.render(block) }}').render(block=block)
+    assert "[RECON]" in markup and "(Li 2015, Eq. 15)" in markup and "not the authors&#39; form" in markup
+    assert 'src="data:image/svg+xml;base64,' in markup

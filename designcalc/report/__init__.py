@@ -41,12 +41,26 @@ def render_html(case) -> str:
 def html_to_pdf(html: str) -> bytes:
     """Lay out report HTML for print with WeasyPrint; no network access (every resource is a
     ``data:`` URI, and other URLs are refused)."""
+    import logging
+
     import weasyprint
     from weasyprint.urls import URLFetcher
+
+    logger = logging.getLogger("weasyprint")
+    if not any(isinstance(f, _FontSubsetNotice) for f in logger.filters):
+        logger.addFilter(_FontSubsetNotice())
 
     # only data: URIs may be fetched, and a failed fetch is an error, not a silent blank
     fetcher = URLFetcher(allowed_protocols={"data"}, fail_on_errors=True)
     return weasyprint.HTML(string=html, url_fetcher=fetcher).write_pdf()
+
+
+class _FontSubsetNotice:
+    """Drop WeasyPrint's notice that it subsets fonts with fontTools rather than HarfBuzz (it
+    repeats for every font and says nothing about the report); other messages pass."""
+
+    def filter(self, record) -> bool:
+        return "instead of HarfBuzz-Subset" not in record.getMessage()
 
 
 def write_report(case, out_dir: str | Path) -> tuple[Path, Path]:

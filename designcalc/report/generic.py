@@ -70,7 +70,7 @@ def inputs_section(case) -> Section:
             items = item if isinstance(item, (list, tuple)) else [item]
             rows.append([n] + [float(v) for v in items])
         blocks.append(Table(columns=columns, rows=rows,
-                            caption=f"{f.path}: breakpoints ({'default' if f.is_default else 'as given'})."))
+                            caption=f"{f.path}: breakpoints, values used ({'default' if f.is_default else 'set in the case file'}; scale factors are applied in the damper section)."))
     return Section(key="inputs", title="Inputs", blocks=blocks)
 
 
