@@ -213,3 +213,14 @@ def test_cli_sweep_and_bad_input(short_case, tmp_path, capsys):
     assert main(["sweep", str(short_case), "--vary", "runup.sweep_rate=1:2:2", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert re.search(r"field '--vary'.*runup\.sweep_rate", err) and len(err.strip().splitlines()) == 1
+
+
+def test_progress_bar_on_a_terminal():
+    pytest.importorskip("tqdm")
+    stream = io.StringIO()
+    bar = sw.Progress(total=10, initial=4, stream=stream, interactive=True)
+    for _ in range(6):
+        bar.update({"status": "error"})
+    bar.close()
+    text = stream.getvalue()
+    assert "10/10" in text and "failed=6" in text

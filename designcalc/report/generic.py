@@ -64,7 +64,7 @@ def inputs_section(case) -> Section:
                             "'(default)' marks a value the file does not set.")]
     for f in curves:
         kinds = f.element_kinds
-        columns = [Column("#")] + [Column(_element_name(f.path, i, k), k, digits=5) for i, k in enumerate(kinds)]
+        columns = [Column("#")] + [Column(_element_name(i, k), k, digits=5) for i, k in enumerate(kinds)]
         rows = []
         for n, item in enumerate(f.value):
             items = item if isinstance(item, (list, tuple)) else [item]
@@ -74,6 +74,6 @@ def inputs_section(case) -> Section:
     return Section(key="inputs", title="Inputs", blocks=blocks)
 
 
-def _element_name(path: str, index: int, kind: str | None) -> str:
+def _element_name(index: int, kind: str | None) -> str:
     names = {"angle": "angle", "torque": "torque", "time": "time"}
     return names.get(kind or "", f"item {index}")

@@ -48,7 +48,7 @@ def loop_range(damper: ClutchDamper, extra=()) -> tuple[float, float]:
     return lo - pad, hi + pad
 
 
-def _stage_rows(damper: ClutchDamper, lo: float, hi: float) -> list[list]:
+def _stage_rows(damper: ClutchDamper) -> list[list]:
     rows = []
     for st in damper.stages:
         rows.append([st.label, st.short,
@@ -102,7 +102,7 @@ def damper_section(ctx: ReportContext) -> Section | None:
     stages = Table(
         columns=[Column("Stage"), Column("Short"), Column("From", "angle"), Column("To", "angle"),
                  Column("Stiffness K", "stiffness"), Column("Preload jump", "torque")],
-        rows=_stage_rows(damper, lo, hi),
+        rows=_stage_rows(damper),
         caption="Stages of the elastic curve named after Krak 2016, Fig. 1 (0 = clearance; a preload "
                 "is a stage of zero width; the end stages extend the end slopes).")
     energy = damper.loop_energy(lo, hi)
@@ -256,14 +256,14 @@ def time_history_figure(result):
     m = result.metrics
     tbar = result.t / m.natural_period
     alpha_bar = result.alpha * m.natural_period ** 2 / m.clearance_angle  # Krak 2016, Eq. 14d
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.2), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.2), sharex=True)
     ax = axes[0]
     shade_regimes(ax, m.regimes, label=True)
     ax.plot(tbar, result.theta * DEG, color="k", lw=0.9, label="θ")
     ax.axhline(m.contact_angle_drive * DEG, color="#2471a3", lw=0.7, ls="--", label="θ_c+ (drive contact)")
     ax.axhline(m.contact_angle_coast * DEG, color="#c0392b", lw=0.7, ls="--", label="θ_c− (coast contact)")
     ax.set_ylabel("θ [deg]")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     ax = axes[1]
     shade_regimes(ax, m.regimes)
     ax.plot(tbar, alpha_bar, color="k", lw=0.7)
@@ -274,7 +274,7 @@ def time_history_figure(result):
     ax.plot(tbar, result.damper_torque, color="k", lw=0.7, label="damper torque T_D")
     ax.set_ylabel("torque [N·m]")
     ax.set_xlabel("normalized time t̄ = t/τ_n [-]")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     ax.set_xlim(tbar[0], tbar[-1])
     fig.align_ylabels(axes)
     return fig
