@@ -208,8 +208,32 @@ def check_varies(case, varies: list[Vary]) -> list[Vary]:
             if any(isinstance(x, str) for x in v.values):
                 raise InputError("--vary", v.spec, "this value is a plain number: give START and STOP without a unit")
             si = tuple(float(x) for x in v.values)
+        _preflight(case, v)
         out.append(Vary(v.path, v.values, v.spec, si, si_unit(info.kind) if info.kind else ""))
     return out
+
+
+def _preflight(case, v: Vary, max_checks: int = 200) -> None:
+    """Refuse an axis none of whose values gives a valid case (the other values at the base).
+
+    Varying ``damping.C`` in a case that gives ``damping.zeta`` is such an axis: every point would
+    fail the same way, so the user is told at once instead of getting a table of errors. Only
+    validation and model building run here (no analysis); at most ``max_checks`` values, evenly
+    spread, are tried.
+    """
+    n = len(v.values)
+    if n <= max_checks:
+        picks = list(range(n))
+    else:
+        picks = sorted({round(k * (n - 1) / (max_checks - 1)) for k in range(max_checks)})
+    first_error = None
+    for k in picks:
+        try:
+            case_from_document(set_path(case.document, v.path, v.values[k]))
+            return
+        except InputError as exc:
+            first_error = first_error or exc
+    raise InputError("--vary", v.spec, f"no value of this range gives a valid case; e.g. {first_error}")
 
 
 def _is_number_field(f) -> bool:

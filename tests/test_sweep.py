@@ -65,6 +65,9 @@ def test_check_varies_rejects_unknown_and_non_numeric_paths():
                  "damper.elastic=1:2:2"):
         with pytest.raises(InputError):
             sw.check_varies(case, [sw.parse_vary(spec)])
+    # every value fails the same way (the fixture gives zeta, so C is not accepted): refused upfront
+    with pytest.raises(InputError, match="exactly one of C"):
+        sw.check_varies(case, [sw.parse_vary("damping.C=1:5:3")])
     v, = sw.check_varies(case, [sw.parse_vary("damper.hysteresis_scale=0:2:3")])
     assert v.values_si == (0.0, 1.0, 2.0) and v.unit == "-"
     v, = sw.check_varies(case, [sw.parse_vary("excitation.initial_torque=1 kN*m:2 kN*m:2")])
