@@ -102,6 +102,9 @@ def test_report_has_no_network_references(rendered):
         svg = base64.b64decode(uri.split(",", 1)[1]).decode("utf-8")
         refs = re.findall(r'(?:xlink:)?href="([^"]*)"', svg)
         assert all(r.startswith("#") for r in refs), refs[:3]
+        # only namespace names (xmlns) may spell an address: no DTD, no RDF resources
+        stripped = re.sub(r'xmlns(:\w+)?="[^"]*"', "", svg)
+        assert not re.search(r"https?://", stripped), re.findall(r"https?://[^\"' >]*", stripped)[:3]
     # plain-text citations may contain addresses; attributes may not
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", markup)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import base64
 import io
+import re
 
 from .blocks import Figure
 
@@ -40,10 +41,16 @@ def svg_data_uri(fig) -> str:
     plt = pyplot()
     buf = io.BytesIO()
     try:
-        fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+        fig.savefig(buf, format="svg", bbox_inches="tight",
+                    metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
     finally:
         plt.close(fig)
-    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    svg = buf.getvalue().decode("utf-8")
+    # drop the DOCTYPE (a DTD address) and any RDF metadata block: the SVG keeps only its
+    # namespace declarations, which are names, not resources to fetch
+    svg = re.sub(r"<!DOCTYPE[^>]*>\s*", "", svg)
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    return "data:image/svg+xml;base64," + base64.b64encode(svg.encode("utf-8")).decode("ascii")
 
 
 def figure_block(fig, caption: str, alt: str = "") -> Figure:
