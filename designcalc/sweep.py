@@ -52,7 +52,7 @@ from .io import jsonable
 
 MANIFEST = "sweep.manifest.json"
 POINTS = "sweep.points.jsonl"
-OUTPUTS = ("sweep.xlsx", "sweep.csv", MANIFEST, POINTS)
+OUTPUTS = ("sweep.xlsx", "sweep.csv", MANIFEST, POINTS, "sweep.lock")
 MAX_POINTS = 1_000_000
 
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
@@ -625,6 +625,32 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         raise InputError("--vary", " ".join(v.spec for v in varies), f"the grid has {n} points (max {MAX_POINTS})")
     manifest = manifest_of(case, varies)
     manifest["units"] = {"inputs": {v.path: v.unit for v in varies}, "metrics": analysis.units}
+    mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
+    lock = _lock(out_dir)
+    try:
+        return _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_scheduler,
+                           progress, stream, command)
+    finally:
+        lock.close()
+
+
+def _lock(out_dir: Path):
+    """An exclusive lock on ``DIR/sweep.lock`` so that two sweeps never append to one directory."""
+    fh = open(out_dir / "sweep.lock", "a+")
+    try:
+        import fcntl
+
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except ImportError:  # not POSIX: no locking
+        pass
+    except OSError:
+        fh.close()
+        raise InputError("--out", str(out_dir), "another sweep is running in this directory") from None
+    return fh
+
+
+def _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_scheduler, progress, stream,
+                command) -> SweepSummary:
     mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
     if mpath.exists():
         old = json.loads(mpath.read_text())

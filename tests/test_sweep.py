@@ -227,3 +227,42 @@ def test_progress_bar_on_a_terminal():
     bar.close()
     text = stream.getvalue()
     assert "10/10" in text and "failed=6" in text
+
+
+def test_two_sweeps_never_share_a_directory(short_case, tmp_path):
+    held = sw._lock(tmp_path)
+    try:
+        with pytest.raises(InputError, match="another sweep is running"):
+            _sweep(short_case, tmp_path, jobs=1)
+    finally:
+        held.close()
+
+
+def test_resume_after_the_process_is_killed(short_case, tmp_path):
+    """A real kill (SIGKILL, no cleanup) in the middle of a sweep, then the same command again."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "designcalc", "sweep", str(short_case), "--vary",
+           "damper.hysteresis_scale=0.5:1.5:12", "--out", str(out), "--jobs", "1"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    points = out / sw.POINTS
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if points.exists() and points.read_bytes().count(b"\n") >= 3:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = points.read_bytes().count(b"\n")
+    assert 3 <= before < 12, "the kill should land mid-sweep"
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"({before} from disk, {12 - before} computed, 0 failed)" in done.stdout
+    df = sw.load_points(out)
+    assert list(df["point"]) == list(range(12)) and set(df["status"]) == {"ok"}
