@@ -147,6 +147,13 @@ def _walk(model: BaseModel, raw: Any, prefix: str, skip, out: list[FieldInfo]) -
         if isinstance(value, BaseModel):
             _walk(value, given if isinstance(given, dict) else {}, path + ".", skip, out)
             continue
+        if isinstance(value, (list, tuple)) and value and all(isinstance(v, BaseModel) for v in value):
+            # an array of tables ([[elements]]): one set of rows per table, path "elements[2].kind"
+            raw_items = given if isinstance(given, list) else []
+            for i, item in enumerate(value):
+                raw_item = raw_items[i] if i < len(raw_items) and isinstance(raw_items[i], dict) else {}
+                _walk(item, raw_item, f"{path}[{i}].", skip, out)
+            continue
         out.append(FieldInfo(path=path, value=value, given=given,
                              kind=annotation_kind(info.annotation, tuple(info.metadata)),
                              element_kinds=element_kinds(info.annotation)))

@@ -296,33 +296,46 @@ def step_sweep_metrics(case) -> dict:
     return row
 
 
+def runup_sweep_metrics(case) -> dict:
+    """Scalar results of a ``runup-sdof`` case (issue 8): E_max, Ω_p and the formula's values and
+    errors from :func:`designcalc.runup.analysis.analyse_runup` (dimensionless model)."""
+    from .runup.analysis import analyse_runup
+
+    doc = analyse_runup(case.model).to_dict()
+    row = {k: v for k, v in doc.items()
+           if v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))}
+    row["peak_in_edge_region"] = bool(doc.get("peak_in_edge_region"))
+    row["n_warnings"] = len(doc.get("warnings") or ())
+    return row
+
+
 #: model kind -> analysis. A capability adds its model here (see docs/sweep.md).
 ANALYSES: dict[str, Analysis] = {
     "sdof-step": Analysis(step_sweep_metrics, STEP_UNITS),
 }
 
-#: analyses of capabilities that may be absent: (model kind, module, attribute holding an Analysis)
-OPTIONAL_ANALYSES: tuple[tuple[str, str, str], ...] = (
-    ("runup", "designcalc.runup", "SWEEP_ANALYSIS"),
-)
+#: analyses of capabilities that may be absent: model kind -> (module that must be importable,
+#: analysis). The run-up model is dimensionless: every column is [-].
+OPTIONAL_ANALYSES: dict[str, tuple[str, Analysis]] = {
+    "runup-sdof": ("designcalc.runup.analysis", Analysis(runup_sweep_metrics, {
+        "Emax": "-", "Omega_p": "-", "t_p": "-", "Emax_formula": "-", "Omega_p_formula": "-",
+        "formula_error": "-", "Omega_p_formula_error": "-", "n_events": "-", "n_samples": "-",
+        "duration": "-", "n_warnings": "-"})),
+}
 
 
 def analysis_for(model_name: str) -> Analysis:
-    """The registered analysis of a model kind (optional ones imported when present)."""
+    """The registered analysis of a model kind (optional ones when their module is present)."""
     if model_name in ANALYSES:
         return ANALYSES[model_name]
-    for name, module, attr in OPTIONAL_ANALYSES:
-        if name != model_name:
-            continue
+    if model_name in OPTIONAL_ANALYSES:
+        module, analysis = OPTIONAL_ANALYSES[model_name]
         try:
-            mod = importlib.import_module(module)
+            importlib.import_module(module)
+            return analysis
         except ModuleNotFoundError as exc:
-            if exc.name and (module == exc.name or module.startswith(exc.name + ".")):
-                break
-            raise
-        found = getattr(mod, attr, None)
-        if isinstance(found, Analysis):
-            return found
+            if not (exc.name and (module == exc.name or module.startswith(exc.name + "."))):
+                raise
     raise InputError("case.model", model_name,
                      f"sweeps are available for the models {sorted(ANALYSES)}")
 

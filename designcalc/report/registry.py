@@ -18,6 +18,7 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from . import adapters
 from .blocks import Section
 
 
@@ -61,6 +62,7 @@ class OptionalProvider:
     modules: tuple[str, ...]
     function: str
     adapter: Callable[[Any, Any], Section | None] | None = None
+    models: tuple[str, ...] = ()  # model kinds it applies to (empty: any)
 
     def resolve(self) -> Callable | None:
         """The provider function, or None when no candidate module defines it."""
@@ -79,6 +81,8 @@ class OptionalProvider:
         return None
 
     def build(self, ctx: ReportContext) -> Section | None:
+        if self.models and getattr(getattr(ctx.case, "info", None), "model", None) not in self.models:
+            return None
         fn = self.resolve()
         if fn is None:
             return None
@@ -125,11 +129,14 @@ def build_sections(ctx: ReportContext) -> list[Section]:
 
 
 # Capabilities built in other issues. Orders leave room between the built-in sections
-# (damper 20, model 30, results 40).
+# (damper 20, model 30, results 40). Each applies to the model kinds of its own case files.
 OPTIONAL_PROVIDERS = (
-    OptionalProvider("sizing", 50, ("designcalc.sizing",), "sizing_report_data"),
-    OptionalProvider("modal", 60, ("designcalc.modal", "designcalc.chain"), "modal_report_data"),
-    OptionalProvider("runup", 70, ("designcalc.runup",), "runup_report_data"),
+    OptionalProvider("sizing", 50, ("designcalc.sizing.report", "designcalc.sizing"), "sizing_report_data",
+                     adapters.sizing_section, ("rig-sizing",)),
+    OptionalProvider("modal", 60, ("designcalc.chain.modal", "designcalc.modal", "designcalc.chain"),
+                     "modal_report_data", adapters.modal_section, ("chain",)),
+    OptionalProvider("runup", 70, ("designcalc.runup.report", "designcalc.runup"), "runup_report_data",
+                     adapters.runup_section, ("runup-sdof",)),
     OptionalProvider("diagnosis", 80, ("designcalc.diagnosis",), "diagnosis_report_data"),
 )
 
