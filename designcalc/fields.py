@@ -11,6 +11,7 @@ Only reading: nothing here changes a schema or a document.
 
 from __future__ import annotations
 
+import types
 import typing
 from dataclasses import dataclass
 from typing import Any
@@ -67,7 +68,7 @@ def annotation_kind(annotation: Any, metadata: tuple = ()) -> str | None:
                 return kind
         return None
     origin = typing.get_origin(annotation)
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+    if origin in (typing.Union, types.UnionType):
         kinds = {annotation_kind(a) for a in typing.get_args(annotation) if a is not type(None)}
         kinds.discard(None)
         return kinds.pop() if len(kinds) == 1 else None
@@ -78,7 +79,7 @@ def element_kinds(annotation: Any) -> list[str | None] | None:
     """For ``list[tuple[Angle, Torque]]`` the kinds of one element's items (``["angle", "torque"]``);
     for ``list[Torque]`` ``["torque"]``; None when the annotation is not a list of quantities."""
     origin = typing.get_origin(annotation)
-    if origin is typing.Union or (origin is not None and origin.__name__ == "UnionType"):
+    if origin in (typing.Union, types.UnionType):
         for arg in typing.get_args(annotation):
             if arg is not type(None):
                 found = element_kinds(arg)
