@@ -21,7 +21,7 @@ def sweep(
                                    help="Vary the value at dotted PATH over N evenly spaced values "
                                         "(START/STOP bare SI numbers or with a unit). Repeat for a full grid."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing; a sweep there is resumed)."),
-    jobs: int = typer.Option(None, "--jobs", min=1, help="Local worker processes (default: CPU count; 1 = serial)."),
+    jobs: int = typer.Option(None, "--jobs", help="Local worker processes (default: CPU count; 1 = serial)."),
     dask_scheduler: str = typer.Option(None, "--dask-scheduler", metavar="ADDRESS",
                                        help="Run the points on this dask.distributed scheduler instead."),
 ) -> None:
