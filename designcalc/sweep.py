@@ -583,7 +583,9 @@ def _run_dask(base_doc, todo: Iterable, address: str, window: int) -> Iterator[d
         raise InputError("--dask-scheduler", address, f"cannot connect to the scheduler ({exc})") from None
     todo = iter(todo)
     try:
-        base = client.scatter(base_doc, broadcast=True)
+        # a list: one future with a content-hashed key (scattering the dict itself would scatter
+        # each table under its own name, "case", "inertia", ..., shared by every client)
+        base = client.scatter([base_doc], broadcast=True)[0]
         futures = [client.submit(run_point, base, a, i, pure=False) for i, a in itertools.islice(todo, window)]
         queue = as_completed(futures)
         for fut in queue:
@@ -780,8 +782,13 @@ def write_outputs(case, varies, out_dir: Path, manifest: dict, analysis: Analysi
     xlsx_target, csv_target = out_dir / "sweep.xlsx", out_dir / "sweep.csv"
     tmp_csv, tmp_xlsx = _atomic_path(csv_target), _atomic_path(xlsx_target)
     try:
+        from openpyxl.utils import get_column_letter
+
         wb = Workbook(write_only=True)
         ws = wb.create_sheet("results")
+        ws.freeze_panes = "B2"  # keep the headers and the point numbers in view
+        for k, h in enumerate(head, start=1):
+            ws.column_dimensions[get_column_letter(k)].width = max(10, min(40, len(h) + 2))
         ws.append(head)
         with open(tmp_csv, "w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh, lineterminator="\n")
