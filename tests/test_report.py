@@ -236,10 +236,12 @@ def test_report_renders_in_headless_chromium(rendered, tmp_path):
     assert shot.exists(), proc.stderr[-2000:]
     image = Image.open(shot).convert("L")
     assert image.size == (1100, 1600)
-    pixels = list(image.getdata())
-    dark = sum(1 for p in pixels if p < 200) / len(pixels)
+    import numpy as np
+
+    pixels = np.asarray(image)
+    dark = float(np.mean(pixels < 200))
     assert dark > 0.01, "screenshot is (nearly) blank"
-    assert len(set(pixels)) > 20, "screenshot has almost no tones: nothing rendered"
+    assert len(np.unique(pixels)) > 20, "screenshot has almost no tones: nothing rendered"
 
 
 def test_plotting_and_pdf_stacks_are_imported_lazily():
