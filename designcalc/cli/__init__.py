@@ -59,6 +59,8 @@ def _register_verbs() -> None:
     from . import size  # noqa: F401
     from . import modal  # noqa: F401
     from . import runup  # noqa: F401
+    from . import report  # noqa: F401
+    from . import sweep  # noqa: F401
 
 
 if __name__ == "__main__":  # pragma: no cover
