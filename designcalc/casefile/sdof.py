@@ -42,6 +42,8 @@ class DamperTable(Table):
     stage_damping: Time = 0.0
     elastic_scale: Dimensionless = 1.0
     hysteresis_scale: Dimensionless = 1.0
+    # stiffness errors: [[stage label, factor], ...] (designcalc.stage_stiffness)
+    stage_stiffness_scale: list[tuple[str, Dimensionless]] = []
 
 
 class FrictionTable(Table):
@@ -90,6 +92,11 @@ def damper_from_table(t: DamperTable, prefix: str = "damper") -> ClutchDamper:
     damper = ClutchDamper.from_breakpoints(t.elastic, t.hysteresis, t.stage_damping)
     if t.elastic_scale != 1.0 or t.hysteresis_scale != 1.0:
         damper = damper.scaled(t.elastic_scale, t.hysteresis_scale)
+    if t.stage_stiffness_scale:
+        from ..stage_stiffness import scale_stage_stiffness
+
+        for n, (stage, factor) in enumerate(t.stage_stiffness_scale):
+            damper = scale_stage_stiffness(damper, stage, factor, f"{prefix}.stage_stiffness_scale[{n}]")
     return damper
 
 

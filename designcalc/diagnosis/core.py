@@ -1,0 +1,317 @@
+"""Model-discrepancy diagnosis: what the simulation gets wrong, its cause, the extended model.
+
+``run_diagnosis(model, measurements) -> DiagnosisResult``:
+
+1. each measured run is simulated with the case's model, the run's measured excitation and its
+   measured initial state (:func:`.simulate.prepare_run`);
+2. the discrepancies are described in engineering terms (:mod:`.discrepancy`);
+3. every candidate mechanism (:mod:`.mechanisms`) is fitted on the training data
+   (:mod:`.fit`) and scored by the Bayesian information criterion with the noise level estimated
+   from the data, BIC = χ² + k ln n (+ 2 ln m for a choice among m variants), and by χ² on the
+   held-out data;
+4. the winner (lowest BIC) is accepted only if it beats the baseline by ΔBIC > :data:`BIC_THRESHOLD`
+   on the training data *and* by Δχ² > :data:`HOLDOUT_THRESHOLD` on the held-out data; otherwise
+   the answer is ``none`` (the baseline explains the data within the noise);
+5. the accepted mechanism is refitted on all the data (training and held out) for the reported
+   parameters and standard errors; the gain 1 − error_extended/error_baseline is measured on the
+   held-out data with the training-fit parameters.
+
+Thresholds: ΔBIC > 10 is "very strong" evidence (Kass & Raftery 1995); for pure noise a one-
+parameter candidate lowers χ² by a χ²₁ variable, which exceeds 10 + ln n only with probability
+< 1e-3 for n ≥ 100. The held-out test (Δχ² > 4, a likelihood ratio of e² ≈ 7 on data the fit did
+not see) guards against a candidate that only absorbs a feature of the training window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..sdof import SdofStepModel
+from . import mechanisms as mech
+from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
+from .fit import (FitResult, Problem, error_ratio, fit_baseline, fit_candidate, grid_cost, make_problem,
+                  simulate_windows)
+from .simulate import Simulated, prepare_run, simulate_run
+
+BIC_THRESHOLD = 10.0
+HOLDOUT_THRESHOLD = 4.0
+UNITS = {"omega": "rad/s", "theta": "rad", "alpha": "rad/s^2"}
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """One model (baseline or extended) on every run: full-record simulations and signatures."""
+
+    model: SdofStepModel
+    sims: tuple[Simulated, ...]
+    signatures: tuple[Signature, ...]
+    error_full: float
+    error_theta_full: float
+
+
+@dataclass(frozen=True)
+class DiagnosisResult:
+    """Everything the diagnosis found; :meth:`to_json` is the ``diagnosis.json`` document."""
+
+    cause: str
+    accepted: FitResult | None
+    final: FitResult | None
+    baseline_fit: FitResult
+    fits: tuple[FitResult, ...]
+    problem: Problem
+    baseline: ModelView
+    extended: ModelView
+    measured: tuple[Signature, ...]
+    discrepancies: tuple[str, ...]
+    remaining: tuple[str, ...]
+    gain: float
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def extended_model(self) -> SdofStepModel:
+        return self.extended.model
+
+    def parameters(self) -> dict:
+        """Fitted parameters of the named mechanism (SI) with standard errors."""
+        if self.final is None:
+            return {}
+        return _params(self.final)
+
+    def case_patch(self) -> dict:
+        """{(table, key): value} expressing the extended model in the case format."""
+        if self.final is None:
+            return {}
+        return self.final.candidate.case_patch(self.final.values)
+
+    def ranking(self) -> list[dict]:
+        """Every candidate cause (best variant of each) and the baseline, best score first."""
+        best: dict[str, FitResult] = {}
+        for f in self.fits:
+            if f.cause not in best or f.bic < best[f.cause].bic:
+                best[f.cause] = f
+        rows = list(best.values()) + [self.baseline_fit]
+        rows.sort(key=lambda f: f.bic)
+        base = self.baseline_fit
+        out = []
+        for f in rows:
+            out.append({
+                "cause": f.cause,
+                "parameters": _params(f),
+                "score": f.bic,
+                "delta_score": base.bic - f.bic,
+                "error": f.error_holdout,
+                "error_theta": f.error_theta_holdout,
+                "chi2_train": f.chi2,
+                "chi2_holdout": f.chi2_holdout,
+                "delta_chi2_holdout": base.chi2_holdout - f.chi2_holdout,
+                "n_train": f.n,
+                "n_holdout": f.n_holdout,
+                "n_parameters": f.k,
+                "simulations": f.nfev,
+            })
+        return out
+
+    def to_json(self) -> dict:
+        """The ``diagnosis.json`` document (see ``docs/diagnosis.md``)."""
+        p = self.problem
+        runs = [r.measurement.source for r in p.runs]
+
+        def view(fit: FitResult, v: ModelView) -> dict:
+            return {"error": fit.error_holdout, "error_theta": fit.error_theta_holdout,
+                    "error_full": v.error_full, "error_theta_full": v.error_theta_full,
+                    "score": fit.bic, "chi2_train": fit.chi2, "chi2_holdout": fit.chi2_holdout,
+                    "metrics": [dict(run=name, **s.metrics.to_dict()) for name, s in zip(runs, v.signatures)]}
+
+        ext_fit = self.accepted if self.accepted is not None else self.baseline_fit
+        return {
+            "cause": self.cause,
+            "parameters": self.parameters(),
+            "ranking": self.ranking(),
+            "baseline": view(self.baseline_fit, self.baseline),
+            "extended": view(ext_fit, self.extended),
+            "gain": self.gain,
+            "discrepancies": list(self.discrepancies),
+            "remaining_discrepancies": list(self.remaining),
+            "noise": {
+                "signal": p.signal,
+                "unit": UNITS[p.signal],
+                "level": float(np.sqrt(np.mean(np.square(p.noise)))),
+                "per_run": [{"run": name, "level": s} for name, s in zip(runs, p.noise)],
+                "method": "std of first differences / sqrt(2) over the final tenth of each record",
+            },
+            "measured": {"runs": runs, "metrics": [dict(run=name, **s.metrics.to_dict())
+                                                   for name, s in zip(runs, self.measured)]},
+            "protocol": {
+                "fit_signal": p.signal,
+                "holdout": p.protocol,
+                "train_windows": [{"run": runs[w.run], "t_start": w.lo, "t_end": w.hi} for w in p.train],
+                "holdout_windows": [{"run": runs[w.run], "t_start": w.lo, "t_end": w.hi} for w in p.holdout],
+                "criterion": "BIC = chi2 + k ln n + 2 ln m (noise level from the data)",
+                "bic_threshold": BIC_THRESHOLD,
+                "holdout_threshold": HOLDOUT_THRESHOLD,
+                "error": "RMS(sim - meas) / RMS(meas - mean of the record's final tenth) of the fit signal "
+                         "on the held-out windows; error_theta the same for theta",
+            },
+            "absent": dict(mech.ABSENT),
+            "warnings": list(self.warnings),
+        }
+
+
+def _params(f: FitResult) -> dict:
+    if f.candidate is None:
+        return {}
+    out = {}
+    for spec, v, s in zip(f.candidate.parameters, f.values, f.stderr):
+        entry = {"value": float(v), "stderr": float(s), "unit": spec.unit}
+        if f.candidate.variant is not None:
+            entry["stage"] = f.candidate.variant
+        out[spec.name] = entry
+    return out
+
+
+def _view(problem: Problem, models) -> ModelView:
+    sims = tuple(simulate_run(r, m) for r, m in zip(problem.runs, models))
+    sigs = tuple(simulated_signature(r, s) for r, s in zip(problem.runs, sims))
+    simd = dict(enumerate(sims))
+    windows = problem.all_windows
+    return ModelView(model=models[0], sims=sims, signatures=sigs,
+                     error_full=error_ratio(problem, simd, windows, problem.signal),
+                     error_theta_full=error_ratio(problem, simd, windows, "theta"))
+
+
+def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale: float) -> mech.Context:
+    m0 = measured[0].metrics
+    k = m0.reference_stiffness
+    model = problem.runs[0].model
+    steps = [abs(r.model.excitation.initial_torque - r.model.excitation.final_torque) for r in problem.runs]
+    visited = tuple(dict.fromkeys(s for sig in measured for s in sig.visited))
+    return mech.Context(reference_stiffness=k, reference_frequency=math.sqrt(k / model.inertia),
+                        torque_step=float(max(steps)), visited_stages=visited,
+                        hysteresis_scale=hysteresis_scale)
+
+
+def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...] | None = None,
+                  signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
+                  n_starts: int = 2, max_nfev: int = 40, hysteresis_scale: float = 1.0) -> DiagnosisResult:
+    """Diagnose what ``model`` gets wrong about ``measurements`` (see the module docstring).
+
+    Parameters
+    ----------
+    model : SdofStepModel
+        The case's nominal model (its excitation and initial state are replaced per run).
+    measurements : sequence of designcalc.measured.Measurement
+        One or more runs of the same rig.
+    causes : tuple of str, optional
+        Restrict the candidates (default: all registered mechanisms).
+    signal : str
+        Fit signal, ``auto`` | ``omega`` | ``theta`` | ``alpha``.
+    holdout : str
+        ``auto`` (runs when there are several, else window) | ``runs`` | ``window``.
+    train_fraction : float
+        Share of the active record used for fitting with the window protocol [-].
+    n_starts, max_nfev : int
+        Least-squares starts per candidate and evaluations per start.
+    hysteresis_scale : float
+        The case's ``[damper] hysteresis_scale`` (the extended case multiplies it).
+    """
+    measurements = list(measurements)
+    runs = [prepare_run(model, m) for m in measurements]
+    problem = make_problem(runs, signal, train_fraction, holdout)
+    warnings = [f"{m.source}: {w}" for m in measurements for w in m.warnings]
+
+    measured = tuple(measured_signature(r) for r in problem.runs)
+    baseline_fit = fit_baseline(problem)
+    base_models = [r.model for r in problem.runs]
+    baseline = _view(problem, base_models)
+    discrepancies = []
+    for i, (r, sm, sb) in enumerate(zip(problem.runs, measured, baseline.signatures)):
+        res = _residual_rms(problem, i, baseline.sims[i])
+        name = r.measurement.source if len(problem.runs) > 1 else ""
+        discrepancies += findings(sm, sb, res, problem.noise[i], problem.signal, name,
+                                  p2p_noise=p2p_noise(r, sm))
+
+    ctx = _context(problem, measured, hysteresis_scale)
+    cands = mech.candidates(model, ctx, causes)
+    fits = tuple(_fit_all(problem, cands, n_starts, max_nfev))
+
+    accepted = final = None
+    cause = mech.NONE
+    if fits:
+        best = min(fits, key=lambda f: f.bic)
+        if (baseline_fit.bic - best.bic > BIC_THRESHOLD
+                and baseline_fit.chi2_holdout - best.chi2_holdout > HOLDOUT_THRESHOLD):
+            accepted = best
+            cause = best.cause
+            final = fit_candidate(problem, best.candidate, windows=problem.all_windows, start=best.values,
+                                  max_nfev=max_nfev)
+        ordered = sorted(fits, key=lambda f: f.bic)
+        if len(ordered) >= 2 and accepted is not None:
+            second = next((f for f in ordered[1:] if f.cause != best.cause), None)
+            if second is not None and second.bic - best.bic < BIC_THRESHOLD:
+                warnings.append(f"{best.cause} and {second.cause} are not clearly separated "
+                                f"(score difference {second.bic - best.bic:.1f} < {BIC_THRESHOLD:.0f})")
+    if final is not None:
+        ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
+        extended = _view(problem, ext_models)
+        extended = ModelView(final.candidate.build(model, final.values), extended.sims, extended.signatures,
+                             extended.error_full, extended.error_theta_full)
+        gain = 1.0 - accepted.error_holdout / baseline_fit.error_holdout
+        discrepancies.insert(0, _verdict(accepted, baseline_fit, final))
+    else:
+        extended = ModelView(model, baseline.sims, baseline.signatures, baseline.error_full,
+                             baseline.error_theta_full)
+        gain = 0.0
+        best_txt = ""
+        if fits:
+            b = min(fits, key=lambda f: f.bic)
+            best_txt = (f" (best candidate {b.label}: score difference {baseline_fit.bic - b.bic:.1f}, "
+                        f"held-out chi2 difference {baseline_fit.chi2_holdout - b.chi2_holdout:.1f})")
+        discrepancies.insert(0, "no candidate mechanism explains the data better than the baseline beyond "
+                                f"the noise: cause = none{best_txt}.")
+    remaining = []
+    if final is not None:
+        for i, (r, sm, se) in enumerate(zip(problem.runs, measured, extended.signatures)):
+            res = _residual_rms(problem, i, extended.sims[i])
+            name = r.measurement.source if len(problem.runs) > 1 else ""
+            remaining += findings(sm, se, res, problem.noise[i], problem.signal, name, what="the extended model",
+                                  p2p_noise=p2p_noise(r, sm))
+    return DiagnosisResult(cause=cause, accepted=accepted, final=final, baseline_fit=baseline_fit, fits=fits,
+                           problem=problem, baseline=baseline, extended=extended, measured=measured,
+                           discrepancies=tuple(discrepancies), remaining=tuple(remaining), gain=gain,
+                           warnings=tuple(warnings))
+
+
+def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int):
+    """Fit every candidate; a cause with several variants (stiffness_error: one per stage) is
+    screened on its start grid and only its most promising variant is fitted in full."""
+    groups: dict[str, list] = {}
+    for c in cands:
+        groups.setdefault(c.cause, []).append(c)
+    for cause, group in groups.items():
+        if len(group) > 1:
+            screened = sorted(group, key=lambda c: grid_cost(problem, c))
+            group = screened[:1]
+        for c in group:
+            yield fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev)
+
+
+def _residual_rms(problem: Problem, i: int, sim: Simulated) -> float:
+    run = problem.runs[i]
+    sel = sim.t <= problem.active_end[i] + 1e-12
+    meas = run.measurement.signal(problem.signal)[run.index[: len(sim.t)]]
+    return float(np.sqrt(np.mean((sim.signal(problem.signal)[sel] - meas[sel]) ** 2)))
+
+
+def _verdict(acc: FitResult, base: FitResult, final: FitResult) -> str:
+    parts = ", ".join(f"{spec.name} = {v:.4g} ± {s:.2g} {spec.unit}"
+                      for spec, v, s in zip(final.candidate.parameters, final.values, final.stderr))
+    where = f" in stage {final.candidate.variant}" if final.candidate.variant else ""
+    return (f"cause: {acc.cause}{where} ({parts}); it lowers the score by {base.bic - acc.bic:.0f} and the "
+            f"held-out error from {base.error_holdout:.3f} to {acc.error_holdout:.3f} "
+            f"(gain {1 - acc.error_holdout / base.error_holdout:.2f}).")
+
+
+__all__ = ["run_diagnosis", "DiagnosisResult", "simulate_windows"]

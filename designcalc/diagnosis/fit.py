@@ -1,0 +1,316 @@
+"""Fitting candidate mechanisms to measured runs: noise, windows, residuals, bounded least squares.
+
+Residuals are those of the *fit signal* (the velocity ω when the record has a measured velocity
+column, the vibrometer's own quantity; else θ; else α), divided by the run's noise level σ, so
+that the sum of squares is χ² with white noise. θ obtained by integrating a noisy velocity is
+not used for fitting: its noise is a random walk, not white, and would make χ² meaningless.
+
+The noise level of each run is estimated from the data, from first differences of the fit signal
+in the final tenth of the record (:func:`designcalc.measured.difference_noise`; the rig is at rest
+there, so only noise changes the signal between samples; if it still moves, the estimate is too
+large and the diagnosis more conservative).
+
+Windows: the *active* part of a run ends half a natural period after the last time the moving RMS
+of ω (over a quarter period) exceeds three noise levels; the quiet rest after it carries no
+information on the mechanisms and is left out of fits and errors. Held-out protocol: with several
+runs the last run is held out (the fit sees the others); with one run the fit sees the first
+``train_fraction`` of its active part and the rest is held out.
+
+Each candidate is fitted by bounded least squares (:func:`scipy.optimize.least_squares`, trust
+region reflective) on parameters normalised to [0, 1] over their bounds, from several starts: the
+best points of a coarse grid of start values. Standard errors come from the Jacobian at the
+optimum, cov = (JᵀJ)⁻¹ · max(1, χ²/(n − k)) (the factor inflates them when the model does not
+fit to the noise level).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..errors import SimulationError
+from ..measured import difference_noise
+from .mechanisms import Candidate
+from .simulate import PreparedRun, Simulated, natural_period, simulate_run
+
+PENALTY = 1e3  # normalised residual used when a trial model cannot be simulated
+
+
+@dataclass(frozen=True)
+class Window:
+    """Samples of run ``run`` with record time in (lo, hi] (lo inclusive for the first window)."""
+
+    run: int
+    lo: float
+    hi: float
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Runs, fit signal, noise per run, training and held-out windows."""
+
+    runs: tuple[PreparedRun, ...]
+    signal: str
+    noise: tuple[float, ...]
+    train: tuple[Window, ...]
+    holdout: tuple[Window, ...]
+    active_end: tuple[float, ...]
+    protocol: str
+
+    @property
+    def all_windows(self) -> tuple[Window, ...]:
+        return tuple(Window(i, r.t_start, self.active_end[i]) for i, r in enumerate(self.runs))
+
+
+def choose_signal(runs, requested: str = "auto") -> str:
+    """The fit signal: ``omega`` if every run measured it, else ``theta``, else ``alpha``."""
+    if requested != "auto":
+        return requested
+    for name in ("omega", "theta", "alpha"):
+        if all(name in r.measurement.measured for r in runs):
+            return name
+    return "omega"
+
+
+def estimate_noise(y: np.ndarray) -> float:
+    """Noise level of a fit signal from its final tenth (see the module docstring) [unit of y]."""
+    tail = y[-max(len(y) // 10, 16):]
+    sigma = difference_noise(tail)
+    floor = 1e-9 * max(float(np.sqrt(np.mean(y ** 2))), 1e-300)
+    return max(sigma, floor)
+
+
+def active_end(run: PreparedRun, sigma_omega: float, tau_n: float) -> float:
+    """Record time at which the run's motion has ended (see the module docstring) [s]."""
+    m = run.measurement
+    t, w = m.t[run.index], m.omega[run.index]
+    dt = m.sample_period
+    n = max(int(round(0.25 * tau_n / dt)), 4)
+    if len(w) <= n:
+        return float(t[-1])
+    kernel = np.ones(n) / n
+    ms = np.convolve(w ** 2, kernel, mode="same")
+    moving = np.nonzero(np.sqrt(ms) > 3.0 * sigma_omega)[0]
+    end = float(t[moving[-1]]) + 0.5 * tau_n if len(moving) else float(t[-1])
+    return float(min(max(end, float(t[0]) + 2.0 * tau_n), float(t[-1])))
+
+
+def make_problem(runs, signal: str = "auto", train_fraction: float = 0.6, protocol: str = "auto") -> Problem:
+    """Build the fitting problem for prepared runs (see the module docstring)."""
+    runs = tuple(runs)
+    sig = choose_signal(runs, signal)
+    noise = tuple(estimate_noise(r.measurement.signal(sig)) for r in runs)
+    ends = []
+    for r in runs:
+        tau = natural_period(r.model, float(r.model.initial_angle))
+        ends.append(active_end(r, estimate_noise(r.measurement.omega), tau))
+    if protocol == "auto":
+        protocol = "runs" if len(runs) >= 2 else "window"
+    if protocol == "runs" and len(runs) < 2:
+        protocol = "window"
+    if protocol == "runs":
+        train = tuple(Window(i, r.t_start, ends[i]) for i, r in enumerate(runs[:-1]))
+        last = len(runs) - 1
+        holdout = (Window(last, runs[last].t_start, ends[last]),)
+    else:
+        train, holdout = [], []
+        for i, r in enumerate(runs):
+            split = r.t_start + train_fraction * (ends[i] - r.t_start)
+            train.append(Window(i, r.t_start, split))
+            holdout.append(Window(i, split, ends[i]))
+        train, holdout = tuple(train), tuple(holdout)
+    return Problem(runs=runs, signal=sig, noise=noise, train=train, holdout=holdout,
+                   active_end=tuple(ends), protocol=protocol)
+
+
+def _mask(run: PreparedRun, sim_t: np.ndarray, w: Window) -> np.ndarray:
+    lo_ok = sim_t >= w.lo if w.lo <= run.t_start else sim_t > w.lo
+    return lo_ok & (sim_t <= w.hi + 1e-12)
+
+
+def simulate_windows(problem: Problem, models, windows) -> dict[int, Simulated]:
+    """Simulate each run that a window needs, up to its last window end."""
+    need: dict[int, float] = {}
+    for w in windows:
+        need[w.run] = max(need.get(w.run, -math.inf), w.hi)
+    return {i: simulate_run(problem.runs[i], models[i], until=hi, with_torque=False) for i, hi in need.items()}
+
+
+def residuals(problem: Problem, models, windows) -> np.ndarray:
+    """Normalised residuals (sim − meas)/σ of the fit signal over ``windows``."""
+    sims = simulate_windows(problem, models, windows)
+    out = []
+    for w in windows:
+        run, sim = problem.runs[w.run], sims[w.run]
+        sel = _mask(run, sim.t, w)
+        meas = run.measurement.signal(problem.signal)[run.index[: len(sim.t)]]
+        out.append((sim.signal(problem.signal)[sel] - meas[sel]) / problem.noise[w.run])
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def error_ratio(problem: Problem, sims: dict[int, Simulated], windows, signal: str) -> float:
+    """RMS(sim − meas) / RMS(meas − mean of the record's final tenth) over ``windows`` [-]."""
+    num = den = 0.0
+    for w in windows:
+        run, sim = problem.runs[w.run], sims[w.run]
+        sel = _mask(run, sim.t, w)
+        y = run.measurement.signal(signal)
+        ref = float(np.mean(y[-max(len(y) // 10, 1):]))
+        meas = y[run.index[: len(sim.t)]][sel]
+        num += float(np.sum((sim.signal(signal)[sel] - meas) ** 2))
+        den += float(np.sum((meas - ref) ** 2))
+    return math.sqrt(num / den) if den > 0 else float("nan")
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """A fitted candidate (or the baseline when ``candidate`` is None).
+
+    ``values``/``stderr`` in SI; ``chi2`` on the training windows; ``bic`` = χ² + k ln n + 2 ln m
+    (m variants of a discrete choice); held-out χ² and errors from the training-fit parameters.
+    """
+
+    candidate: Candidate | None
+    values: np.ndarray
+    stderr: np.ndarray
+    chi2: float
+    n: int
+    bic: float
+    chi2_holdout: float
+    error_holdout: float
+    error_theta_holdout: float
+    n_holdout: int
+    nfev: int
+    starts: tuple = field(default=())
+
+    @property
+    def cause(self) -> str:
+        return "none" if self.candidate is None else self.candidate.cause
+
+    @property
+    def label(self) -> str:
+        return "none" if self.candidate is None else self.candidate.label
+
+    @property
+    def k(self) -> int:
+        return 0 if self.candidate is None else len(self.candidate.parameters)
+
+
+def models_for(problem: Problem, candidate: Candidate | None, values) -> list:
+    if candidate is None:
+        return [r.model for r in problem.runs]
+    return [candidate.build(r.model, values) for r in problem.runs]
+
+
+def _evaluate_holdout(problem: Problem, models) -> tuple[float, float, float, int]:
+    sims = simulate_windows(problem, models, problem.holdout)
+    chi2 = 0.0
+    n = 0
+    for w in problem.holdout:
+        run, sim = problem.runs[w.run], sims[w.run]
+        sel = _mask(run, sim.t, w)
+        meas = run.measurement.signal(problem.signal)[run.index[: len(sim.t)]][sel]
+        r = (sim.signal(problem.signal)[sel] - meas) / problem.noise[w.run]
+        chi2 += float(np.sum(r ** 2))
+        n += int(np.count_nonzero(sel))
+    return (chi2, error_ratio(problem, sims, problem.holdout, problem.signal),
+            error_ratio(problem, sims, problem.holdout, "theta"), n)
+
+
+def fit_baseline(problem: Problem) -> FitResult:
+    """The nominal model scored like a candidate with no parameters."""
+    models = models_for(problem, None, None)
+    r = residuals(problem, models, problem.train)
+    chi2 = float(np.sum(r ** 2))
+    ch, e, et, nh = _evaluate_holdout(problem, models)
+    return FitResult(None, np.zeros(0), np.zeros(0), chi2, len(r), chi2, ch, e, et, nh, 1)
+
+
+def _least_squares(fun, u0, max_nfev):
+    return least_squares(fun, u0, bounds=(0.0, 1.0), method="trf", diff_step=1e-4,
+                         x_scale=1.0, max_nfev=max_nfev, xtol=1e-8, ftol=1e-10, gtol=1e-10)
+
+
+def grid_cost(problem: Problem, candidate: Candidate) -> float:
+    """Smallest χ² of a candidate over its start grid (training windows)."""
+    specs = candidate.parameters
+    grid = np.array(np.meshgrid(*[np.array(p.grid) for p in specs], indexing="ij")).reshape(len(specs), -1).T
+    best = math.inf
+    for g in grid:
+        try:
+            r = residuals(problem, models_for(problem, candidate, g), problem.train)
+        except SimulationError:
+            continue
+        best = min(best, float(np.sum(r ** 2)))
+    return best
+
+
+def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max_nfev: int = 40,
+                  windows=None, start: np.ndarray | None = None) -> FitResult:
+    """Fit one candidate on the training windows (or ``windows``) and score it.
+
+    Parameters
+    ----------
+    n_starts : int
+        Number of least-squares starts taken from the best points of the start grid.
+    max_nfev : int
+        Function evaluations per start (each is one simulation of every training run).
+    start : ndarray, optional
+        A single start (SI values) instead of the grid (used for the final refit).
+    """
+    specs = candidate.parameters
+    lo = np.array([p.lower for p in specs])
+    hi = np.array([p.upper for p in specs])
+    span = np.where(hi > lo, hi - lo, 1.0)
+    windows = problem.train if windows is None else windows
+    nfev = 0
+
+    def to_x(u):
+        return lo + np.clip(u, 0.0, 1.0) * span
+
+    def fun(u):
+        nonlocal nfev
+        nfev += 1
+        x = to_x(u)
+        try:
+            return residuals(problem, models_for(problem, candidate, x), windows)
+        except SimulationError:
+            return np.full(n_res, PENALTY)
+
+    n_res = len(residuals(problem, models_for(problem, None, None), windows))
+    if start is not None:
+        starts = [np.clip((np.asarray(start, float) - lo) / span, 0.0, 1.0)]
+    else:
+        grid = np.array(np.meshgrid(*[np.array(p.grid) for p in specs], indexing="ij")).reshape(len(specs), -1).T
+        costs = []
+        for g in grid:
+            r = fun((g - lo) / span)
+            costs.append(float(np.sum(r ** 2)))
+        order = np.argsort(costs)
+        starts = [np.clip((grid[i] - lo) / span, 0.0, 1.0) for i in order[:max(1, n_starts)]]
+    best = None
+    for u0 in starts:
+        u0 = np.clip(u0, 1e-9, 1 - 1e-9)
+        res = _least_squares(fun, u0, max_nfev)
+        if best is None or res.cost < best.cost:
+            best = res
+    u = np.clip(best.x, 0.0, 1.0)
+    x = to_x(u)
+    r = best.fun
+    chi2 = float(np.sum(r ** 2))
+    n = len(r)
+    k = len(specs)
+    jac = np.asarray(best.jac) * (1.0 / span)  # d r / d x
+    try:
+        cov = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1))
+        stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    except np.linalg.LinAlgError:  # pragma: no cover
+        stderr = np.full(k, np.nan)
+    bic = chi2 + k * math.log(max(n, 1)) + 2.0 * math.log(max(candidate.n_variants, 1))
+    models = models_for(problem, candidate, x)
+    ch, e, et, nh = _evaluate_holdout(problem, models)
+    return FitResult(candidate, x, stderr, chi2, n, bic, ch, e, et, nh, nfev,
+                     tuple(float(s) for s in to_x(starts[0])))

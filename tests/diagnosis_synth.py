@@ -1,0 +1,143 @@
+"""Synthetic measurements with one hidden mechanism, for the diagnosis tests and benchmarks.
+
+A *rig* is the example damper of the foundation issue (issue 2: clearance ±0.5°, stage I+ to 8°,
+a 250 N·m preload at 8°, stage III+ to 16°, coast stages I−, II−) with seeded random inertia,
+stiffness scale, preload torque, final torque and ramp time. The *truth* is the rig's nominal
+model plus one hidden mechanism of the diagnosis vocabulary with a seeded random magnitude. The
+*measurement* imitates the laser vibrometer (Krak 2016, Section 4): the velocity ω sampled at
+τ_s = 0.781 ms with white noise of standard deviation ``noise`` × max|ω|, θ obtained by
+integrating the noisy velocity from the initial angle (so θ drifts as a random walk), and the
+applied torque. ``diagnose`` receives only the nominal case text and the CSV.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+
+from designcalc.casefile import parse_case
+from designcalc.excitation import TorqueTable
+from designcalc.measured import cumulative_trapezoid
+from designcalc.solvers import sdof_exact
+from designcalc.stage_stiffness import scale_stage_stiffness
+
+SAMPLE_PERIOD = 0.781e-3  # [s] Krak 2016, Section 4
+MECHANISMS = ("stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error", "none")
+NOISE_LEVELS = (0.002, 0.01, 0.03)  # σ_ω / max|ω| [-]
+
+ELASTIC_DEG = [(-10, -1500), (-6, -300), (-0.5, 0), (0.5, 0), (8, 150), (8, 400), (16, 2000)]
+HYSTERESIS_DEG = [(-10, 10), (-0.5, 10), (0.5, 5), (8, 5), (8, 40), (16, 40)]
+
+
+def rig_parameters(rng: np.random.Generator | None = None) -> dict:
+    """Rig parameters; ``rng=None`` gives the issue-2 example (J = 2.9 kg·m², C = 5.5 N·m·s/rad)."""
+    if rng is None:
+        return dict(J=2.9, C=5.5, elastic_scale=1.0, T_o=1200.0, T_f=100.0, ramp=0.004)
+    return dict(J=float(rng.uniform(2.5, 3.3)), C=float(rng.uniform(4.0, 7.0)),
+                elastic_scale=float(rng.uniform(0.9, 1.1)), T_o=float(rng.uniform(1000, 1400)),
+                T_f=float(rng.uniform(60, 140)), ramp=float(rng.uniform(0.003, 0.005)))
+
+
+def case_text(p: dict, duration: float = 2.0, case_id: str = "synthetic-rig") -> str:
+    """The nominal case file (TOML) of a rig."""
+    el = ", ".join(f'["{a} deg", "{b} N*m"]' for a, b in ELASTIC_DEG)
+    hy = ", ".join(f'["{a} deg", "{b} N*m"]' for a, b in HYSTERESIS_DEG)
+    return f'''[case]
+id = "{case_id}"
+title = "Synthetic step-response rig (issue-2 example damper)"
+model = "sdof-step"
+source = "tests/diagnosis_synth.py"
+
+[inertia]
+J = "{p['J']!r} kg*m^2"
+
+[damping]
+C = "{p['C']!r} N*m*s/rad"
+
+[damper]
+elastic = [{el}]
+hysteresis = [{hy}]
+elastic_scale = {p['elastic_scale']!r}
+
+[excitation]
+type = "ramp"
+initial_torque = "{p['T_o']!r} N*m"
+final_torque = "{p['T_f']!r} N*m"
+ramp_time = "{p['ramp']!r} s"
+
+[simulation]
+duration = "{duration!r} s"
+sample_period = "{SAMPLE_PERIOD!r} s"
+'''
+
+
+def nominal_model(p: dict):
+    return parse_case(case_text(p)).model
+
+
+def reference(model) -> tuple[float, float]:
+    """(K_o [N·m/rad], ω_o [rad/s]) of the stage holding the initial angle."""
+    k = float(model.damper.stiffness(model.initial_state()[0]))
+    return k, math.sqrt(k / model.inertia)
+
+
+def hide(model, mechanism: str, rng: np.random.Generator):
+    """(truth model, true parameters) with ``mechanism`` hidden at a random magnitude.
+
+    Magnitudes: stage damping β = c_s ω_o ∈ [0.02, 0.06] (Saleh 2015 used β = 0.02 on t̄ = ω₁t);
+    extra viscous damping ζ_o ∈ [0.01, 0.03]; bearing friction 5–20 N·m (H is 5–40 N·m);
+    hysteresis factor 0.4–0.7 or 1.5–2.2; stage stiffness factor 0.85–0.93 or 1.07–1.15 on one of
+    the stages the motion visits (III+, I+, I−).
+    """
+    k, w = reference(model)
+    if mechanism == "none":
+        return model, {}
+    if mechanism == "stage_damping":
+        c_s = float(rng.uniform(0.02, 0.06)) / w
+        return dataclasses.replace(model, damper=dataclasses.replace(model.damper, stage_damping=c_s)), \
+            {"stage_damping": c_s}
+    if mechanism == "viscous_damping":
+        C = model.damping + float(rng.uniform(0.01, 0.03)) * 2 * math.sqrt(model.inertia * k)
+        return dataclasses.replace(model, damping=C), {"damping": C}
+    if mechanism == "coulomb_friction":
+        Tc = float(rng.uniform(5.0, 20.0))
+        return dataclasses.replace(model, coulomb_torque=Tc), {"coulomb_torque": Tc}
+    if mechanism == "hysteresis_level":
+        kh = float(rng.uniform(0.4, 0.7)) if rng.random() < 0.5 else float(rng.uniform(1.5, 2.2))
+        return dataclasses.replace(model, damper=model.damper.scaled(hysteresis_scale=kh)), {"hysteresis_scale": kh}
+    if mechanism == "stiffness_error":
+        stage = str(rng.choice(["III+", "I+", "I-"]))
+        f = float(rng.uniform(0.85, 0.93)) if rng.random() < 0.5 else float(rng.uniform(1.07, 1.15))
+        return dataclasses.replace(model, damper=scale_stage_stiffness(model.damper, stage, f)), \
+            {"stiffness_scale": f, "stage": stage}
+    raise KeyError(mechanism)
+
+
+def measure(truth, rng: np.random.Generator, noise: float, duration: float = 2.0,
+            offset: float = 0.0) -> pd.DataFrame:
+    """A vibrometer-like record of ``truth``: t, theta (integrated noisy ω), omega, torque.
+
+    The truth is simulated with the piecewise-linear interpolation of the sampled torque (the
+    torque column is what the rig applied). ``offset`` adds a constant velocity bias [rad/s].
+    """
+    t = np.arange(int(round(duration / SAMPLE_PERIOD)) + 1) * SAMPLE_PERIOD
+    torque = truth.excitation(t)
+    truth = dataclasses.replace(truth, excitation=TorqueTable(t, torque))
+    out, _ = sdof_exact.run(truth, t, float(t[-1]))
+    theta, omega = out[:, 0], out[:, 1]
+    sigma = noise * float(np.max(np.abs(omega)))
+    w = omega + rng.normal(0.0, sigma, len(t)) + offset
+    th = theta[0] + cumulative_trapezoid(w, t)
+    return pd.DataFrame({"t": t, "theta": th, "omega": w, "torque": torque})
+
+
+def scenario(seed: int, mechanism: str, noise: float, duration: float = 2.0):
+    """(case text, measurement frame, true parameters) of a seeded scenario."""
+    rng = np.random.default_rng(seed)
+    p = rig_parameters(rng)
+    nominal = nominal_model(p)
+    truth, params = hide(nominal, mechanism, rng)
+    return case_text(p, duration), measure(truth, rng, noise, duration), params
