@@ -21,7 +21,7 @@ import pandas as pd
 from designcalc.casefile import parse_case
 from designcalc.excitation import TorqueTable
 from designcalc.measured import cumulative_trapezoid
-from designcalc.solvers import sdof_exact
+from designcalc.diagnosis.simulate import solve
 from designcalc.stage_stiffness import scale_stage_stiffness
 
 SAMPLE_PERIOD = 0.781e-3  # [s] Krak 2016, Section 4
@@ -126,7 +126,7 @@ def measure(truth, rng: np.random.Generator, noise: float, duration: float = 2.0
     t = np.arange(int(round(duration / SAMPLE_PERIOD)) + 1) * SAMPLE_PERIOD
     torque = truth.excitation(t)
     truth = dataclasses.replace(truth, excitation=TorqueTable(t, torque))
-    out, _ = sdof_exact.run(truth, t, float(t[-1]))
+    out = solve(truth, t, float(t[-1]))  # with the retry on degenerate event loops
     theta, omega = out[:, 0], out[:, 1]
     sigma = noise * float(np.max(np.abs(omega)))
     w = omega + rng.normal(0.0, sigma, len(t)) + offset

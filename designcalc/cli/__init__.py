@@ -56,6 +56,7 @@ def main(argv: list[str] | None = None) -> int:
 def _register_verbs() -> None:
     """Import the verb modules; each registers its command on :data:`app`."""
     from . import simulate  # noqa: F401
+    from . import diagnose  # noqa: F401
 
 
 if __name__ == "__main__":  # pragma: no cover

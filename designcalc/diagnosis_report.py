@@ -1,0 +1,176 @@
+"""HTML page of a model-discrepancy diagnosis (``diagnosis.html``).
+
+Self-contained: plots are rendered with matplotlib (Agg) to SVG and embedded as data URIs; the
+page is rendered by jinja2 from ``templates/diagnosis.html.j2`` with autoescape and
+``StrictUndefined``. The template only formats: every number arrives computed and goes through a
+filter that adds its unit. The page records the designcalc version, the case-file hash and the
+references.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+TEMPLATE = "diagnosis.html.j2"
+REFERENCES = [
+    "Krak, M., Dreyer, J., Singh, R. (2016), step-response experiment of a torsional system with "
+    "a multi-staged clutch damper (Section 6, Table 4; Eqs. 11-12 vibrometer geometry; Eq. 14-18).",
+    "Saleh, A., Krak, M., Dreyer, J., Singh, R. (2015), Development of refined clutch-damper "
+    "subsystem dynamic models suitable for time domain studies, SAE 2015-01-2180 (Eqs. 11-12).",
+    "Kass, R. E., Raftery, A. E. (1995), Bayes factors, J. Am. Stat. Assoc. 90, 773-795 (BIC scale).",
+]
+
+
+def template_dir() -> Path:
+    """The repository's ``templates/`` directory."""
+    return Path(__file__).resolve().parent.parent / "templates"
+
+
+def _svg(fig) -> str:
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue().encode("utf-8")).decode("ascii")
+
+
+def _plots(result) -> list[dict]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    p = result.problem
+    sig = p.signal
+    unit = {"omega": "rad/s", "theta": "rad", "alpha": "rad/s²"}[sig]
+    out = []
+    for i, run in enumerate(p.runs):
+        m = run.measurement
+        name = Path(m.source).name
+        b, e = result.baseline.sims[i], result.extended.sims[i]
+        end = p.active_end[i]
+        sel_m = (m.t >= run.t_start) & (m.t <= end + 0.1 * (end - run.t_start))
+        sel_s = b.t <= end + 0.1 * (end - run.t_start)
+        fig, ax = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
+        ax[0].plot(m.t[sel_m], m.theta[sel_m], color="0.55", lw=1.0, label="measured")
+        ax[0].plot(b.t[sel_s], b.theta[sel_s], color="tab:red", lw=1.0, label="baseline")
+        if result.cause != "none":
+            ax[0].plot(e.t[sel_s], e.theta[sel_s], color="tab:blue", lw=1.0, ls="--", label=f"extended ({result.cause})")
+        ax[0].set_ylabel("θ [rad]")
+        ax[0].legend(loc="upper right", fontsize=8)
+        ym = m.signal(sig)
+        ax[1].plot(m.t[sel_m], ym[sel_m], color="0.55", lw=0.8, label="measured")
+        ax[1].plot(b.t[sel_s], b.signal(sig)[sel_s], color="tab:red", lw=0.9, label="baseline")
+        if result.cause != "none":
+            ax[1].plot(e.t[sel_s], e.signal(sig)[sel_s], color="tab:blue", lw=0.9, ls="--", label="extended")
+        ax[1].set_ylabel(f"{sig} [{unit}]")
+        meas_on_sim = ym[run.index[: len(b.t)]]
+        ax[2].plot(b.t[sel_s], (b.signal(sig) - meas_on_sim)[sel_s], color="tab:red", lw=0.8, label="baseline − measured")
+        if result.cause != "none":
+            ax[2].plot(e.t[sel_s], (e.signal(sig) - meas_on_sim)[sel_s], color="tab:blue", lw=0.8,
+                       label="extended − measured")
+        ax[2].axhspan(-p.noise[i], p.noise[i], color="0.85", label="±1 noise level")
+        ax[2].set_ylabel(f"residual [{unit}]")
+        ax[2].set_xlabel("t [s]")
+        ax[2].legend(loc="upper right", fontsize=8)
+        for w in p.holdout:
+            if w.run == i:
+                for a in ax:
+                    a.axvspan(w.lo, w.hi, color="tab:green", alpha=0.07)
+        ax[0].set_title(f"{name}: measured, baseline and extended (green band: held-out data)", fontsize=10)
+        out.append({"title": f"Overlay and residuals, {name}", "uri": _svg(fig)})
+        # P-P acceleration per period
+        pm = result.measured[i].metrics.p2p_alpha_norm[:6]
+        pb = result.baseline.signatures[i].metrics.p2p_alpha_norm[:6]
+        pe = result.extended.signatures[i].metrics.p2p_alpha_norm[:6]
+        n = min(len(pm), len(pb), len(pe))
+        if n:
+            fig, ax = plt.subplots(figsize=(7, 3.2))
+            x = np.arange(1, n + 1)
+            ax.bar(x - 0.27, pm[:n], 0.27, color="0.55", label="measured")
+            ax.bar(x, pb[:n], 0.27, color="tab:red", label="baseline")
+            if result.cause != "none":
+                ax.bar(x + 0.27, pe[:n], 0.27, color="tab:blue", label="extended")
+            ax.set_xlabel("period")
+            ax.set_ylabel("P-P normalised θ̈ [-]")
+            ax.legend(fontsize=8)
+            out.append({"title": f"Peak-to-peak normalised acceleration per period, {name}", "uri": _svg(fig)})
+    return out
+
+
+def _fmt_num(x, digits: int = 4) -> str:
+    if x is None:
+        return "–"
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if not math.isfinite(x):
+        return "–"
+    return f"{x:.{digits}g}"
+
+
+def _metric_rows(result) -> list[dict]:
+    rows = []
+    for i, run in enumerate(result.problem.runs):
+        name = Path(run.measurement.source).name
+        views = [("measured", result.measured[i].metrics), ("baseline", result.baseline.signatures[i].metrics)]
+        if result.cause != "none":
+            views.append(("extended", result.extended.signatures[i].metrics))
+        for label, m in views:
+            pp = list(m.p2p_alpha_norm[:6]) + [None] * (6 - min(len(m.p2p_alpha_norm), 6))
+            rows.append({"run": name, "model": label, "p2p": pp, "t_ds_ss": m.t_ds_ss, "t_ss_ni": m.t_ss_ni,
+                         "lam": m.impact_interval_norm})
+    return rows
+
+
+def render_html(result, doc: dict, case) -> str:
+    """The ``diagnosis.html`` page of a :class:`designcalc.diagnosis.DiagnosisResult`.
+
+    Parameters
+    ----------
+    result : DiagnosisResult
+    doc : dict
+        Its ``diagnosis.json`` document (``result.to_json()`` plus the header keys).
+    case : designcalc.casefile.Case
+        The nominal case.
+    """
+    import jinja2
+
+    from . import __version__
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(template_dir())),
+                             autoescape=jinja2.select_autoescape(["html", "j2"], default=True),
+                             undefined=jinja2.StrictUndefined)
+    env.filters["num"] = _fmt_num
+    env.filters["q"] = lambda x, unit, digits=4: "–" if _fmt_num(x, digits) == "–" else f"{_fmt_num(x, digits)} {unit}"
+    env.filters["pct"] = lambda x: "–" if x is None or not math.isfinite(float(x)) else f"{100 * float(x):.0f} %"
+    ctx = {
+        "version": __version__,
+        "case_id": case.id,
+        "case_sha256": case.sha256,
+        "case_path": str(case.path) if case.path else "",
+        "cause": doc["cause"],
+        "parameters": doc["parameters"],
+        "gain": doc["gain"],
+        "discrepancies": doc["discrepancies"],
+        "remaining": doc["remaining_discrepancies"],
+        "ranking": doc["ranking"],
+        "baseline": doc["baseline"],
+        "extended": doc["extended"],
+        "noise": doc["noise"],
+        "protocol": doc["protocol"],
+        "absent": doc["absent"],
+        "warnings": doc["warnings"],
+        "runs": doc["measured"]["runs"],
+        "metric_rows": _metric_rows(result),
+        "plots": _plots(result),
+        "references": REFERENCES,
+    }
+    return env.get_template(TEMPLATE).render(**ctx)
