@@ -127,13 +127,15 @@ def cumulative_trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def difference_noise(y: np.ndarray) -> float:
-    """White-noise standard deviation from first differences, std(Δy)/√2 [unit of y].
+    """White-noise standard deviation from second differences, std(Δ²y)/√6 [unit of y].
 
-    Exact for white noise on a signal that changes little between samples (a record at rest)."""
+    Exact for white noise; a smooth signal contributes only its second difference, (ω_s τ_s)²
+    times its amplitude (2e-4 of it for a 3-Hz stage sampled at 0.781 ms), so the estimate may be
+    taken over a record that still moves slowly."""
     y = np.asarray(y, dtype=float)
-    if len(y) < 3:
+    if len(y) < 4:
         return 0.0
-    return float(np.std(np.diff(y)) / math.sqrt(2.0))
+    return float(np.std(np.diff(y, 2)) / math.sqrt(6.0))
 
 
 @dataclass(frozen=True)

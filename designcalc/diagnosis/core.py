@@ -140,7 +140,7 @@ class DiagnosisResult:
                 "unit": UNITS[p.signal],
                 "level": float(np.sqrt(np.mean(np.square(p.noise)))),
                 "per_run": [{"run": name, "level": s} for name, s in zip(runs, p.noise)],
-                "method": "std of first differences / sqrt(2) over the final tenth of each record",
+                "method": "std of second differences / sqrt(6) over the final tenth of each record",
             },
             "measured": {"runs": runs, "metrics": [dict(run=name, **s.metrics.to_dict())
                                                    for name, s in zip(runs, self.measured)]},

@@ -5,7 +5,7 @@ column, the vibrometer's own quantity; else θ; else α), divided by the run's n
 that the sum of squares is χ² with white noise. θ obtained by integrating a noisy velocity is
 not used for fitting: its noise is a random walk, not white, and would make χ² meaningless.
 
-The noise level of each run is estimated from the data, from first differences of the fit signal
+The noise level of each run is estimated from the data, from second differences of the fit signal
 in the final tenth of the record (:func:`designcalc.measured.difference_noise`; the rig is at rest
 there, so only noise changes the signal between samples; if it still moves, the estimate is too
 large and the diagnosis more conservative).

@@ -138,10 +138,25 @@ def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun
     if measurement.torque is not None:
         T = measurement.torque
         tol = max(3.0 * difference_noise(T[-max(len(T) // 10, 8):]), 1e-6 * float(np.ptp(T)), 1e-9)
-        knots = simplify_polyline(t, T, tol)
+        # every sample where the torque moves (the ramp) stays a knot, so the event sequence is the
+        # one of the sampled table; only the flat parts are simplified (the foundation solver can
+        # start a long forcing segment from a rest state on the stick-band edge with the wrong slip
+        # direction: reported to the lead; knots at each sample of the ramp avoid it)
+        step = np.abs(np.diff(T)) > tol
+        moving = np.zeros(len(T), dtype=bool)
+        moving[:-1] |= step
+        moving[1:] |= step
+        knots = np.union1d(simplify_polyline(t, T, tol), np.nonzero(moving)[0])
         excitation = TorqueTable(t[knots] - t_start, T[knots])
     else:
-        excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
+        base = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
+        # the same knots at every sample of the ramp as for a measured torque (see above)
+        tau = t[index] - t_start
+        inner = tau[(tau > base.times[0]) & (tau < base.times[-1])]
+        if len(inner) and not np.any(np.diff(base.times) == 0):
+            kt = np.union1d(base.times, inner)
+            base = TorqueTable(kt, base(kt))
+        excitation = base
     omega = measurement.omega
     noise = difference_noise(omega[-max(len(omega) // 10, 8):])
     v0 = float(omega[first])

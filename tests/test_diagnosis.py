@@ -1,0 +1,181 @@
+"""Model-discrepancy diagnosis: hidden-effect tests (a truth model with one hidden mechanism,
+vibrometer-like noise, θ from integrated noisy velocity; the diagnosis sees only the nominal case
+and the CSV), the null case, the Krak 2016 Table 4 story, and the pieces.
+
+Parameter tolerance: |p̂ − p| ≤ 5 SE + 2 % of p. The standard error from the Jacobian and the
+estimated noise covers the noise; 5 SE leaves room for the estimator's nonlinearity (non-smooth
+stick/impact dynamics) and the ±10 % uncertainty of the noise level estimated from 1/10 of the
+record; the 2 % floor covers the error of the measured initial state (θ(0) from the record, the
+velocity at t = 0 set to rest), which no candidate parameter absorbs exactly.
+"""
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+import diagnosis_synth as synth  # noqa: E402
+
+from designcalc.casefile import parse_case  # noqa: E402
+from designcalc.cli import main  # noqa: E402
+from designcalc.diagnosis import run_diagnosis  # noqa: E402
+from designcalc.diagnosis.envelope import decay_regression  # noqa: E402
+from designcalc.diagnosis.simulate import simplify_polyline  # noqa: E402
+from designcalc.measured import read_measured  # noqa: E402
+
+
+def diagnose(tmp_path, mechanism, noise, seed, duration=1.0, **kw):
+    text, frame, truth = synth.scenario(seed, mechanism, noise, duration)
+    csv = tmp_path / f"{mechanism}-{seed}.csv"
+    frame.to_csv(csv, index=False)
+    case = parse_case(text)
+    result = run_diagnosis(case.model, [read_measured(csv)], **kw)
+    return result, truth, text, csv
+
+
+def check_recovered(result, mechanism, truth):
+    assert result.cause == mechanism, result.discrepancies
+    params = result.parameters()
+    for name, value in truth.items():
+        if name == "stage":
+            assert params["stiffness_scale"]["stage"] == value
+            continue
+        est, se = params[name]["value"], params[name]["stderr"]
+        assert abs(est - value) <= 5 * se + 0.02 * abs(value), (name, est, se, value)
+    assert result.gain >= 0.5
+
+
+# ------------------------------------------------------------------ pieces
+
+def test_decay_regression_separates_viscous_and_coulomb():
+    # closed forms of §6: viscous A_k = A0 e^{-2πζk}; Coulomb A_k = A0 − k·4H/K
+    zeta = 0.03
+    A = 0.1 * np.exp(-2 * math.pi * zeta * np.arange(8))
+    f = decay_regression(A)
+    assert f.damping_ratio == pytest.approx(zeta, rel=1e-9) and abs(f.intercept) < 1e-12 and f.law == "exponential"
+    A = 0.1 - 0.004 * np.arange(8)
+    f = decay_regression(A)
+    assert f.friction_over_stiffness == pytest.approx(0.001, rel=1e-9) and abs(f.slope) < 1e-9 and f.law == "linear"
+    assert decay_regression([0.1, 0.09]).law == "undetermined"
+
+
+def test_simplify_polyline_within_tolerance():
+    t = np.linspace(0, 1, 1001)
+    y = np.interp(t, [0, 0.2, 0.21, 1], [5, 5, 1, 1]) + 1e-4 * np.sin(300 * t)
+    keep = simplify_polyline(t, y, 1e-3)
+    assert len(keep) < 20
+    assert np.max(np.abs(np.interp(t, t[keep], y[keep]) - y)) <= 1e-3 + 1e-12
+
+
+# ------------------------------------------------------------------ hidden effects (fast cases)
+
+def test_hidden_stage_damping_found(tmp_path):
+    result, truth, _, _ = diagnose(tmp_path, "stage_damping", 0.01, seed=11)
+    check_recovered(result, "stage_damping", truth)
+    ranking = result.ranking()
+    assert {r["cause"] for r in ranking} == {"stage_damping", "viscous_damping", "coulomb_friction",
+                                             "hysteresis_level", "stiffness_error", "none"}
+
+
+def test_null_case_returns_none(tmp_path):
+    result, _, _, _ = diagnose(tmp_path, "none", 0.01, seed=12)
+    assert result.cause == "none"
+    assert result.gain == 0.0 and result.parameters() == {}
+    assert "cause = none" in result.discrepancies[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mechanism", ["viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error"])
+@pytest.mark.parametrize("seed", [21, 22])
+def test_hidden_mechanism_found(tmp_path, mechanism, seed):
+    result, truth, _, _ = diagnose(tmp_path, mechanism, 0.01, seed=seed)
+    check_recovered(result, mechanism, truth)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("noise", synth.NOISE_LEVELS)
+@pytest.mark.parametrize("seed", [31, 32, 33])
+def test_no_false_discoveries(tmp_path, noise, seed):
+    result, _, _, _ = diagnose(tmp_path, "none", noise, seed=seed)
+    assert result.cause == "none", result.discrepancies[0]
+
+
+# ------------------------------------------------------------------ the Krak 2016 Table 4 story
+
+@pytest.mark.slow
+def test_krak_table4_story(tmp_path):
+    """Issue-2 example rig (J = 2.9 kg·m², C = 5.5 N·m·s/rad), truth with stage damping β = 0.04
+    (c_s = β/ω_III): the baseline decays too slowly and reaches NI too late (Krak 2016, Table 4:
+    SS→NI 15.16 predicted vs 11.53 measured); the diagnosis names stage_damping and the refined
+    model (Saleh 2015, Eqs. 11-12) closes the gap."""
+    import dataclasses
+
+    p = synth.rig_parameters(None)
+    nominal = synth.nominal_model(p)
+    _, w = synth.reference(nominal)
+    truth = dataclasses.replace(nominal, damper=dataclasses.replace(nominal.damper, stage_damping=0.04 / w))
+    frame = synth.measure(truth, np.random.default_rng(4), 0.01, duration=2.0)
+    csv = tmp_path / "krak.csv"
+    frame.to_csv(csv, index=False)
+    case = parse_case(synth.case_text(p))
+    r = run_diagnosis(case.model, [read_measured(csv)])
+    assert r.cause == "stage_damping"
+    assert r.parameters()["stage_damping"]["value"] == pytest.approx(0.04 / w, rel=0.03)
+    meas, base, ext = r.measured[0].metrics, r.baseline.signatures[0].metrics, r.extended.signatures[0].metrics
+    # the baseline decays too slowly: it leaves the impact regimes later than the measurement
+    assert base.t_ss_ni > meas.t_ss_ni
+    assert abs(ext.t_ss_ni - meas.t_ss_ni) < 0.25 * abs(base.t_ss_ni - meas.t_ss_ni)
+    assert any("faster than predicted" in s for s in r.discrepancies)
+    assert r.gain >= 0.5
+
+
+# ------------------------------------------------------------------ command line
+
+def test_cli_contract(tmp_path):
+    text, frame, truth = synth.scenario(41, "coulomb_friction", 0.01, 1.0)
+    case = tmp_path / "case.toml"
+    case.write_text(text)
+    csv = tmp_path / "m.csv"
+    frame.to_csv(csv, index=False)
+    out = tmp_path / "out"
+    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(out), "--starts", "1"]) == 0
+    doc = json.loads((out / "diagnosis.json").read_text())
+    for key in ("cause", "parameters", "ranking", "baseline", "extended", "gain", "discrepancies", "noise"):
+        assert key in doc
+    assert doc["cause"] == "coulomb_friction"
+    assert set(doc["parameters"]["coulomb_torque"]) >= {"value", "stderr", "unit"}
+    for row in doc["ranking"]:
+        assert set(row) >= {"cause", "parameters", "score", "error"}
+    for view in ("baseline", "extended"):
+        assert set(doc[view]) >= {"error", "metrics"}
+    assert doc["gain"] == pytest.approx(1 - doc["extended"]["error"] / doc["baseline"]["error"])
+    assert doc["absent"] == {"spline_compliance": doc["absent"]["spline_compliance"]}
+    html = (out / "diagnosis.html").read_text()
+    assert "data:image/svg+xml;base64," in html and "src=\"http" not in html and "coulomb_friction" in html
+    # the extended case runs with simulate and carries the fitted value
+    ext = out / "extended_case.toml"
+    ext_case = parse_case(ext.read_text())
+    assert ext_case.model.coulomb_torque == pytest.approx(doc["parameters"]["coulomb_torque"]["value"])
+    assert main(["simulate", str(ext), "--out", str(tmp_path / "sim")]) == 0
+
+
+def test_cli_bad_input_exit_2(tmp_path, capsys):
+    text, frame, _ = synth.scenario(42, "none", 0.01, 0.3)
+    case = tmp_path / "case.toml"
+    case.write_text(text)
+    bad = frame.copy()
+    bad.loc[10:40, "omega"] = np.nan
+    csv = tmp_path / "bad.csv"
+    bad.to_csv(csv, index=False)
+    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "omega[" in err and "bad.csv" in err and len(err.strip().splitlines()) == 1
+    short = frame.iloc[:80]
+    short.to_csv(csv, index=False)
+    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(tmp_path / "o")]) == 2
+    assert "natural period" in capsys.readouterr().err
+    assert main(["diagnose", str(case), "--measured", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "o")]) == 2
