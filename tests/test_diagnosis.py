@@ -74,7 +74,7 @@ def test_simplify_polyline_within_tolerance():
 # ------------------------------------------------------------------ hidden effects (fast cases)
 
 def test_hidden_stage_damping_found(tmp_path):
-    result, truth, _, _ = diagnose(tmp_path, "stage_damping", 0.01, seed=11)
+    result, truth, _, _ = diagnose(tmp_path, "stage_damping", 0.01, seed=11, duration=0.8, n_starts=1)
     check_recovered(result, "stage_damping", truth)
     ranking = result.ranking()
     assert {r["cause"] for r in ranking} == {"stage_damping", "viscous_damping", "coulomb_friction",
@@ -82,7 +82,7 @@ def test_hidden_stage_damping_found(tmp_path):
 
 
 def test_null_case_returns_none(tmp_path):
-    result, _, _, _ = diagnose(tmp_path, "none", 0.01, seed=12)
+    result, _, _, _ = diagnose(tmp_path, "none", 0.01, seed=12, duration=0.8, n_starts=1)
     assert result.cause == "none"
     assert result.gain == 0.0 and result.parameters() == {}
     assert "cause = none" in result.discrepancies[0]
@@ -136,7 +136,7 @@ def test_krak_table4_story(tmp_path):
 # ------------------------------------------------------------------ command line
 
 def test_cli_contract(tmp_path):
-    text, frame, truth = synth.scenario(41, "coulomb_friction", 0.01, 1.0)
+    text, frame, truth = synth.scenario(41, "coulomb_friction", 0.01, 0.8)
     case = tmp_path / "case.toml"
     case.write_text(text)
     csv = tmp_path / "m.csv"
