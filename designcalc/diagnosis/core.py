@@ -9,9 +9,10 @@
    (:mod:`.fit`) and scored by the Bayesian information criterion with the noise level estimated
    from the data, BIC = χ² + k ln n (+ 2 ln m for a choice among m variants), and by χ² on the
    held-out data;
-4. the winner (lowest BIC) is accepted only if it beats the baseline by ΔBIC > :data:`BIC_THRESHOLD`
-   on the training data *and* by Δχ² > :data:`HOLDOUT_THRESHOLD` on the held-out data; otherwise
-   the answer is ``none`` (the baseline explains the data within the noise);
+4. the winner is the candidate with the lowest BIC among those that beat the baseline by
+   ΔBIC > :data:`BIC_THRESHOLD` on the training data *and* by Δχ² > :data:`HOLDOUT_THRESHOLD` on
+   the held-out data; when none does, the answer is ``none`` (the baseline explains the data
+   within the noise);
 5. the accepted mechanism is refitted on all the data (training and held out) for the reported
    parameters and standard errors; the gain 1 − error_extended/error_baseline is measured on the
    held-out data with the training-fit parameters.
@@ -92,6 +93,8 @@ class DiagnosisResult:
         for f in self.fits:
             if f.cause not in best or f.bic < best[f.cause].bic:
                 best[f.cause] = f
+        if self.accepted is not None:  # the named variant represents its cause
+            best[self.accepted.cause] = self.accepted
         rows = list(best.values()) + [self.baseline_fit]
         rows.sort(key=lambda f: f.bic)
         base = self.baseline_fit
@@ -240,19 +243,27 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     accepted = final = None
     cause = mech.NONE
     if fits:
+        # the best score among the candidates that also pass the held-out test
         best = min(fits, key=lambda f: f.bic)
-        if (baseline_fit.bic - best.bic > BIC_THRESHOLD
-                and baseline_fit.chi2_holdout - best.chi2_holdout > HOLDOUT_THRESHOLD):
-            accepted = best
-            cause = best.cause
+        for f in sorted(fits, key=lambda f: f.bic):
+            if (baseline_fit.bic - f.bic > BIC_THRESHOLD
+                    and baseline_fit.chi2_holdout - f.chi2_holdout > HOLDOUT_THRESHOLD):
+                best = accepted = f
+                cause = f.cause
+                break
+        if accepted is not None:
             final = fit_candidate(problem, best.candidate, windows=problem.all_windows, start=best.values,
                                   max_nfev=max_nfev)
-        ordered = sorted(fits, key=lambda f: f.bic)
-        if len(ordered) >= 2 and accepted is not None:
-            second = next((f for f in ordered[1:] if f.cause != best.cause), None)
-            if second is not None and second.bic - best.bic < BIC_THRESHOLD:
-                warnings.append(f"{best.cause} and {second.cause} are not clearly separated "
-                                f"(score difference {second.bic - best.bic:.1f} < {BIC_THRESHOLD:.0f})")
+        if accepted is not None:
+            ordered = sorted(fits, key=lambda f: f.bic)
+            for f in ordered:
+                if f.bic < accepted.bic and f is not accepted:
+                    warnings.append(f"{f.label} scored better ({f.bic:.1f} < {accepted.bic:.1f}) but fails the "
+                                    "held-out test (it fits the training window only)")
+            second = next((f for f in ordered if f.cause != accepted.cause and f.bic >= accepted.bic), None)
+            if second is not None and second.bic - accepted.bic < BIC_THRESHOLD:
+                warnings.append(f"{accepted.cause} and {second.cause} are not clearly separated "
+                                f"(score difference {second.bic - accepted.bic:.1f} < {BIC_THRESHOLD:.0f})")
     if final is not None:
         ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
         extended = _view(problem, ext_models)
@@ -276,7 +287,7 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         for i, (r, sm, se) in enumerate(zip(problem.runs, measured, extended.signatures)):
             res = _residual_rms(problem, i, extended.sims[i])
             name = r.measurement.source if len(problem.runs) > 1 else ""
-            remaining += findings(sm, se, res, problem.noise[i], problem.signal, name, what="the extended model",
+            remaining += findings(sm, se, res, problem.noise[i], problem.signal, name, what="predicted by the extended model",
                                   p2p_noise=p2p_noise(r, sm))
     return DiagnosisResult(cause=cause, accepted=accepted, final=final, baseline_fit=baseline_fit, fits=fits,
                            problem=problem, baseline=baseline, extended=extended, measured=measured,
@@ -293,7 +304,7 @@ def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int):
     for cause, group in groups.items():
         if len(group) > 1:
             screened = sorted(group, key=lambda c: grid_cost(problem, c))
-            group = screened[:1]
+            group = screened[:2]
         for c in group:
             yield fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev)
 

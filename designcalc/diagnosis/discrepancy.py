@@ -145,7 +145,7 @@ def findings(meas: Signature, sim: Signature, residual_rms: float, noise: float,
                            f"{'faster' if avg > 0 else 'slower'} than {what} (amplitude decrement per "
                            f"period, mean over periods {first[1]}-{rel[-1][1]}).")
             else:
-                out.append(f"{pre}the decay per period agrees with the {what} one within {_pct(RELEVANT)} "
+                out.append(f"{pre}the decay per period agrees with the prediction within {_pct(RELEVANT)} "
                            f"(mean difference {mean * 100:+.0f} %).")
     # regime transitions and lambda
     mm, ms = meas.metrics, sim.metrics
@@ -155,8 +155,7 @@ def findings(meas: Signature, sim: Signature, residual_rms: float, noise: float,
             continue
         if a is None or b is None:
             out.append(f"{pre}{name} is {'not observed' if a is None else f'observed at t = {a:.2f} tau_n'} in "
-                       f"the measurement but {'not' if b is None else f'at t = {b:.2f} tau_n'} in the {what} "
-                       "response.")
+                       f"the measurement but {'not' if b is None else f'at t = {b:.2f} tau_n'} in the prediction.")
             continue
         r = _rel(a, b)
         if r is not None and abs(r) > RELEVANT:
@@ -176,7 +175,7 @@ def findings(meas: Signature, sim: Signature, residual_rms: float, noise: float,
                if r is not None and abs(r) > 2 * RELEVANT and abs(pm[i] - psim[i]) > p2p_noise]
         if big:
             txt = ", ".join(f"period {i}: {pm[i - 1]:.0f} vs {psim[i - 1]:.0f} ({r * 100:+.0f} %)" for i, r in big)
-            out.append(f"{pre}the P-P normalised acceleration differs from the {what} one by more than "
+            out.append(f"{pre}the P-P normalised acceleration differs from the prediction by more than "
                        f"{_pct(2 * RELEVANT)} and more than its noise ({p2p_noise:.0f}) in {txt}.")
     # per-stage decay law and frequency shift
     sim_stages = {s.stage: s for s in sim.stages}
@@ -188,7 +187,7 @@ def findings(meas: Signature, sim: Signature, residual_rms: float, noise: float,
             dz = _rel(s.decay.damping_ratio, o.decay.damping_ratio) if o.decay.damping_ratio > 1e-4 else None
             msg = (f"{pre}in stage {s.stage} the measured envelope decays {s.decay.law}ly "
                    f"(equivalent zeta = {s.decay.damping_ratio:.3f}, H/K = {s.decay.friction_over_stiffness:.2e} rad), "
-                   f"the {what} one {o.decay.law}ly (zeta = {o.decay.damping_ratio:.3f}, "
+                   f"the prediction {o.decay.law}ly (zeta = {o.decay.damping_ratio:.3f}, "
                    f"H/K = {o.decay.friction_over_stiffness:.2e} rad)")
             if dz is not None and abs(dz) > RELEVANT:
                 msg += f"; the exponential part is {_pct(dz)} {'stronger' if dz > 0 else 'weaker'}"

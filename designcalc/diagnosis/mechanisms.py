@@ -189,7 +189,8 @@ def _stiffness_error(model: SdofStepModel, ctx: Context) -> list[Candidate]:
     stages = [s for s in scalable_stages(model.damper) if s in ctx.visited_stages]
     out = []
     for stage in stages:
-        spec = ParameterSpec("stiffness_scale", "-", 0.5, 2.0, 1.0, (0.7, 0.85, 1.0, 1.15, 1.4))
+        spec = ParameterSpec("stiffness_scale", "-", 0.5, 2.0, 1.0,
+                             (0.6, 0.75, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.3, 1.6))
 
         def build(m: SdofStepModel, v, stage=stage) -> SdofStepModel:
             return dataclasses.replace(m, damper=scale_stage_stiffness(m.damper, stage, float(v[0])))
