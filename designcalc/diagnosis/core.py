@@ -33,8 +33,7 @@ import numpy as np
 from ..sdof import SdofStepModel
 from . import mechanisms as mech
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
-from .fit import (FitResult, Problem, error_ratio, fit_baseline, fit_candidate, grid_cost, make_problem,
-                  simulate_windows)
+from .fit import FitResult, Problem, error_ratio, fit_baseline, fit_candidate, make_problem, simulate_windows
 from .simulate import Simulated, prepare_run, simulate_run
 
 BIC_THRESHOLD = 10.0
@@ -296,17 +295,11 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
 
 
 def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int):
-    """Fit every candidate; a cause with several variants (stiffness_error: one per stage) is
-    screened on its start grid and only its most promising variant is fitted in full."""
-    groups: dict[str, list] = {}
+    """Fit every candidate, every variant of a cause included (stiffness_error: one per stage the
+    motion visits; a grid screening that fitted only the best few variants missed the true stage
+    when two stages gave similar grid costs)."""
     for c in cands:
-        groups.setdefault(c.cause, []).append(c)
-    for cause, group in groups.items():
-        if len(group) > 1:
-            screened = sorted(group, key=lambda c: grid_cost(problem, c))
-            group = screened[:2]
-        for c in group:
-            yield fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev)
+        yield fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev)
 
 
 def _residual_rms(problem: Problem, i: int, sim: Simulated) -> float:

@@ -234,20 +234,6 @@ def _least_squares(fun, u0, max_nfev):
                          x_scale=1.0, max_nfev=max_nfev, xtol=1e-8, ftol=1e-10, gtol=1e-10)
 
 
-def grid_cost(problem: Problem, candidate: Candidate) -> float:
-    """Smallest χ² of a candidate over its start grid (training windows)."""
-    specs = candidate.parameters
-    grid = np.array(np.meshgrid(*[np.array(p.grid) for p in specs], indexing="ij")).reshape(len(specs), -1).T
-    best = math.inf
-    for g in grid:
-        try:
-            r = residuals(problem, models_for(problem, candidate, g), problem.train)
-        except SimulationError:
-            continue
-        best = min(best, float(np.sum(r ** 2)))
-    return best
-
-
 def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max_nfev: int = 40,
                   windows=None, start: np.ndarray | None = None) -> FitResult:
     """Fit one candidate on the training windows (or ``windows``) and score it.
