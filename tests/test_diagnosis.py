@@ -179,3 +179,34 @@ def test_cli_bad_input_exit_2(tmp_path, capsys):
     assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(tmp_path / "o")]) == 2
     assert "natural period" in capsys.readouterr().err
     assert main(["diagnose", str(case), "--measured", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_several_runs_hold_out_the_last(tmp_path):
+    """Two load levels of one rig (Saleh 2015, Table 1 style); the last run is held out."""
+    p1 = synth.rig_parameters(np.random.default_rng(51))
+    p2 = dict(p1, T_o=p1["T_o"] + 150.0)
+    files = []
+    for n, p in enumerate((p1, p2)):
+        truth, params = synth.hide(synth.nominal_model(p), "viscous_damping", np.random.default_rng(52))
+        csv = tmp_path / f"run{n}.csv"
+        synth.measure(truth, np.random.default_rng(53 + n), 0.01, duration=0.8).to_csv(csv, index=False)
+        files.append(read_measured(csv))
+    model = parse_case(synth.case_text(p1)).model
+    r = run_diagnosis(model, files, causes=("viscous_damping", "coulomb_friction"), n_starts=1)
+    assert r.problem.protocol == "runs"
+    assert [w.run for w in r.problem.train] == [0] and [w.run for w in r.problem.holdout] == [1]
+    check_recovered(r, "viscous_damping", params)
+    assert len(r.to_json()["baseline"]["metrics"]) == 2
+
+
+def test_fit_signal_theta_when_no_velocity(tmp_path):
+    from designcalc.diagnosis.fit import make_problem
+    from designcalc.diagnosis.simulate import prepare_run
+
+    text, frame, _ = synth.scenario(61, "none", 0.01, 0.5)
+    csv = tmp_path / "theta.csv"
+    frame[["t", "theta", "torque"]].to_csv(csv, index=False)
+    m = read_measured(csv)
+    assert m.measured == ("theta",) and "omega" in m.derived
+    problem = make_problem([prepare_run(parse_case(text).model, m)])
+    assert problem.signal == "theta" and problem.protocol == "window"
