@@ -6,9 +6,9 @@ that the sum of squares is χ² with white noise. θ obtained by integrating a n
 not used for fitting: its noise is a random walk, not white, and would make χ² meaningless.
 
 The noise level of each run is estimated from the data, from second differences of the fit signal
-in the final tenth of the record (:func:`designcalc.measured.difference_noise`; the rig is at rest
-there, so only noise changes the signal between samples; if it still moves, the estimate is too
-large and the diagnosis more conservative).
+in the final tenth of the record (:func:`designcalc.measured.difference_noise`: exact for white
+noise; a slowly moving signal adds only (ω τ_s)² of its amplitude; if the record still moves fast
+there, the estimate is too large and the diagnosis more conservative).
 
 Windows: the *active* part of a run ends half a natural period after the last time the moving RMS
 of ω (over a quarter period) exceeds three noise levels; the quiet rest after it carries no
