@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SimulationError
 from ..sdof import SdofStepModel
 from . import mechanisms as mech
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
@@ -37,6 +38,7 @@ from .fit import FitResult, Problem, error_ratio, fit_baseline, fit_candidate, m
 from .simulate import Simulated, prepare_run, simulate_run
 
 BIC_THRESHOLD = 10.0
+PENALTY_CHI2 = 0.5e6  # per sample: residuals of unsimulable trial models (fit.PENALTY = 1e3)
 HOLDOUT_THRESHOLD = 4.0
 UNITS = {"omega": "rad/s", "theta": "rad", "alpha": "rad/s^2"}
 
@@ -253,6 +255,8 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         if accepted is not None:
             final = fit_candidate(problem, best.candidate, windows=problem.all_windows, start=best.values,
                                   max_nfev=max_nfev)
+            if not math.isfinite(final.chi2) or final.chi2 >= PENALTY_CHI2 * max(final.n, 1):
+                final = accepted  # the refit hit unsimulable models: keep the training fit
         if accepted is not None:
             ordered = sorted(fits, key=lambda f: f.bic)
             for f in ordered:
@@ -265,7 +269,12 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                                 f"(score difference {second.bic - accepted.bic:.1f} < {BIC_THRESHOLD:.0f})")
     if final is not None:
         ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
-        extended = _view(problem, ext_models)
+        try:
+            extended = _view(problem, ext_models)
+        except SimulationError:
+            final = accepted
+            ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
+            extended = _view(problem, ext_models)
         extended = ModelView(final.candidate.build(model, final.values), extended.sims, extended.signatures,
                              extended.error_full, extended.error_theta_full)
         gain = 1.0 - accepted.error_holdout / baseline_fit.error_holdout

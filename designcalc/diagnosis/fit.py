@@ -297,6 +297,9 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
         stderr = np.full(k, np.nan)
     bic = chi2 + k * math.log(max(n, 1)) + 2.0 * math.log(max(candidate.n_variants, 1))
     models = models_for(problem, candidate, x)
-    ch, e, et, nh = _evaluate_holdout(problem, models)
+    try:
+        ch, e, et, nh = _evaluate_holdout(problem, models)
+    except SimulationError:  # cannot be scored on held-out data: it cannot be named
+        ch, e, et, nh = math.inf, float("nan"), float("nan"), 0
     return FitResult(candidate, x, stderr, chi2, n, bic, ch, e, et, nh, nfev,
                      tuple(float(s) for s in to_x(starts[0])))

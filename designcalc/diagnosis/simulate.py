@@ -30,7 +30,7 @@ from ..solvers import sdof_exact
 #: solver is caught in a degenerate event loop (see :func:`solve`)
 MAX_EVENTS = 2000
 #: relative inertia perturbations tried when the solver loops on a degenerate event
-RETRY_PERTURBATIONS = (1e-10, 1e-8, 1e-6, -1e-6)
+RETRY_PERTURBATIONS = (1e-10, 1e-8, -1e-8, 1e-6, -1e-6, 1e-5)
 
 
 def solve(model: SdofStepModel, samples: np.ndarray, t_end: float) -> np.ndarray:
@@ -39,8 +39,8 @@ def solve(model: SdofStepModel, samples: np.ndarray, t_end: float) -> np.ndarray
     The foundation's exact solver occasionally repeats a velocity reversal at the same instant
     without advancing (seen in the clearance for isolated round parameter values, e.g. C = 6.0 or
     20.0 N·m·s/rad in one test rig; reported to the lead). Such a run exceeds :data:`MAX_EVENTS`
-    and is retried with the inertia changed by 1e-10, 1e-8, then ±1e-6 of itself, which moves the
-    degenerate coincidence without a visible change of the response (1e-6 relative is far below
+    and is retried with the inertia changed by 1e-10, ±1e-8, ±1e-6, then 1e-5 of itself, which moves
+    the degenerate coincidence without a visible change of the response (1e-5 relative is far below
     any measurement noise). If every retry fails the :class:`~designcalc.errors.SimulationError`
     propagates (the fit treats it as a penalty).
 
