@@ -210,3 +210,34 @@ def test_fit_signal_theta_when_no_velocity(tmp_path):
     assert m.measured == ("theta",) and "omega" in m.derived
     problem = make_problem([prepare_run(parse_case(text).model, m)])
     assert problem.signal == "theta" and problem.protocol == "window"
+
+
+@pytest.mark.parametrize("cause", ["stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level",
+                                   "stiffness_error"])
+def test_extended_case_expresses_each_mechanism(cause):
+    """The case patch of every candidate, written to TOML and read back, builds the same model as
+    the candidate's ``build`` (so ``designcalc simulate`` runs exactly the extended model)."""
+    import tomllib
+
+    from designcalc.diagnosis import mechanisms as mech
+    from designcalc.diagnosis.casewrite import extended_case_text
+
+    p = synth.rig_parameters(np.random.default_rng(71))
+    text = synth.case_text(p).replace("elastic_scale", "hysteresis_scale = 1.5\nelastic_scale")
+    case = parse_case(text)
+    model = case.model
+    k, w = synth.reference(model)
+    ctx = mech.Context(k, w, 1000.0, ("III+", "I+", "I-"), hysteresis_scale=1.5)
+    cand = next(c for c in mech.candidates(model, ctx, (cause,)))
+    spec = cand.parameters[0]
+    value = np.array([spec.lower + 0.37 * (spec.upper - spec.lower)])
+    out = extended_case_text(tomllib.loads(text), cand.case_patch(value), cause,
+                             {spec.name: {"value": float(value[0]), "stderr": 0.0, "unit": spec.unit}}, ["m.csv"])
+    back = parse_case(out).model
+    want = cand.build(model, value)
+    assert back.inertia == want.inertia and back.damping == pytest.approx(want.damping, rel=1e-12)
+    assert back.coulomb_torque == pytest.approx(want.coulomb_torque, rel=1e-12)
+    assert back.damper.stage_damping == pytest.approx(want.damper.stage_damping, rel=1e-12)
+    assert np.allclose(back.damper.elastic_torques, want.damper.elastic_torques, rtol=1e-12)
+    assert np.allclose(back.damper.hysteresis_torques, want.damper.hysteresis_torques, rtol=1e-12)
+    assert np.array_equal(back.excitation.torques, model.excitation.torques)  # the case's own excitation
