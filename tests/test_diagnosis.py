@@ -241,3 +241,25 @@ def test_extended_case_expresses_each_mechanism(cause):
     assert np.allclose(back.damper.elastic_torques, want.damper.elastic_torques, rtol=1e-12)
     assert np.allclose(back.damper.hysteresis_torques, want.damper.hysteresis_torques, rtol=1e-12)
     assert np.array_equal(back.excitation.torques, model.excitation.torques)  # the case's own excitation
+
+
+def test_pretrigger_samples_and_measured_initial_state(tmp_path):
+    """A record with 50 ms of pre-trigger rest (t < 0): the simulation starts at the sample t = 0
+    from the measured angle, and the nominal model then reproduces the noiseless truth exactly
+    (same solver, the measured torque as excitation)."""
+    import pandas as pd
+
+    from designcalc.diagnosis.simulate import prepare_run, simulate_run
+
+    text, clean, _ = synth.scenario(81, "none", 0.0, 0.5)
+    n_pre = 64
+    pre = pd.DataFrame({"t": -synth.SAMPLE_PERIOD * np.arange(n_pre, 0, -1), "theta": clean.theta[0],
+                        "omega": 0.0, "torque": clean.torque[0]})
+    csv = tmp_path / "pre.csv"
+    pd.concat([pre, clean]).to_csv(csv, index=False)
+    run = prepare_run(parse_case(text).model, read_measured(csv))
+    assert run.t_start == 0.0 and run.index[0] == n_pre
+    assert run.model.initial_angle == clean.theta[0] and run.model.initial_velocity == 0.0
+    sim = simulate_run(run, with_torque=False)
+    # identical arithmetic up to the excitation's knot simplification (flat parts only): 1e-9 rad/s
+    assert np.max(np.abs(sim.omega - clean.omega.to_numpy())) < 1e-9
