@@ -33,6 +33,8 @@ import math
 
 import numpy as np
 
+from ._jit import njit
+
 KIND_NONE = 0
 KIND_OSC = 1
 KIND_REAL = 2
@@ -41,6 +43,7 @@ KIND_REP = 3
 MAX_ZEROS = 64
 
 
+@njit
 def segment_coefficients(J, C, K, F0, F1, x0, v0, k_zero):
     """Solve Eq. (1) in closed form.
 
@@ -93,6 +96,7 @@ def segment_coefficients(J, C, K, F0, F1, x0, v0, k_zero):
     return KIND_NONE, 0.0, 0.0, 0.0, 0.0, x0, v0, F0 / (2.0 * J), F1 / (6.0 * J)
 
 
+@njit
 def homogeneous_derivative(kind, A, B, r1, r2, d):
     """Coefficients (A_d, B_d) of the d-th derivative of the homogeneous part (same kind)."""
     if kind == KIND_OSC:
@@ -110,6 +114,7 @@ def homogeneous_derivative(kind, A, B, r1, r2, d):
     return A, B
 
 
+@njit
 def polynomial_derivative(P0, P1, P2, P3, d):
     """Coefficients of the d-th derivative of P0 + P1 τ + P2 τ² + P3 τ³."""
     for _ in range(d):
@@ -117,6 +122,7 @@ def polynomial_derivative(P0, P1, P2, P3, d):
     return P0, P1, P2, P3
 
 
+@njit
 def evaluate(kind, A, B, r1, r2, P0, P1, P2, P3, tau):
     """Value at τ of h + p for (already differentiated) coefficients."""
     if kind == KIND_OSC:
@@ -132,6 +138,7 @@ def evaluate(kind, A, B, r1, r2, P0, P1, P2, P3, tau):
     return h + P0 + tau * (P1 + tau * (P2 + tau * P3))
 
 
+@njit
 def evaluate_derivative(c, d, tau):
     """d-th derivative at τ of the segment solution with coefficient tuple ``c``."""
     A, B = homogeneous_derivative(c[0], c[1], c[2], c[3], c[4], d)
@@ -139,6 +146,57 @@ def evaluate_derivative(c, d, tau):
     return evaluate(c[0], A, B, c[3], c[4], P0, P1, P2, P3, tau)
 
 
+@njit
+def state_coefficients(c):
+    """Coefficients of x, x' and x'' for :func:`evaluate_state` (computed once per segment)."""
+    A0, B0 = c[1], c[2]
+    A1, B1 = homogeneous_derivative(c[0], c[1], c[2], c[3], c[4], 1)
+    A2, B2 = homogeneous_derivative(c[0], c[1], c[2], c[3], c[4], 2)
+    return A0, B0, A1, B1, A2, B2
+
+
+@njit
+def evaluate_state(c, h, tau):
+    """(x, x', x'') at τ with one evaluation of the exponentials and trigonometric functions.
+
+    ``h`` are the coefficients from :func:`state_coefficients`; the result equals
+    :func:`evaluate_derivative` for orders 0, 1, 2 (same formulas, shared sub-expressions).
+    """
+    kind, r1, r2 = c[0], c[3], c[4]
+    P0, P1, P2, P3 = c[5], c[6], c[7], c[8]
+    if kind == KIND_OSC:
+        e = math.exp(r1 * tau)
+        co = math.cos(r2 * tau)
+        si = math.sin(r2 * tau)
+        x = e * (h[0] * co + h[1] * si)
+        v = e * (h[2] * co + h[3] * si)
+        a = e * (h[4] * co + h[5] * si)
+    elif kind == KIND_REAL:
+        e1 = math.exp(r1 * tau)
+        x = h[0] * e1
+        v = h[2] * e1
+        a = h[4] * e1
+        if c[2] != 0.0:
+            e2 = math.exp(r2 * tau)
+            x += h[1] * e2
+            v += h[3] * e2
+            a += h[5] * e2
+    elif kind == KIND_REP:
+        e = math.exp(r1 * tau)
+        x = (h[0] + h[1] * tau) * e
+        v = (h[2] + h[3] * tau) * e
+        a = (h[4] + h[5] * tau) * e
+    else:
+        x = 0.0
+        v = 0.0
+        a = 0.0
+    x += P0 + tau * (P1 + tau * (P2 + tau * P3))
+    v += P1 + tau * (2.0 * P2 + tau * 3.0 * P3)
+    a += 2.0 * P2 + 6.0 * P3 * tau
+    return x, v, a
+
+
+@njit
 def brent(kind, A, B, r1, r2, P0, P1, P2, P3, a, b, fa, fb):
     """Root of f = h + p on [a, b] with f(a)·f(b) < 0 (Brent 1973, zeroin), to machine precision."""
     c = a
@@ -193,6 +251,7 @@ def brent(kind, A, B, r1, r2, P0, P1, P2, P3, a, b, fa, fb):
     return b
 
 
+@njit
 def _top_zeros(kind, A, B, r1, r2, lo, hi, out):
     """Zeros in (lo, hi] of a pure homogeneous function; returns their count (written to out)."""
     n = 0
@@ -201,7 +260,7 @@ def _top_zeros(kind, A, B, r1, r2, lo, hi, out):
         if R == 0.0:
             return 0
         phi = math.atan2(B, A)
-        k = math.floor((r2 * lo - phi - 0.5 * math.pi) / math.pi)
+        k = float(math.floor((r2 * lo - phi - 0.5 * math.pi) / math.pi))
         tau = (phi + 0.5 * math.pi + k * math.pi) / r2
         while tau <= lo:
             k += 1.0
@@ -228,6 +287,7 @@ def _top_zeros(kind, A, B, r1, r2, lo, hi, out):
     return n
 
 
+@njit
 def zeros_of_derivative(c, d, target, lo, hi, out):
     """All zeros in (lo, hi] of x^(d)(τ) − target, sorted; returns their count (written to out).
 
@@ -296,6 +356,7 @@ def zeros_of_derivative(c, d, target, lo, hi, out):
     return n_prev
 
 
+@njit
 def first_zero(c, d, target, tau_max, out, direction=0):
     """First τ in (0, τ_max] with x^(d)(τ) = target, or +inf when there is none.
 
@@ -322,6 +383,7 @@ def first_zero(c, d, target, tau_max, out, direction=0):
     return math.inf
 
 
+@njit
 def root_in(c, target, a, b):
     """Root of x(τ) − target on [a, b] where x is monotone and changes sign (or ends on it)."""
     A, B = c[1], c[2]

@@ -34,12 +34,15 @@ import math
 
 import numpy as np
 
+from ._jit import njit
 from .closed_form import (
     MAX_ZEROS,
     evaluate_derivative,
+    evaluate_state,
     first_zero,
     root_in,
     segment_coefficients,
+    state_coefficients,
 )
 
 EV_STAGE = 1
@@ -50,6 +53,7 @@ EV_RELEASE = 4
 EVENT_NAMES = {EV_STAGE: "stage", EV_REVERSAL: "reversal", EV_STICK: "stick", EV_RELEASE: "release"}
 
 
+@njit
 def forcing_at(t, times, torques):
     """(T, dT/dt, time of the next knot) of the piecewise-linear forcing at t (right-continuous)."""
     n = times.shape[0]
@@ -62,10 +66,12 @@ def forcing_at(t, times, torques):
     return torques[i] + slope * (t - times[i]), slope, times[i + 1]
 
 
+@njit
 def _tk(tk_a, tk_k, j, x):
     return tk_a[j] + tk_k[j] * x
 
 
+@njit
 def about_to_reverse(x, v, s, j, T, J, C, c_s, tk_a, tk_k, h_a, h_k):
     """True when the motion (direction s, speed v ≥ 0 along s) decelerates and would stop within
     1 ns: the velocity is then rounding noise around a turning point (e.g. a turning point exactly
@@ -76,6 +82,7 @@ def about_to_reverse(x, v, s, j, T, J, C, c_s, tk_a, tk_k, h_a, h_k):
     return s * a < 0.0 and abs(v) < 1e-9 * abs(a)
 
 
+@njit
 def trapped_on_edge(x, v, s, j, j_old, T, J, snap, tk_a, tk_k, h_a, h_k):
     """True when a crossing of the edge x (from segment j_old into j, direction s, speed v) is a
     bounce of vanishing amplitude: the torque pushes back on both sides of the edge and the
@@ -87,6 +94,7 @@ def trapped_on_edge(x, v, s, j, j_old, T, J, snap, tk_a, tk_k, h_a, h_k):
     return s * f_new < 0.0 and s * f_old_back > 0.0 and J * v * v < 2.0 * snap * abs(f_new)
 
 
+@njit
 def rest_decision(x, T, edges, tk_a, tk_k, h_a, h_k):
     """Motion from rest at angle x under torque T: (+1, segment) up, (−1, segment) down, or
     (0, segment) stick. Uses the left and right limits of T_K and H at x (preload jumps)."""
@@ -106,6 +114,7 @@ def rest_decision(x, T, edges, tk_a, tk_k, h_a, h_k):
     return 0, jr
 
 
+@njit
 def _past(tr, T0, slope, ta, limit, side):
     """Smallest step beyond tr (doubling from one ulp) at which T leaves the band strictly.
 
@@ -119,6 +128,7 @@ def _past(tr, T0, slope, ta, limit, side):
     return tr
 
 
+@njit
 def release_time(t0, x, t_end, times, torques, edges, tk_a, tk_k, h_a, h_k):
     """First time ≥ t0 at which T(t) leaves the stick band at x, and the slip direction.
 
@@ -154,14 +164,16 @@ def release_time(t0, x, t_end, times, torques, edges, tk_a, tk_k, h_a, h_k):
     return math.inf, 0, jr
 
 
+@njit
 def _grow(arr, n_needed):
     if n_needed <= arr.shape[0]:
         return arr
-    new = np.empty((max(2 * arr.shape[0], n_needed),) + arr.shape[1:])
+    new = np.empty((max(2 * arr.shape[0], n_needed), arr.shape[1]))
     new[: arr.shape[0]] = arr
     return new
 
 
+@njit
 def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end, samples,
           k_zero, snap, max_events):
     """Integrate from t = 0 to ``t_end`` and sample the solution at ``samples``.
@@ -256,6 +268,7 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
         tau_c = min(tau_v, tau_lim)
         # stage transition in the direction of motion (θ is monotone until the reversal)
         tau_e = math.inf
+        edge = 0.0
         if s > 0 and j < n_edges:
             edge = edges[j]
             if evaluate_derivative(c, 0, tau_c) >= edge:
@@ -275,13 +288,15 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
             tau = tau_lim
         t1 = t + tau
         final = kind == 0 and t_lim >= t_end
-        while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
-            tau_k = samples[k] - t
-            out[k, 0] = evaluate_derivative(c, 0, tau_k)
-            out[k, 1] = evaluate_derivative(c, 1, tau_k)
-            out[k, 2] = evaluate_derivative(c, 2, tau_k)
-            out[k, 3] = s
-            k += 1
+        if k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
+            hc = state_coefficients(c)
+            while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
+                xs, vs, acc = evaluate_state(c, hc, samples[k] - t)
+                out[k, 0] = xs
+                out[k, 1] = vs
+                out[k, 2] = acc
+                out[k, 3] = s
+                k += 1
         xn = evaluate_derivative(c, 0, tau)
         vn = evaluate_derivative(c, 1, tau)
         if kind == 0:
