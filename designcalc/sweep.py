@@ -29,7 +29,7 @@ from __future__ import annotations
 import copy
 import csv
 import datetime as _dt
-import hashlib
+
 import importlib
 import itertools
 import json
@@ -44,7 +44,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
-import pydantic
+
 
 from .errors import InputError
 from .fields import field_at, si_unit, walk_fields
@@ -154,34 +154,11 @@ def set_path(doc: dict, path: str, value: Any) -> dict:
 
 
 def case_from_document(doc: dict, source: str = "<sweep point>", path: Path | None = None):
-    """Validate a TOML document (a dict) and build its model, like a case file.
+    """Validate an edited case document like a case file (see
+    :func:`designcalc.casefile.case_from_document`)."""
+    from .casefile import case_from_document as _from_document
 
-    Same rules and errors as :func:`designcalc.casefile.parse_case`; the ``sha256`` is that of the
-    document's canonical JSON (there is no file).
-    """
-    from . import casefile
-    from .casefile import Case, MODEL_LOADERS, lookup, parse_loc, validation_to_input_error
-
-    casefile._load_registry()
-    if "case" not in doc or not isinstance(doc["case"], dict):
-        raise InputError("case", None, "a [case] table with id, title, model and source is required", source)
-    model_name = doc["case"].get("model")
-    if model_name not in MODEL_LOADERS:
-        raise InputError("case.model", model_name, f"must be one of {sorted(MODEL_LOADERS)}", source)
-    schema, build = MODEL_LOADERS[model_name]
-    try:
-        validated = schema.model_validate(doc)
-        model = build(validated)
-    except pydantic.ValidationError as exc:
-        raise validation_to_input_error(exc, doc, model_name, schema).with_source(source) from None
-    except InputError as exc:
-        raw = lookup(doc, parse_loc(exc.field))
-        if raw is not None and not isinstance(raw, (dict, list)):
-            exc = InputError(exc.field, raw, exc.allowed)
-        raise exc.with_source(source) from None
-    digest = hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
-    return Case(info=validated.case, model=model, validated=validated, document=doc, path=path,
-                sha256=digest)
+    return _from_document(doc, source, path)
 
 
 def check_varies(case, varies: list[Vary]) -> list[Vary]:
@@ -640,7 +617,6 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         raise InputError("--vary", " ".join(v.spec for v in varies), f"the grid has {n} points (max {MAX_POINTS})")
     manifest = manifest_of(case, varies)
     manifest["units"] = {"inputs": {v.path: v.unit for v in varies}, "metrics": analysis.units}
-    mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
     lock = _lock(out_dir)
     try:
         return _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_scheduler,

@@ -16,7 +16,6 @@ DEG = np.pi / 180
 def dampers(draw):
     """Random monotone damper: clearance (possibly zero-width), 1–3 stages a side, optional preload."""
     clearance = draw(st.sampled_from([0.0, 0.1, 0.5, 1.0, 2.0])) * DEG
-    angles, torques = [], []
     # coast side, built outward from the clearance
     th, T = -clearance, 0.0
     coast = [(th, T)]

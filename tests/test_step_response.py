@@ -75,8 +75,8 @@ def test_energy_balance_on_the_example_damper(example_model):
 
 def test_regularized_converges_to_exact():
     # two-stage damper with clearance, no preload; check on 0.15 s (before any long stick)
-    dm = linear_damper(1.0)  # placeholder replaced below
     from designcalc.damper import ClutchDamper
+
     dm = ClutchDamper.from_breakpoints([[-0.1, -600.0], [-0.01, 0.0], [0.01, 0.0], [0.1, 900.0]],
                                        [[0.0, 8.0]])
     model = SdofStepModel(1.5, 1.0, dm, TorqueTable.ramp(600.0, 50.0, 0.002))

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,11 +61,21 @@ class Case:
 
 def parse_case(text: str, source: str = "<string>") -> Case:
     """Validate case-file text (TOML) and build its model; see :func:`load_case`."""
-    _load_registry()
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError("(file)", source, f"is not valid TOML: {exc}", source) from None
+    return case_from_document(doc, source, sha256=hashlib.sha256(text.encode("utf-8")).hexdigest())
+
+
+def case_from_document(doc: dict, source: str = "<document>", path: Path | None = None,
+                       sha256: str | None = None) -> Case:
+    """Validate a TOML document (a dict, e.g. a case edited by a sweep) and build its model.
+
+    Same rules and errors as a case file. ``sha256`` defaults to the hash of the document's
+    canonical JSON (when there is no file text to hash).
+    """
+    _load_registry()
     if "case" not in doc or not isinstance(doc["case"], dict):
         raise InputError("case", None, "a [case] table with id, title, model and source is required", source)
     model_name = doc["case"].get("model")
@@ -81,9 +92,10 @@ def parse_case(text: str, source: str = "<string>") -> Case:
         if raw is not None and not isinstance(raw, (dict, list)):
             exc = InputError(exc.field, raw, exc.allowed)
         raise exc.with_source(source) from None
-    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    return Case(info=validated.case, model=model, validated=validated, document=doc, path=None,
-                sha256=digest)
+    if sha256 is None:
+        sha256 = hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+    return Case(info=validated.case, model=model, validated=validated, document=doc, path=path,
+                sha256=sha256)
 
 
 def load_case(path: str | Path) -> Case:

@@ -174,6 +174,17 @@ def _grow(arr, n_needed):
 
 
 @njit
+def _record(events, n_ev, t, kind, x, j):
+    """Append the event (t, kind, x, segment j), growing the array when full."""
+    events = _grow(events, n_ev + 1)
+    events[n_ev, 0] = t
+    events[n_ev, 1] = kind
+    events[n_ev, 2] = x
+    events[n_ev, 3] = j
+    return events, n_ev + 1
+
+
+@njit
 def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end, samples,
           k_zero, snap, max_events):
     """Integrate from t = 0 to ``t_end`` and sample the solution at ``samples``.
@@ -249,12 +260,7 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
             s = s_new
             j = j_new
             v = 0.0
-            events = _grow(events, n_ev + 1)
-            events[n_ev, 0] = t
-            events[n_ev, 1] = EV_RELEASE
-            events[n_ev, 2] = x
-            events[n_ev, 3] = j
-            n_ev += 1
+            events, n_ev = _record(events, n_ev, t, EV_RELEASE, x, j)
             continue
 
         T0, F1, t_knot = forcing_at(t, times, torques)
@@ -309,12 +315,7 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
                 T0, F1, t_knot = forcing_at(t, times, torques)
                 s, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
                 if s == 0:
-                    events = _grow(events, n_ev + 1)
-                    events[n_ev, 0] = t
-                    events[n_ev, 1] = EV_STICK
-                    events[n_ev, 2] = x
-                    events[n_ev, 3] = j
-                    n_ev += 1
+                    events, n_ev = _record(events, n_ev, t, EV_STICK, x, j)
             continue
         t = t1
         if kind == EV_STAGE:
@@ -322,12 +323,7 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
             v = vn
             j_old = j
             j = j + s
-            events = _grow(events, n_ev + 1)
-            events[n_ev, 0] = t
-            events[n_ev, 1] = EV_STAGE
-            events[n_ev, 2] = x
-            events[n_ev, 3] = j
-            n_ev += 1
+            events, n_ev = _record(events, n_ev, t, EV_STAGE, x, j)
             T0, F1, t_knot = forcing_at(t, times, torques)
             if about_to_reverse(x, v, s, j, T0, J, C, c_s, tk_a, tk_k, h_a, h_k):
                 v = 0.0
@@ -337,23 +333,13 @@ def solve(J, C, c_s, edges, tk_a, tk_k, h_a, h_k, times, torques, x0, v0, t_end,
                 s = 0
                 j = np.searchsorted(edges, x, side="right")
             if s == 0:
-                events = _grow(events, n_ev + 1)
-                events[n_ev, 0] = t
-                events[n_ev, 1] = EV_STICK
-                events[n_ev, 2] = x
-                events[n_ev, 3] = j
-                n_ev += 1
+                events, n_ev = _record(events, n_ev, t, EV_STICK, x, j)
         else:  # velocity reversal
             x = xn
             v = 0.0
             T0, F1, t_knot = forcing_at(t, times, torques)
             s_new, j = rest_decision(x, T0, edges, tk_a, tk_k, h_a, h_k)
-            events = _grow(events, n_ev + 1)
-            events[n_ev, 0] = t
-            events[n_ev, 1] = EV_REVERSAL if s_new != 0 else EV_STICK
-            events[n_ev, 2] = x
-            events[n_ev, 3] = j
-            n_ev += 1
+            events, n_ev = _record(events, n_ev, t, EV_REVERSAL if s_new != 0 else EV_STICK, x, j)
             s = s_new
     while k < ns:  # samples at exactly t_end after a stick
         out[k, 0] = x
