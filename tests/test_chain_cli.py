@@ -28,7 +28,8 @@ def run(args, capsys):
 def test_simulate_chain_case_writes_named_columns(tmp_path, capsys):
     p = tmp_path / "c.toml"
     p.write_text(short(SALEH))
-    code, err = run(["simulate", str(p), "--out", str(tmp_path / "o")], capsys)
+    # the reference solver keeps the energy bookkeeping checked below
+    code, err = run(["simulate", str(p), "--out", str(tmp_path / "o"), "--method", "reference"], capsys)
     assert code == 0, err
     ts = pd.read_csv(tmp_path / "o" / "timeseries.csv")
     for name in ("arm", "shaft", "hub", "ground"):
@@ -90,9 +91,10 @@ def test_bad_chain_descriptions_are_refused_naming_the_field(tmp_path, capsys, e
 
 
 def test_method_override_refused_for_chain(tmp_path, capsys):
+    """Chains take --method reference or exact; the SDOF-only regularized form is refused."""
     p = tmp_path / "c.toml"
     p.write_text(short(SALEH))
-    code, err = run(["simulate", str(p), "--out", str(tmp_path / "o"), "--method", "exact"], capsys)
+    code, err = run(["simulate", str(p), "--out", str(tmp_path / "o"), "--method", "regularized"], capsys)
     assert code == 2 and "--method" in err
 
 

@@ -78,7 +78,9 @@ class ChainInitial(Table):
 class ChainSimulation(Table):
     duration: Time
     sample_period: Time
-    solver: Literal["DOP853", "Radau", "LSODA", "RK45", "expm"] = "DOP853"
+    # "auto" (default): the exact fast path (expm) when every input is polynomial in time between
+    # knots, else the event-located DOP853 reference (which also keeps the energy bookkeeping)
+    solver: Literal["auto", "DOP853", "Radau", "LSODA", "RK45", "expm"] = "auto"
     rtol: float = 1e-10
     atol: Angle = 1e-12
     max_events: int = 200_000
@@ -310,8 +312,9 @@ def run_chain(case, method: str | None = None):
     from ..chain.solver import simulate_chain
 
     sim = case.validated.simulation
-    if method is not None and method != "reference":
-        raise InputError("--method", method, "chain cases are solved by the event-located reference solver; "
-                         "use --method reference or omit it")
+    if method not in (None, "reference", "exact"):
+        raise InputError("--method", method, "chain cases take --method reference (event-located DOP853 "
+                         "with energy bookkeeping) or exact (matrix-exponential fast path), or omit it")
+    solver = {"reference": "DOP853", "exact": "expm", None: sim.solver}[method]
     return simulate_chain(case.model, sim.duration, sim.sample_period, rtol=sim.rtol, atol=sim.atol,
-                          method=sim.solver, max_events=sim.max_events)
+                          method=solver, max_events=sim.max_events)

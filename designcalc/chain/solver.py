@@ -574,6 +574,7 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
         "Radau" or "LSODA" help when very stiff contacts make DOP853 slow. "expm" is the fast
         path: exact matrix-exponential propagation of each linear segment (inputs must be
         polynomial in time between knots: no firing fluctuation), no energy bookkeeping.
+        "auto" (the case files' default) takes expm when the inputs allow it, else DOP853.
     v_snap : float
         Relative speed [rad/s] below which a bounce on a preload edge is a rest.
     max_events : int
@@ -590,6 +591,10 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
     if not 0 < sample_period <= duration:
         raise InputError("simulation.sample_period", sample_period, "must be > 0 and <= duration")
     t = _samples(duration, sample_period)
+    if method == "auto":
+        method = "DOP853" if any(
+            i.kind == "driven" and i.motion.order != 0 and np.any(i.motion.amplitudes != 0)
+            for i in model.inertias) else "expm"
     if method == "expm":
         track_energy = False  # the exact propagation carries no energy accumulators
         for i in model.inertias:
