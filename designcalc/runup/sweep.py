@@ -1,0 +1,520 @@
+"""Batched run-up sweep: integration + Hilbert-envelope Emax/Ωp of many cases in one compiled call.
+
+:func:`sweep_emax` returns, for each :class:`designcalc.runup.model.RunupParams`, the same Emax,
+t_p, Ωp and edge flag as :func:`designcalc.runup.simulate.run_runup` (fast method), without
+building per-case Python objects: the integrator (:func:`designcalc.runup.fast.integrate_chirp`)
+and the whole envelope post-processing of :func:`designcalc.signal.envelope.hilbert_envelope`
+(``mean='extrema'``, linear-prediction padding, FFT Hilbert transform, edge regions) and
+:func:`designcalc.signal.envelope.envelope_peak` are re-expressed here as numba loops, and the
+cases run in a ``prange`` loop (``parallel=True``; the thread count is numba's, see
+:func:`numba.set_num_threads`).
+
+The metric is *the same definition* as the scalar path, step by step:
+
+* local mean = midpoint of natural cubic splines through the local maxima and minima whose
+  prominence is ≥ 5 % of the local swing (max − min over two median reference periods) —
+  scipy's ``find_peaks`` plateau rule and prominence search (stopped early once the 5 % test is
+  decided, which gives the same decision);
+* AR(12) least-squares forward/backward extension by 4 periods (fitted on 6), poles outside the
+  unit circle reflected, cosine taper, zero padding to a power of two;
+* analytic signal by FFT (radix-2, own code: numba has no FFT), E = |z|;
+* edge regions of one period of max(Ω at the end, E²-weighted instantaneous frequency);
+* Emax = maximum over the trusted part with parabolic refinement, Ωp = Ω(t_p).
+
+Agreement with the scalar path is tested in ``tests/test_runup_sweep.py`` (relative 1e-9: the
+two differ only by floating-point summation order, FFT algorithm and eigenvalue solver).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .fast import NUMBA, integrate_chirp
+from .simulate import time_grid
+
+ORDER = 12  # AR order of the padding (signal.envelope._analytic)
+
+
+def _njit(**kw):
+    def deco(f):
+        if NUMBA:
+            import numba
+
+            return numba.njit(cache=True, **kw)(f)
+        return f
+
+    return deco
+
+
+if NUMBA:
+    from numba import prange
+else:  # pragma: no cover
+    prange = range
+
+
+@_njit()
+def _fft(re, im, twr, twi, nmax, inverse):
+    """In-place iterative radix-2 FFT of ``re + i·im`` (power-of-two length ≤ nmax);
+    ``twr + i·twi = exp(−2πik/nmax)``.  Unnormalized (the inverse is not divided by n)."""
+    n = re.shape[0]
+    j = 0
+    for i in range(1, n):
+        bit = n >> 1
+        while j & bit:
+            j ^= bit
+            bit >>= 1
+        j ^= bit
+        if i < j:
+            tmp = re[i]
+            re[i] = re[j]
+            re[j] = tmp
+            tmp = im[i]
+            im[i] = im[j]
+            im[j] = tmp
+    sgn = -1.0 if inverse else 1.0
+    length = 2
+    while length <= n:
+        half = length >> 1
+        stride = nmax // length
+        for start in range(0, n, length):
+            for k in range(half):
+                wr = twr[k * stride]
+                wi = sgn * twi[k * stride]
+                p = start + k
+                q = p + half
+                vr = re[q] * wr - im[q] * wi
+                vi = re[q] * wi + im[q] * wr
+                ur = re[p]
+                ui = im[p]
+                re[p] = ur + vr
+                im[p] = ui + vi
+                re[q] = ur - vr
+                im[q] = ui - vi
+        length <<= 1
+
+
+@_njit()
+def _prominent(x, p, thr, n):
+    """scipy's prominence of the peak at p is ≥ thr (search stops at a strictly higher sample)."""
+    lim = x[p] - thr
+    ok_left = False
+    i = p
+    while i >= 0 and x[i] <= x[p]:
+        if x[i] <= lim:
+            ok_left = True
+            break
+        i -= 1
+    if not ok_left:
+        return False
+    i = p
+    while i < n and x[i] <= x[p]:
+        if x[i] <= lim:
+            return True
+        i += 1
+    return False
+
+
+@_njit()
+def _peaks(x, sign, win, out):
+    """Indices of local maxima of sign·x (scipy ``_local_maxima_1d`` plateau rule) whose
+    prominence is ≥ 5 % of the local swing (max − min of x over the ``win``-sample window of
+    ``scipy.ndimage.maximum_filter1d``); returns the count written to ``out``."""
+    n = x.shape[0]
+    y = sign * x
+    cnt = 0
+    i = 1
+    i_max = n - 1
+    while i < i_max:
+        if y[i - 1] < y[i]:
+            i_ahead = i + 1
+            while i_ahead < i_max and y[i_ahead] == y[i]:
+                i_ahead += 1
+            if y[i_ahead] < y[i]:
+                p = (i + i_ahead - 1) // 2
+                lo = max(p - win // 2, 0)
+                hi = min(p - win // 2 + win, n)
+                mx = x[lo]
+                mn = x[lo]
+                for r in range(lo, hi):
+                    if x[r] > mx:
+                        mx = x[r]
+                    if x[r] < mn:
+                        mn = x[r]
+                if _prominent(y, p, 0.05 * (mx - mn), n):
+                    out[cnt] = p
+                    cnt += 1
+                i = i_ahead
+        i += 1
+    return cnt
+
+
+@_njit()
+def _spline_env(t, x, idx, cnt, res):
+    """res += natural cubic spline through (t[idx], x[idx]) at clip(t) (linear if < 3 points)."""
+    n = t.shape[0]
+    if cnt < 3:
+        t0 = t[idx[0]]
+        t1 = t[idx[cnt - 1]]
+        for r in range(n):
+            tt = min(max(t[r], t0), t1)
+            # np.interp on 2 points
+            if cnt == 1 or t1 == t0:
+                res[r] += x[idx[0]]
+            else:
+                res[r] += x[idx[0]] + (x[idx[1]] - x[idx[0]]) * (tt - t0) / (t1 - t0)
+        return
+    tk = np.empty(cnt)
+    yk = np.empty(cnt)
+    for i in range(cnt):
+        tk[i] = t[idx[i]]
+        yk[i] = x[idx[i]]
+    # second derivatives, natural end conditions (tridiagonal, Thomas algorithm)
+    M = np.zeros(cnt)
+    cp = np.zeros(cnt)
+    dp = np.zeros(cnt)
+    for i in range(1, cnt - 1):
+        h0 = tk[i] - tk[i - 1]
+        h1 = tk[i + 1] - tk[i]
+        diag = 2.0 * (h0 + h1)
+        rhs = 6.0 * ((yk[i + 1] - yk[i]) / h1 - (yk[i] - yk[i - 1]) / h0)
+        den = diag - h0 * cp[i - 1]
+        cp[i] = h1 / den
+        dp[i] = (rhs - h0 * dp[i - 1]) / den
+    for i in range(cnt - 2, 0, -1):
+        M[i] = dp[i] - cp[i] * M[i + 1]
+    seg = 0
+    for r in range(n):
+        tt = min(max(t[r], tk[0]), tk[cnt - 1])
+        while seg < cnt - 2 and tt > tk[seg + 1]:
+            seg += 1
+        h = tk[seg + 1] - tk[seg]
+        a = (tk[seg + 1] - tt) / h
+        b = (tt - tk[seg]) / h
+        res[r] += (a * yk[seg] + b * yk[seg + 1]
+                   + ((a * a * a - a) * M[seg] + (b * b * b - b) * M[seg + 1]) * h * h / 6.0)
+
+
+@_njit()
+def _ar_extend(seg, n_ext, out):
+    """AR(12) least-squares linear prediction of ``seg`` continued by ``n_ext`` samples into
+    ``out`` (signal.envelope._ar_extend); False when the fit is not possible."""
+    n_fit = seg.shape[0]
+    if n_fit < 4 * ORDER:
+        return False
+    # normal equations M = AᵀA, rhs = Aᵀy with A[r, i] = seg[ORDER − 1 − i + r]: the first row
+    # by dot products, the others by the shift relation M[i+1, k+1] = M[i, k] + (entering
+    # term) − (leaving term) (sums over s = ORDER−1 … n_fit−2 of seg[s−i]·seg[s−k])
+    M = np.zeros((ORDER, ORDER))
+    rhs = np.zeros(ORDER)
+    s_lo = ORDER - 1
+    s_hi = n_fit - 2
+    for kk in range(ORDER):
+        acc = 0.0
+        accy = 0.0
+        for s in range(s_lo, s_hi + 1):
+            acc += seg[s] * seg[s - kk]
+            accy += seg[s + 1] * seg[s - kk]
+        M[0, kk] = acc
+        rhs[kk] = accy
+    for i in range(ORDER - 1):
+        for kk in range(i, ORDER - 1):
+            M[i + 1, kk + 1] = (M[i, kk] + seg[s_lo - 1 - i] * seg[s_lo - 1 - kk]
+                                - seg[s_hi - i] * seg[s_hi - kk])
+    tr = 0.0
+    for i in range(ORDER):
+        tr += M[i, i]
+        for kk in range(i):
+            M[i, kk] = M[kk, i]
+    for i in range(ORDER):
+        M[i, i] += 1e-12 * tr / ORDER
+    try:
+        coef = np.linalg.solve(M, rhs)
+    except Exception:
+        return False
+    comp = np.zeros((ORDER, ORDER), dtype=np.complex128)
+    for i in range(ORDER):
+        comp[0, i] = coef[i]
+    for i in range(1, ORDER):
+        comp[i, i - 1] = 1.0
+    roots = np.linalg.eigvals(comp)
+    outside = False
+    for i in range(ORDER):
+        if abs(roots[i]) > 1.0:
+            outside = True
+    if outside:
+        poly = np.zeros(ORDER + 1, dtype=np.complex128)
+        poly[0] = 1.0
+        for i in range(ORDER):
+            r = roots[i]
+            if abs(r) > 1.0:
+                r = r / abs(r) ** 2
+            for k in range(i + 1, 0, -1):
+                poly[k] = poly[k] - r * poly[k - 1]
+        for i in range(ORDER):
+            coef[i] = -poly[i + 1].real
+    hist = np.empty(ORDER)
+    for i in range(ORDER):
+        hist[i] = seg[n_fit - 1 - i]  # hist[i] = y[n-1-i]
+    for r in range(n_ext):
+        s = 0.0
+        for i in range(ORDER):
+            s += coef[i] * hist[i]
+        for i in range(ORDER - 1, 0, -1):
+            hist[i] = hist[i - 1]
+        hist[0] = s
+        out[r] = s
+    for r in range(n_ext):
+        if not math.isfinite(out[r]):
+            return False
+    return True
+
+
+@_njit()
+def envelope_emax(x, dt, w0, rate_signed, twr, twi, nmax):
+    """Emax, t_p, Ωp, in_edge of the uniformly sampled record x(i·dt) with excitation frequency
+    Ω(t) = w0 + rate_signed·t (``hilbert_envelope(mean='extrema', edge_periods=1)`` +
+    ``envelope_peak``)."""
+    n = x.shape[0]
+    t = np.empty(n)
+    for i in range(n):
+        t[i] = i * dt
+    p_first = 2.0 * math.pi / (w0 + rate_signed * t[0])
+    p_last = 2.0 * math.pi / (w0 + rate_signed * t[n - 1])
+    # median of the (monotonic) reference periods
+    if n % 2 == 1:
+        P = 2.0 * math.pi / (w0 + rate_signed * t[n // 2])
+    else:
+        P = 0.5 * (2.0 * math.pi / (w0 + rate_signed * t[n // 2 - 1])
+                   + 2.0 * math.pi / (w0 + rate_signed * t[n // 2]))
+    win = int(min(max(2.0 * P / dt, 3.0), float(n)))
+    imax = np.empty(n // 2 + 1, dtype=np.int64)
+    imin = np.empty(n // 2 + 1, dtype=np.int64)
+    cmax = _peaks(x, 1.0, win, imax)
+    cmin = _peaks(x, -1.0, win, imin)
+    xc = np.empty(n)
+    if cmax < 2 or cmin < 2:
+        mu = 0.0
+        for i in range(n):
+            mu += x[i]
+        mu /= n
+        for i in range(n):
+            xc[i] = x[i] - mu
+    else:
+        m = np.zeros(n)
+        _spline_env(t, x, imax, cmax, m)
+        _spline_env(t, x, imin, cmin, m)
+        for i in range(n):
+            xc[i] = x[i] - 0.5 * m[i]
+    pmax = max(p_first, p_last)
+    n_pad = int(4.0 * pmax / dt)
+    n_fit = min(int(6.0 * pmax / dt), n)
+    ny = n + 2 * n_pad
+    n_fft = 1
+    while n_fft < ny:
+        n_fft <<= 1
+    if n_fft > nmax:
+        return np.nan, np.nan, np.nan, True
+    a = np.zeros(n_fft)
+    ai = np.zeros(n_fft)
+    for i in range(n):
+        a[n_pad + i] = xc[i]
+    if n_pad > 0:
+        ext = np.empty(n_pad)
+        kk = min(n_pad, n - 1)
+        # right extension
+        if not _ar_extend(xc[n - n_fit:], n_pad, ext):
+            ext[:] = 0.0
+            for r in range(kk):
+                ext[r] = xc[n - 2 - r]
+        for r in range(n_pad):
+            ramp = 0.5 * (1.0 + math.cos(math.pi * (r + 1) / (n_pad + 1)))
+            a[n_pad + n + r] = ext[r] * ramp
+        rev = xc[::-1].copy()
+        if not _ar_extend(rev[n - n_fit:], n_pad, ext):
+            ext[:] = 0.0
+            for r in range(kk):
+                ext[r] = xc[r + 1]
+        for r in range(n_pad):
+            ramp = 0.5 * (1.0 + math.cos(math.pi * (r + 1) / (n_pad + 1)))
+            a[n_pad - 1 - r] = ext[r] * ramp
+    # analytic signal (scipy.signal.hilbert with N = n_fft)
+    _fft(a, ai, twr, twi, nmax, False)
+    half = n_fft // 2
+    for i in range(1, half):
+        a[i] *= 2.0
+        ai[i] *= 2.0
+    for i in range(half + 1, n_fft):
+        a[i] = 0.0
+        ai[i] = 0.0
+    _fft(a, ai, twr, twi, nmax, True)
+    E = np.empty(n)
+    ph = np.empty(n)
+    for i in range(n):
+        zr = a[n_pad + i] / n_fft
+        zi = ai[n_pad + i] / n_fft
+        E[i] = math.hypot(zr, zi)
+        ph[i] = math.atan2(zi, zr)
+    # unwrapped phase increments (np.unwrap), then np.gradient → instantaneous frequency
+    d = np.empty(n)
+    d[0] = 0.0
+    for i in range(1, n):
+        dd = ph[i] - ph[i - 1]
+        if abs(dd) >= math.pi:
+            dm = ((dd + math.pi) % (2.0 * math.pi)) - math.pi
+            if dm == -math.pi and dd > 0:
+                dm = math.pi
+            dd = dm
+        d[i] = dd
+    sw = 0.0
+    swf = 0.0
+    for i in range(n):
+        if i == 0:
+            f = d[1] / dt
+        elif i == n - 1:
+            f = d[n - 1] / dt
+        else:
+            f = (d[i] + d[i + 1]) / (2.0 * dt)
+        w2 = E[i] * E[i]
+        sw += w2
+        swf += w2 * abs(f)
+    w_dom = swf / max(sw, 1e-300)
+    w_lo = max(w0 + rate_signed * t[0], w_dom)
+    w_hi = max(w0 + rate_signed * t[n - 1], w_dom)
+    edge_lo = t[0] + 2.0 * math.pi / w_lo
+    edge_hi = t[n - 1] - 2.0 * math.pi / w_hi
+    ib = -1
+    first = -1
+    last = -1
+    for i in range(n):
+        if t[i] >= edge_lo and t[i] <= edge_hi:
+            if first < 0:
+                first = i
+            last = i
+            if ib < 0 or E[i] > E[ib]:
+                ib = i
+    if ib < 0:
+        ib = 0
+        for i in range(n):
+            if E[i] > E[ib]:
+                ib = i
+        at_border = True
+    else:
+        at_border = ib == first or ib == last
+    tp = t[ib]
+    Ep = E[ib]
+    if 0 < ib < n - 1:
+        y0 = E[ib - 1]
+        y1 = E[ib]
+        y2 = E[ib + 1]
+        den = y0 - 2.0 * y1 + y2
+        if den < 0:
+            dd = 0.5 * (y0 - y2) / den
+            tp = t[ib] + dd * dt
+            Ep = y1 - 0.25 * (y0 - y2) * dd
+    # Ωp = np.interp(tp, t, Ω(t)) of a linear Ω
+    tq = min(max(tp, t[0]), t[n - 1])
+    Wp = w0 + rate_signed * tq
+    return Ep, tp, Wp, at_border
+
+
+@_njit(parallel=True)
+def _sweep_kernel(m, c, edges, k, a, h, gm, ga, w0, q, x0, v0, t_end, n_steps, decimation,
+                  twr, twi, nmax, out):
+    n_cases = gm.shape[0]
+    for ic in prange(n_cases):
+        status, rec, ev, n_ev = integrate_chirp(
+            m, c[ic], edges[ic], k[ic], a[ic], h[ic], gm[ic], ga[ic], w0[ic], q[ic], x0[ic],
+            v0[ic], t_end[ic], n_steps[ic], decimation, 1e-12, 5_000_000, False)
+        if status != 0:
+            out[ic, 0] = np.nan
+            out[ic, 1] = np.nan
+            out[ic, 2] = np.nan
+            out[ic, 3] = 1.0
+            out[ic, 4] = n_ev
+            continue
+        dt_out = t_end[ic] / n_steps[ic] * decimation
+        x = rec[:, 0].copy()
+        Ep, tp, Wp, edge = envelope_emax(x, dt_out, w0[ic], 2.0 * q[ic], twr, twi, nmax)
+        out[ic, 0] = Ep
+        out[ic, 1] = tp
+        out[ic, 2] = Wp
+        out[ic, 3] = 1.0 if edge else 0.0
+        out[ic, 4] = n_ev
+
+
+_TW_CACHE: dict[int, tuple] = {}
+
+
+def _twiddles(nmax: int) -> tuple:
+    if nmax not in _TW_CACHE:
+        ang = -2.0 * np.pi * np.arange(nmax // 2) / nmax
+        _TW_CACHE[nmax] = (np.cos(ang), np.sin(ang))
+    return _TW_CACHE[nmax]
+
+
+def case_arrays(params_list, steps_per_period: int = 32):
+    """Per-case input arrays of :func:`sweep_emax` (segments, forcing, start state, grid)."""
+    n = len(params_list)
+    edges = np.empty((n, 2))
+    k = np.empty((n, 3))
+    a = np.empty((n, 3))
+    h = np.empty((n, 3))
+    cols = np.empty((9, n))
+    n_steps = np.empty(n, dtype=np.int64)
+    for i, p in enumerate(params_list):
+        eta, phi = p.stiffness_ratio, p.transition
+        off = (1.0 - eta) * phi  # model.two_stage_segments with K = 1
+        edges[i] = (-phi, phi)
+        k[i] = (1.0, eta, 1.0)
+        a[i] = (off - p.preload, 0.0, -off + p.preload)
+        h[i] = (p.hysteresis, 0.0, p.hysteresis)
+        x0, v0 = p.initial_state()
+        ns, _ = time_grid(p, steps_per_period)
+        n_steps[i] = ns
+        cols[:, i] = (p.damping, p.mean_torque, p.alternating_torque, p.start_frequency,
+                      p.sign * 0.5 * p.sweep_rate, x0, v0, p.duration, 0.0)
+    return dict(c=cols[0].copy(), edges=edges, k=k, a=a, h=h, gm=cols[1].copy(),
+                ga=cols[2].copy(), w0=cols[3].copy(), q=cols[4].copy(), x0=cols[5].copy(),
+                v0=cols[6].copy(), t_end=cols[7].copy(), n_steps=n_steps)
+
+
+def sweep_emax(params_list, steps_per_period: int = 32, decimation: int = 1):
+    """Emax, t_p, Ωp, in_edge and event count of many run-up cases (fast integrator).
+
+    Parameters
+    ----------
+    params_list : sequence of RunupParams
+    steps_per_period : int
+        RK4 steps per shortest period (as :func:`designcalc.runup.simulate.run_runup`).
+    decimation : int
+        Keep every n-th grid point for the envelope.
+
+    Returns
+    -------
+    ndarray (n, 5)
+        Columns Emax [-], t_p [-], Ωp [-], in_edge (1.0/0.0), n_events; NaN where the
+        integrator aborted (more than 5e6 events).
+    """
+    arr = case_arrays(params_list, steps_per_period)
+    return sweep_arrays(arr, decimation)
+
+
+def sweep_arrays(arr: dict, decimation: int = 1):
+    """:func:`sweep_emax` on the arrays of :func:`case_arrays`."""
+    n = arr["gm"].shape[0]
+    out = np.zeros((n, 5))
+    if n == 0:
+        return out
+    # largest FFT length: record + 2 pads of 4 periods of the slower end frequency
+    n_out = arr["n_steps"] // decimation + 1
+    dt = arr["t_end"] / arr["n_steps"] * decimation
+    w_end = arr["w0"] + 2.0 * arr["q"] * arr["t_end"]
+    pmax = 2 * np.pi / np.minimum(arr["w0"], w_end)
+    ny = n_out + 2 * (4.0 * pmax / dt).astype(np.int64)
+    nmax = 1 << int(math.ceil(math.log2(max(int(ny.max()), 2))))
+    _sweep_kernel(1.0, arr["c"], arr["edges"], arr["k"], arr["a"], arr["h"], arr["gm"], arr["ga"],
+                  arr["w0"], arr["q"], arr["x0"], arr["v0"], arr["t_end"], arr["n_steps"],
+                  int(decimation), *_twiddles(nmax), nmax, out)
+    return out
