@@ -1,22 +1,35 @@
-"""Throughput of the fast run-up integrator on a 1000-case (η, Th, ᾱ) sweep, and its accuracy.
+"""Throughput of the batched run-up sweep on 1000 (η, Th, ᾱ) cases, its speed-up against a scipy
+baseline and its Emax accuracy against the adaptive reference — all in one run.
 
-    PYTHONPATH=$PWD /work/venv/bin/python benchmarks/bench_runup_sweep.py [--cases 1000] [--check 12]
+    PYTHONPATH=$PWD /work/venv/bin/python benchmarks/bench_runup_sweep.py \
+        [--cases 1000] [--check 12] [--baseline 4] [--repeat 3] [--json FILE]
 
 Sweep: seeded random η ∈ [0.1, 1], Th ∈ [0, 0.1], ᾱ ∈ [1e-3, 3e-2] (log-uniform), ζ = 0.03,
-γa = 0.2, γm = ηφ, φ = 1, run-up over Ω ∈ [0.2, 1.8].  A "case" is integration (fixed-grid RK4
-with located events, 32 steps per shortest period, numba) + Hilbert envelope + Emax.  Prints
-cases/s on 1 and 2 processes (median of 3 repetitions) and the median/max relative Emax error
-of --check cases against the adaptive event-located DOP853 reference (rtol 1e-10).
-Issue 3's target: ≥ 3000 cases/s on 2 cores with median Emax error ≤ 2e-5.
+γa = 0.2, γm = η, φ = 1, run-up over Ω ∈ [0.2, 1.8].  A "case" is: build the case arrays
+(start state, grid) + fixed-grid RK4 with located events (32 steps per shortest period) +
+Hilbert envelope (extrema mean, AR padding, FFT) + Emax/Ωp, all cases in one numba call
+(:func:`designcalc.runup.sweep.sweep_emax`, ``prange`` over cases).
+
+Printed (medians of --repeat runs; the machine is shared and noisy):
+
+* cases/s with 1 and 2 numba threads on the whole sweep;
+* the speed-up per core against the baseline a user would write — scipy ``solve_ivp`` RK45 on
+  the tanh-regularized model (friction sgn θ' → tanh(1e5 θ'), Krak Eq. 19 style; rtol 1e-6,
+  sampled on the same grid) + the same :func:`designcalc.signal.envelope.hilbert_envelope` —
+  measured on --baseline cases of the sweep against the 1-thread fast batch of the same cases;
+* the median / max relative Emax error of --check cases against the adaptive event-located
+  DOP853 reference (rtol 1e-10, :mod:`designcalc.runup.integrate`) with the same envelope.
+
+Issue 3's targets: ≥ 300× per core, ≥ 3000 cases/s on 2 cores, median Emax error ≤ 2e-5.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +38,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from designcalc.runup.model import RunupParams  # noqa: E402
-from designcalc.runup.simulate import run_runup  # noqa: E402
+from designcalc.runup.simulate import run_runup, time_grid  # noqa: E402
+from designcalc.runup.sweep import NUMBA, sweep_emax  # noqa: E402
+from designcalc.signal.envelope import envelope_peak, hilbert_envelope  # noqa: E402
 
 STEPS = 32
 
@@ -41,50 +56,96 @@ def sweep(n, seed=20261213):
             for e, h, a in zip(eta, th, ab)]
 
 
-def emax_fast(p):
-    return run_runup(p, steps_per_period=STEPS, record_events=False).Emax
+def baseline_emax(p: RunupParams, reg: float = 1e5, rtol: float = 1e-6) -> float:
+    """The baseline: RK45 on the tanh-regularized equation, same grid, same envelope."""
+    from scipy.integrate import solve_ivp
+
+    n, dt = time_grid(p, STEPS)
+    t = np.arange(n + 1) * dt
+    t[-1] = min(t[-1], p.duration)
+    phi, th, c = p.transition, p.hysteresis, p.damping
+
+    def rhs(tt, y):
+        x, v = y
+        fr = th * np.tanh(reg * v) if abs(x) > phi else 0.0
+        return [v, float(p.forcing(tt)) - c * v - float(p.restoring(x)) - fr]
+
+    x0, v0 = p.initial_state()
+    sol = solve_ivp(rhs, (0.0, p.duration), [x0, v0], method="RK45", rtol=rtol, t_eval=t)
+    omega = p.frequency(t)
+    env = hilbert_envelope(t, sol.y[0], mean="extrema", reference_frequency=omega)
+    return envelope_peak(env, excitation_frequency=omega).value
 
 
-def _chunk(ps):
-    return [emax_fast(p) for p in ps]
+def rate(cases, threads, repeat):
+    if NUMBA:
+        import numba
 
-
-def run(cases, processes):
-    if processes == 1:
-        return [emax_fast(p) for p in cases]
-    chunks = [cases[i::processes] for i in range(processes)]
-    with ProcessPoolExecutor(processes) as ex:
-        ex.submit(emax_fast, cases[0]).result()  # warm the workers (numba cache load)
+        numba.set_num_threads(threads)
+    els = []
+    for _ in range(repeat):
         t0 = time.perf_counter()
-        parts = list(ex.map(_chunk, chunks))
-        run.elapsed = time.perf_counter() - t0
-    return parts
+        sweep_emax(cases, STEPS)
+        els.append(time.perf_counter() - t0)
+    return len(cases) / statistics.median(els)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", type=int, default=1000)
     ap.add_argument("--check", type=int, default=12)
+    ap.add_argument("--baseline", type=int, default=4)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
     cases = sweep(args.cases)
-    emax_fast(cases[0])  # compile / load the numba cache
-    for procs in (1, 2):
-        rates = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            run(cases, procs)
-            el = time.perf_counter() - t0 if procs == 1 else run.elapsed
-            rates.append(len(cases) / el)
-        print(f"{procs} process(es): {statistics.median(rates):8.1f} cases/s (median of {args.repeat})")
+    sweep_emax(cases[:2], STEPS)  # compile / load the numba cache
+    rates = {}
+    for th in (1, 2):
+        if th == 2 and NUMBA:
+            import numba
+
+            if numba.config.NUMBA_NUM_THREADS < 2:
+                print("2 threads unavailable")
+                continue
+        rates[th] = rate(cases, th, args.repeat)
+        print(f"{th} thread(s): {rates[th]:8.1f} cases/s (median of {args.repeat}, "
+              f"{len(cases)} cases)")
+
+    # baseline on a subset, against the 1-thread fast batch of the same cases
+    idx_b = np.linspace(0, len(cases) - 1, args.baseline).astype(int)
+    sub = [cases[i] for i in idx_b]
+    tb = []
+    for p in sub:
+        t0 = time.perf_counter()
+        baseline_emax(p)
+        tb.append(time.perf_counter() - t0)
+    fast_sub = len(sub) / rate(sub, 1, max(args.repeat, 5))
+    base_case = statistics.median(tb)
+    fast_case = fast_sub / len(sub)
+    speedup = sum(tb) / fast_sub
+    print(f"baseline (RK45 tanh-regularized + same envelope) on {len(sub)} cases: median "
+          f"{base_case * 1e3:.1f} ms/case; fast 1 thread on the same cases {fast_case * 1e3:.3f} "
+          f"ms/case; speed-up per core {speedup:.0f}x (total time ratio)")
+
+    # accuracy against the adaptive reference
     idx = np.linspace(0, len(cases) - 1, args.check).astype(int)
+    chk = [cases[i] for i in idx]
+    fast = sweep_emax(chk, STEPS)[:, 0]
     errs = []
-    for i in idx:
-        p = cases[i]
+    for p, e in zip(chk, fast):
         ref = run_runup(p, method="reference", steps_per_period=STEPS, record_events=False).Emax
-        errs.append(abs(emax_fast(p) / ref - 1.0))
-    print(f"Emax vs adaptive reference ({args.check} cases): median {statistics.median(errs):.2e}, "
-          f"max {max(errs):.2e}")
+        errs.append(abs(e / ref - 1.0))
+    med, mx = statistics.median(errs), max(errs)
+    print(f"Emax vs adaptive reference ({len(chk)} cases): median {med:.2e}, max {mx:.2e}")
+    if args.json:
+        data = {"cases": len(cases), "steps_per_period": STEPS,
+                "cases_per_second_1_core": rates.get(1), "cases_per_second_2_cores": rates.get(2),
+                "baseline_cases": len(sub), "baseline_seconds_per_case": base_case,
+                "fast_seconds_per_case_same_cases": fast_case, "speedup_per_core": speedup,
+                "check_cases": len(chk), "median_emax_error": med, "max_emax_error": mx,
+                "numba": NUMBA}
+        args.json.write_text(json.dumps(data, indent=2) + "\n")
     return 0
 
 

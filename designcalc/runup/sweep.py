@@ -56,8 +56,9 @@ else:  # pragma: no cover
 
 @_njit()
 def _fft(re, im, twr, twi, nmax, inverse):
-    """In-place iterative radix-2 FFT of ``re + i·im`` (power-of-two length ≤ nmax);
-    ``twr + i·twi = exp(−2πik/nmax)``.  Unnormalized (the inverse is not divided by n)."""
+    """In-place iterative radix-2 FFT of ``re + i·im`` (power-of-two length ≤ nmax) with the
+    stage-ordered twiddle table of :func:`_twiddles` (``tw[h + k] = exp(−iπk/h)``, k < h,
+    h = 1, 2, 4, …: contiguous access in every stage).  Unnormalized (no 1/n in the inverse)."""
     n = re.shape[0]
     j = 0
     for i in range(1, n):
@@ -74,14 +75,21 @@ def _fft(re, im, twr, twi, nmax, inverse):
             im[i] = im[j]
             im[j] = tmp
     sgn = -1.0 if inverse else 1.0
-    length = 2
-    while length <= n:
-        half = length >> 1
-        stride = nmax // length
+    # stage of length 2: w = 1
+    for p in range(0, n - 1, 2):
+        ur = re[p]
+        ui = im[p]
+        re[p] = ur + re[p + 1]
+        im[p] = ui + im[p + 1]
+        re[p + 1] = ur - re[p + 1]
+        im[p + 1] = ui - im[p + 1]
+    half = 2
+    while half < n:
+        length = half << 1
         for start in range(0, n, length):
             for k in range(half):
-                wr = twr[k * stride]
-                wi = sgn * twi[k * stride]
+                wr = twr[half + k]
+                wi = sgn * twi[half + k]
                 p = start + k
                 q = p + half
                 vr = re[q] * wr - im[q] * wi
@@ -92,7 +100,7 @@ def _fft(re, im, twr, twi, nmax, inverse):
                 im[p] = ui + vi
                 re[q] = ur - vr
                 im[q] = ui - vi
-        length <<= 1
+        half = length
 
 
 @_njit()
@@ -233,6 +241,8 @@ def _ar_extend(seg, n_ext, out):
         coef = np.linalg.solve(M, rhs)
     except Exception:
         return False
+    if _schur_stable(coef):  # all poles strictly inside the unit circle: nothing to reflect
+        return _predict(seg, coef, n_ext, out)
     comp = np.zeros((ORDER, ORDER), dtype=np.complex128)
     for i in range(ORDER):
         comp[0, i] = coef[i]
@@ -254,6 +264,36 @@ def _ar_extend(seg, n_ext, out):
                 poly[k] = poly[k] - r * poly[k - 1]
         for i in range(ORDER):
             coef[i] = -poly[i + 1].real
+    return _predict(seg, coef, n_ext, out)
+
+
+@_njit()
+def _schur_stable(coef):
+    """All roots of z^p − Σ c_i z^{p−i} strictly inside the unit circle (Schur–Cohn step-down
+    recursion: every reflection coefficient |k| < 1).  Replaces an eigenvalue solve when no
+    pole has to be reflected; a 'False' falls back to the eigenvalues, which decide."""
+    p = coef.shape[0]
+    a = np.empty(p + 1)
+    a[0] = 1.0
+    for i in range(p):
+        a[i + 1] = -coef[i]
+    b = np.empty(p + 1)
+    for m in range(p, 0, -1):
+        kk = a[m]
+        if not abs(kk) < 1.0:
+            return False
+        den = 1.0 - kk * kk
+        for i in range(m + 1):
+            b[i] = a[i]
+        for i in range(1, m):
+            a[i] = (b[i] - kk * b[m - i]) / den
+    return True
+
+
+@_njit()
+def _predict(seg, coef, n_ext, out):
+    """x_n = Σ c_i x_{n−i} continued from the end of ``seg`` (lfilter on zeros with lfiltic)."""
+    n_fit = seg.shape[0]
     hist = np.empty(ORDER)
     for i in range(ORDER):
         hist[i] = seg[n_fit - 1 - i]  # hist[i] = y[n-1-i]
@@ -269,6 +309,54 @@ def _ar_extend(seg, n_ext, out):
         if not math.isfinite(out[r]):
             return False
     return True
+
+
+@_njit()
+def _hilbert_imag(y, twr, twi, nmax, out):
+    """Imaginary part of scipy.signal.hilbert(y) (real y, power-of-two length N) into ``out``:
+    H = IFFT(−i·sgn(k)·FFT(y)) with sgn(0) = sgn(N/2) = 0, computed with two half-length complex
+    FFTs (real-input packing: even samples + i·odd samples)."""
+    N = y.shape[0]
+    M = N // 2
+    zr = np.empty(M)
+    zi = np.empty(M)
+    for m in range(M):
+        zr[m] = y[2 * m]
+        zi[m] = y[2 * m + 1]
+    _fft(zr, zi, twr, twi, nmax, False)
+    # X[k], k = 0..M, from Z; Y[k] = −i X[k] for 0 < k < M, Y[0] = Y[M] = 0
+    yr = np.zeros(M + 1)
+    yi = np.zeros(M + 1)
+    for k in range(1, M):
+        cr, ci = zr[k], zi[k]
+        dr, di = zr[M - k], -zi[M - k]  # conj(Z[M−k])
+        er, ei = 0.5 * (cr + dr), 0.5 * (ci + di)
+        # O = (Z[k] − conj(Z[M−k])) / (2i)
+        orr, oi = 0.5 * (ci - di), -0.5 * (cr - dr)
+        wr, wi = twr[M + k], twi[M + k]  # exp(−2πik/N) = exp(−iπk/M)
+        xr = er + wr * orr - wi * oi
+        xi = ei + wr * oi + wi * orr
+        yr[k] = xi
+        yi[k] = -xr
+    # inverse: W[k] = E[k] + i·O[k], E = Y[k] + Y[k+M], O = (Y[k] − Y[k+M])·exp(+2πik/N),
+    # Y[k+M] = conj(Y[M−k])
+    for k in range(M):
+        ar, ai = yr[k], yi[k]
+        br, bi = yr[M - k], -yi[M - k]
+        er, ei = ar + br, ai + bi
+        fr, fi = ar - br, ai - bi
+        if k == 0:
+            wr, wi = 1.0, 0.0
+        else:
+            wr, wi = twr[M + k], -twi[M + k]  # exp(+2πik/N)
+        orr = fr * wr - fi * wi
+        oi = fr * wi + fi * wr
+        zr[k] = er - oi
+        zi[k] = ei + orr
+    _fft(zr, zi, twr, twi, nmax, True)
+    for m in range(M):
+        out[2 * m] = zr[m] / N
+        out[2 * m + 1] = zi[m] / N
 
 
 @_njit()
@@ -317,7 +405,6 @@ def envelope_emax(x, dt, w0, rate_signed, twr, twi, nmax):
     if n_fft > nmax:
         return np.nan, np.nan, np.nan, True
     a = np.zeros(n_fft)
-    ai = np.zeros(n_fft)
     for i in range(n):
         a[n_pad + i] = xc[i]
     if n_pad > 0:
@@ -339,21 +426,14 @@ def envelope_emax(x, dt, w0, rate_signed, twr, twi, nmax):
         for r in range(n_pad):
             ramp = 0.5 * (1.0 + math.cos(math.pi * (r + 1) / (n_pad + 1)))
             a[n_pad - 1 - r] = ext[r] * ramp
-    # analytic signal (scipy.signal.hilbert with N = n_fft)
-    _fft(a, ai, twr, twi, nmax, False)
-    half = n_fft // 2
-    for i in range(1, half):
-        a[i] *= 2.0
-        ai[i] *= 2.0
-    for i in range(half + 1, n_fft):
-        a[i] = 0.0
-        ai[i] = 0.0
-    _fft(a, ai, twr, twi, nmax, True)
+    # analytic signal (scipy.signal.hilbert with N = n_fft): z = y + i·H[y]
+    hy = np.empty(n_fft)
+    _hilbert_imag(a, twr, twi, nmax, hy)
     E = np.empty(n)
     ph = np.empty(n)
     for i in range(n):
-        zr = a[n_pad + i] / n_fft
-        zi = ai[n_pad + i] / n_fft
+        zr = a[n_pad + i]
+        zi = hy[n_pad + i]
         E[i] = math.hypot(zr, zi)
         ph[i] = math.atan2(zi, zr)
     # unwrapped phase increments (np.unwrap), then np.gradient → instantaneous frequency
@@ -448,8 +528,13 @@ _TW_CACHE: dict[int, tuple] = {}
 
 
 def _twiddles(nmax: int) -> tuple:
+    """(cos, sin) tables of length nmax: entry h + k = exp(−iπk/h) for k < h, h = 1, 2, 4, …"""
     if nmax not in _TW_CACHE:
-        ang = -2.0 * np.pi * np.arange(nmax // 2) / nmax
+        ang = np.zeros(nmax)
+        h = 1
+        while h < nmax:
+            ang[h:2 * h] = -np.pi * np.arange(h) / h
+            h *= 2
         _TW_CACHE[nmax] = (np.cos(ang), np.sin(ang))
     return _TW_CACHE[nmax]
 
