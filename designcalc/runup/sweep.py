@@ -599,7 +599,22 @@ def sweep_arrays(arr: dict, decimation: int = 1):
     pmax = 2 * np.pi / np.minimum(arr["w0"], w_end)
     ny = n_out + 2 * (4.0 * pmax / dt).astype(np.int64)
     nmax = 1 << int(math.ceil(math.log2(max(int(ny.max()), 2))))
-    _sweep_kernel(1.0, arr["c"], arr["edges"], arr["k"], arr["a"], arr["h"], arr["gm"], arr["ga"],
-                  arr["w0"], arr["q"], arr["x0"], arr["v0"], arr["t_end"], arr["n_steps"],
-                  int(decimation), *_twiddles(nmax), nmax, out)
+    # load balance: prange hands each thread one contiguous block of cases, and the cost of a
+    # case grows with its length; deal the cases, longest first, round-robin into the blocks
+    threads = 1
+    if NUMBA:
+        import numba
+
+        threads = numba.get_num_threads()
+    if threads > 1 and n > threads:
+        order = np.argsort(-arr["n_steps"], kind="stable")
+        perm = np.concatenate([order[i::threads] for i in range(threads)])
+    else:
+        perm = np.arange(n)
+    a = {key: np.ascontiguousarray(val[perm]) for key, val in arr.items()}
+    res = np.zeros((n, 5))
+    _sweep_kernel(1.0, a["c"], a["edges"], a["k"], a["a"], a["h"], a["gm"], a["ga"],
+                  a["w0"], a["q"], a["x0"], a["v0"], a["t_end"], a["n_steps"],
+                  int(decimation), *_twiddles(nmax), nmax, res)
+    out[perm] = res
     return out
