@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -99,6 +100,7 @@ def main(argv=None):
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
     cases = sweep(args.cases)
+    load_before = os.getloadavg()[0]
     sweep_emax(cases[:2], STEPS)  # compile / load the numba cache
     rates = {}
     for th in (1, 2):
@@ -138,13 +140,17 @@ def main(argv=None):
         errs.append(abs(e / ref - 1.0))
     med, mx = statistics.median(errs), max(errs)
     print(f"Emax vs adaptive reference ({len(chk)} cases): median {med:.2e}, max {mx:.2e}")
+    load_after = os.getloadavg()[0]
+    print(f"1-min load average before/after: {load_before:.2f}/{load_after:.2f} "
+          f"({os.cpu_count()} CPUs; a load above 0 means the cores were shared)")
     if args.json:
         data = {"cases": len(cases), "steps_per_period": STEPS,
                 "cases_per_second_1_core": rates.get(1), "cases_per_second_2_cores": rates.get(2),
                 "baseline_cases": len(sub), "baseline_seconds_per_case": base_case,
                 "fast_seconds_per_case_same_cases": fast_case, "speedup_per_core": speedup,
                 "check_cases": len(chk), "median_emax_error": med, "max_emax_error": mx,
-                "numba": NUMBA}
+                "numba": NUMBA, "cpu_count": os.cpu_count(),
+                "load_average_before": load_before, "load_average_after": load_after}
         args.json.write_text(json.dumps(data, indent=2) + "\n")
     return 0
 

@@ -415,17 +415,18 @@ def envelope_emax(x, dt, w0, rate_signed, twr, twi, nmax):
             ext[:] = 0.0
             for r in range(kk):
                 ext[r] = xc[n - 2 - r]
+        ramp = np.empty(n_pad)
         for r in range(n_pad):
-            ramp = 0.5 * (1.0 + math.cos(math.pi * (r + 1) / (n_pad + 1)))
-            a[n_pad + n + r] = ext[r] * ramp
+            ramp[r] = 0.5 * (1.0 + math.cos(math.pi * (r + 1) / (n_pad + 1)))
+        for r in range(n_pad):
+            a[n_pad + n + r] = ext[r] * ramp[r]
         rev = xc[::-1].copy()
         if not _ar_extend(rev[n - n_fit:], n_pad, ext):
             ext[:] = 0.0
             for r in range(kk):
                 ext[r] = xc[r + 1]
         for r in range(n_pad):
-            ramp = 0.5 * (1.0 + math.cos(math.pi * (r + 1) / (n_pad + 1)))
-            a[n_pad - 1 - r] = ext[r] * ramp
+            a[n_pad - 1 - r] = ext[r] * ramp[r]
     # analytic signal (scipy.signal.hilbert with N = n_fft): z = y + i·H[y]
     hy = np.empty(n_fft)
     _hilbert_imag(a, twr, twi, nmax, hy)
