@@ -126,7 +126,7 @@ def measure(truth, rng: np.random.Generator, noise: float, duration: float = 2.0
     t = np.arange(int(round(duration / SAMPLE_PERIOD)) + 1) * SAMPLE_PERIOD
     torque = truth.excitation(t)
     truth = dataclasses.replace(truth, excitation=TorqueTable(t, torque))
-    out = solve(truth, t, float(t[-1]))  # with the retry on degenerate event loops
+    out = solve(truth, t, float(t[-1]))
     theta, omega = out[:, 0], out[:, 1]
     sigma = noise * float(np.max(np.abs(omega)))
     w = omega + rng.normal(0.0, sigma, len(t)) + offset

@@ -23,7 +23,7 @@ import diagnosis_synth as synth  # noqa: E402
 from designcalc.casefile import parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
-from designcalc.diagnosis.envelope import decay_regression  # noqa: E402
+from designcalc.diagnosis.envelope import stage_decay  # noqa: E402
 from designcalc.diagnosis.simulate import simplify_polyline  # noqa: E402
 from designcalc.measured import read_measured  # noqa: E402
 
@@ -51,16 +51,24 @@ def check_recovered(result, mechanism, truth):
 
 # ------------------------------------------------------------------ pieces
 
-def test_decay_regression_separates_viscous_and_coulomb():
-    # closed forms of §6: viscous A_k = A0 e^{-2πζk}; Coulomb A_k = A0 − k·4H/K
+def test_stage_decay_separates_viscous_and_coulomb():
+    # closed forms of §6 over full cycles: viscous A_k = A0 ρ^(2k), ρ = exp(−πζ/√(1−ζ²));
+    # Coulomb A_k = A0 − k·4H/K (the regression is designcalc.signal.envelope.decrement_regression)
     zeta = 0.03
-    A = 0.1 * np.exp(-2 * math.pi * zeta * np.arange(8))
-    f = decay_regression(A)
+    A = 0.1 * np.exp(-2 * math.pi * zeta / math.sqrt(1 - zeta ** 2) * np.arange(8))
+    f = stage_decay(A)
     assert f.damping_ratio == pytest.approx(zeta, rel=1e-9) and abs(f.intercept) < 1e-12 and f.law == "exponential"
     A = 0.1 - 0.004 * np.arange(8)
-    f = decay_regression(A)
+    f = stage_decay(A)
     assert f.friction_over_stiffness == pytest.approx(0.001, rel=1e-9) and abs(f.slope) < 1e-9 and f.law == "linear"
-    assert decay_regression([0.1, 0.09]).law == "undetermined"
+    assert stage_decay([0.1, 0.09]).law == "undetermined"
+    # mixed: the full-cycle map A_(k+1) = ρ² A_k − (1+ρ)² H/K recovers both
+    rho, hk = math.exp(-math.pi * 0.02 / math.sqrt(1 - 0.02 ** 2)), 2e-4
+    A = [0.1]
+    for _ in range(7):
+        A.append(rho ** 2 * A[-1] - (1 + rho) ** 2 * hk)
+    f = stage_decay(A)
+    assert f.damping_ratio == pytest.approx(0.02, rel=1e-9) and f.friction_over_stiffness == pytest.approx(hk, rel=1e-9)
 
 
 def test_simplify_polyline_within_tolerance():

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..metrics import StepMetrics, contact_angles, normalization, step_metrics
-from .envelope import DecayFit, decay_regression, peak_amplitudes
+from .envelope import DecayFit, peak_amplitudes, stage_decay
 from .simulate import PreparedRun, Simulated
 
 RELEVANT = 0.05  # relative differences below 5 % are not called discrepancies
@@ -72,7 +72,7 @@ def signature(run: PreparedRun, t, theta, alpha, torque) -> Signature:
         runs_.append(cur)
         longest = max(runs_, key=len)
         periods = [pt[i + 1] - pt[i] for i in idx if i + 1 < len(pt)]
-        stages.append(StageDecay(label, decay_regression(amp[longest]),
+        stages.append(StageDecay(label, stage_decay(amp[longest]),
                                  float(np.mean(periods)) if periods else float("nan"), len(periods)))
     visited = tuple(dict.fromkeys(model.damper.stage_at(float(x)).short
                                   for x in np.linspace(np.min(theta), np.max(theta), 400)))

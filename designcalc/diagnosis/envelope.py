@@ -3,7 +3,7 @@
 For a free decay on one linear stage of stiffness K with viscous damping ratio ζ and a Coulomb
 friction torque H, the amplitude of successive maxima A_k (measured from the final angle) obeys
 
-    A_k − A_(k+1) = a + b A_k,   b = 1 − exp(−2πζ) [-],   a = 4H/K [rad]          (§6)
+    A_k − A_(k+1) = a + b A_k,   b = 1 − ρ² [-],   a = (1+ρ)² H/K [rad],   ρ = exp(−πζ/√(1−ζ²))   (§6)
 
 so regressing the per-cycle decrement on the amplitude separates the exponential (viscous) part,
 the slope b, from the linear (Coulomb) part, the intercept a. Peak-based estimates are preferred to
@@ -14,21 +14,23 @@ holds their maximum ("per stage"), and the results are *equivalent* damping desc
 measured envelope, for comparing a measurement with a simulation. The equivalent values are
 labelled as such in reports.
 
-Note: :func:`decay_regression` duplicates ``designcalc.signal.envelope.decay_regression``, which
-is being written on another branch; the two should be merged when both have landed.
+The regression itself is :func:`designcalc.signal.envelope.decrement_regression` (``per="period"``),
+the same one that :func:`designcalc.signal.envelope.decay_regression` applies to the half-cycle
+swings of a free decay; this module only adds the law classification used in the findings.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..signal.envelope import decrement_regression
+
 
 @dataclass(frozen=True)
 class DecayFit:
-    """Result of :func:`decay_regression`.
+    """Result of :func:`stage_decay`.
 
     Attributes
     ----------
@@ -39,9 +41,9 @@ class DecayFit:
     intercept : float
         a [rad] per cycle (linear part).
     damping_ratio : float
-        Equivalent ζ = −ln(1 − b)/(2π) [-] (NaN when b ≥ 1).
+        Equivalent ζ = δ/√(π²+δ²), δ = −ln √(1 − b) [-] (NaN when b ≥ 1).
     friction_over_stiffness : float
-        Equivalent H/K = a/4 [rad].
+        Equivalent H/K = a/(1+ρ)² [rad] (a/4 for light damping).
     mean_decrement : float
         Mean of A_k − A_(k+1) [rad].
     mean_amplitude : float
@@ -62,7 +64,7 @@ class DecayFit:
     law: str
 
 
-def decay_regression(amplitudes) -> DecayFit:
+def stage_decay(amplitudes) -> DecayFit:
     """Regress per-cycle decrements on amplitude: A_k − A_(k+1) = a + b A_k (``equations.md`` §6).
 
     Parameters
@@ -82,9 +84,10 @@ def decay_regression(amplitudes) -> DecayFit:
         return DecayFit(0, nan, nan, nan, nan, nan, nan, "undetermined")
     x = A[:-1]
     y = A[:-1] - A[1:]
+    nan = float("nan")
     if len(x) >= 3 and np.ptp(x) > 0:
-        b, a = np.polyfit(x, y, 1)
-        b, a = float(b), float(a)
+        fit = decrement_regression(A, per="period")
+        b, a = fit.slope, fit.intercept
         xm = float(np.mean(x))
         if b * xm > 2 * abs(a):
             law = "exponential"
@@ -92,12 +95,11 @@ def decay_regression(amplitudes) -> DecayFit:
             law = "linear"
         else:
             law = "mixed"
+        zeta, hk = fit.zeta, fit.friction_ratio
     else:
-        b = a = float("nan")
+        b = a = zeta = hk = nan
         law = "undetermined"
-    zeta = -math.log(1.0 - b) / (2.0 * math.pi) if math.isfinite(b) and b < 1 else float("nan")
-    return DecayFit(n_cycles=len(x), slope=b, intercept=a, damping_ratio=zeta,
-                    friction_over_stiffness=a / 4.0 if math.isfinite(a) else float("nan"),
+    return DecayFit(n_cycles=len(x), slope=b, intercept=a, damping_ratio=zeta, friction_over_stiffness=hk,
                     mean_decrement=float(np.mean(y)), mean_amplitude=float(np.mean(x)), law=law)
 
 

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SimulationError
 from ..excitation import TorqueTable
 from ..measured import Measurement, difference_noise
 from ..sdof import SdofStepModel
@@ -27,40 +26,26 @@ from ..solvers import sdof_exact
 
 
 #: event budget of one simulation: a 2-s rig record has fewer than 200 events; more means the
-#: solver is caught in a degenerate event loop (see :func:`solve`)
+#: solver is caught in a degenerate event loop (the fit then treats the parameter point as a penalty)
 MAX_EVENTS = 2000
-#: relative inertia perturbations tried when the solver loops on a degenerate event
-RETRY_PERTURBATIONS = (1e-10, 1e-8, -1e-8, 1e-6, -1e-6, 1e-5)
 
 
 def solve(model: SdofStepModel, samples: np.ndarray, t_end: float) -> np.ndarray:
     """Exact solution of ``model`` sampled at ``samples`` [s] (0 ≤ samples ≤ t_end).
 
-    The foundation's exact solver occasionally repeats a velocity reversal at the same instant
-    without advancing (seen in the clearance for isolated round parameter values, e.g. C = 6.0 or
-    20.0 N·m·s/rad in one test rig; reported to the lead). Such a run exceeds :data:`MAX_EVENTS`
-    and is retried with the inertia changed by 1e-10, ±1e-8, ±1e-6, then 1e-5 of itself, which moves
-    the degenerate coincidence without a visible change of the response (1e-5 relative is far below
-    any measurement noise). If every retry fails the :class:`~designcalc.errors.SimulationError`
-    propagates (the fit treats it as a penalty).
+    Calls :func:`designcalc.solvers.sdof_exact.run` with an event budget of :data:`MAX_EVENTS`;
+    a run that exceeds it raises :class:`~designcalc.errors.SimulationError` (the fit treats it as
+    a penalty). The foundation solver's degenerate event loops at rest on a stick-band edge
+    (spurious zeros at τ ≈ 0, edge states within rounding) are fixed in the solver itself, so no
+    perturbed retry is needed here.
 
     Returns
     -------
     ndarray (n, 4)
         θ [rad], θ̇ [rad/s], θ̈ [rad/s²], slip state (−1, 0, +1).
     """
-    try:
-        out, _ = sdof_exact.run(model, samples, t_end, max_events=MAX_EVENTS)
-        return out
-    except SimulationError:
-        for eps in RETRY_PERTURBATIONS:
-            try:
-                nudged = dataclasses.replace(model, inertia=model.inertia * (1.0 + eps))
-                out, _ = sdof_exact.run(nudged, samples, t_end, max_events=MAX_EVENTS)
-                return out
-            except SimulationError:
-                continue
-        raise
+    out, _ = sdof_exact.run(model, samples, t_end, max_events=MAX_EVENTS)
+    return out
 
 
 def simplify_polyline(t: np.ndarray, y: np.ndarray, tolerance: float) -> np.ndarray:
@@ -124,8 +109,9 @@ def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun
     """Set the nominal model up for one measured run (excitation and initial state).
 
     The excitation is the measured torque when the record has one (knots simplified within three
-    times its sample-to-sample noise, or 1e-6 of its range for a clean signal), otherwise the
-    case's excitation shifted to the record's time origin. The initial angle is the measured θ at
+    times its sample-to-sample noise, or 1e-6 of its range for a clean signal, Douglas–Peucker:
+    a sampled ramp becomes its corner knots), otherwise the case's excitation shifted to the
+    record's time origin. The initial angle is the measured θ at
     ``t_start``; the initial velocity is the measured θ̇ there, or 0 when that is within three
     noise levels of rest (a rig released from rest).
     """
@@ -138,25 +124,10 @@ def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun
     if measurement.torque is not None:
         T = measurement.torque
         tol = max(3.0 * difference_noise(T[-max(len(T) // 10, 8):]), 1e-6 * float(np.ptp(T)), 1e-9)
-        # every sample where the torque moves (the ramp) stays a knot, so the event sequence is the
-        # one of the sampled table; only the flat parts are simplified (the foundation solver can
-        # start a long forcing segment from a rest state on the stick-band edge with the wrong slip
-        # direction: reported to the lead; knots at each sample of the ramp avoid it)
-        step = np.abs(np.diff(T)) > tol
-        moving = np.zeros(len(T), dtype=bool)
-        moving[:-1] |= step
-        moving[1:] |= step
-        knots = np.union1d(simplify_polyline(t, T, tol), np.nonzero(moving)[0])
+        knots = simplify_polyline(t, T, tol)
         excitation = TorqueTable(t[knots] - t_start, T[knots])
     else:
-        base = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
-        # the same knots at every sample of the ramp as for a measured torque (see above)
-        tau = t[index] - t_start
-        inner = tau[(tau > base.times[0]) & (tau < base.times[-1])]
-        if len(inner) and not np.any(np.diff(base.times) == 0):
-            kt = np.union1d(base.times, inner)
-            base = TorqueTable(kt, base(kt))
-        excitation = base
+        excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
     omega = measurement.omega
     noise = difference_noise(omega[-max(len(omega) // 10, 8):])
     v0 = float(omega[first])

@@ -523,6 +523,81 @@ def _extrema(t, x, prominence: float = 0.0):
     return np.array(times), np.array(values)
 
 
+@dataclass(frozen=True)
+class DecrementFit:
+    """Result of :func:`decrement_regression`.
+
+    Attributes
+    ----------
+    slope, intercept : float
+        Of the regression ΔA_n = slope·A_n + intercept (intercept [rad]).
+    r_squared : float
+    zeta : float
+        Viscous damping ratio ζ [-] (NaN when the amplitudes do not decay, slope ≥ 1).
+    friction_ratio : float
+        H/K [rad].
+    n : int
+        Number of decrements used.
+    """
+
+    slope: float
+    intercept: float
+    r_squared: float
+    zeta: float
+    friction_ratio: float
+    n: int
+
+
+def decrement_regression(amplitudes, per: str = "half") -> DecrementFit:
+    """Regress the decrement of successive amplitudes on the amplitude (notes §6 [DERIVED]).
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        ``per="half"``: the swings P_n [rad] between successive extrema (half cycles);
+        ``per="period"``: the amplitudes A_k [rad] of successive maxima (one per cycle) measured
+        from the centre of oscillation. At least 3 values (2 decrements).
+    per : {"half", "period"}
+
+    Returns
+    -------
+    DecrementFit
+
+    Notes
+    -----
+    With viscous damping ζ and Coulomb friction H on stiffness K the half-cycle map is
+    A_{n+1} + H/K = ρ (A_n − H/K), ρ = exp(−πζ/√(1−ζ²)). For swings it gives
+    ΔP_n = (1−ρ) P_n + 2(1+ρ) H/K (see :func:`decay_regression`); over a full cycle
+    ΔA_k = (1−ρ²) A_k + (1+ρ)² H/K. So ρ = (1 − slope)^(1/m) with m = 1 (half) or 2 (period),
+    ζ = δ/√(π²+δ²) with δ = −ln ρ, and H/K = intercept/(2(1+ρ)) or intercept/(1+ρ)².
+    Pure viscous decay: zero intercept; pure Coulomb: zero slope (4H/K per cycle). Valid for a
+    linear stiffness; for a piecewise stiffness an equivalent description of one stage's decay.
+    """
+    if per not in ("half", "period"):
+        raise InputError("per", per, "'half' or 'period'")
+    P = np.asarray(amplitudes, dtype=float)
+    if P.size < 3:
+        raise InputError("amplitudes", P.size, "at least 3 amplitudes (2 decrements)")
+    Pn, Pn1 = P[:-1], P[1:]
+    dP = Pn - Pn1
+    A = np.vstack([Pn, np.ones_like(Pn)]).T
+    (slope, intercept), *_ = np.linalg.lstsq(A, dP, rcond=None)
+    fit = slope * Pn + intercept
+    ss_res = float(np.sum((dP - fit) ** 2))
+    ss_tot = float(np.sum((dP - dP.mean()) ** 2))
+    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
+    m = 1 if per == "half" else 2
+    rho = (1.0 - slope) ** (1.0 / m) if slope < 1.0 else 0.0
+    if rho <= 0:
+        zeta = math.nan
+    else:
+        delta = -math.log(rho)  # negative when the amplitudes grow (not a decay)
+        zeta = delta / math.sqrt(math.pi ** 2 + delta ** 2)
+    h_over_k = intercept / (2.0 * (1.0 + rho)) if m == 1 else intercept / (1.0 + rho) ** 2
+    return DecrementFit(slope=float(slope), intercept=float(intercept), r_squared=r2, zeta=float(zeta),
+                        friction_ratio=float(h_over_k), n=int(Pn.size))
+
+
 def decay_regression(t, x, stiffness: float | None = None, min_swing: float = 1e-3,
                      max_swings: int | None = None, prominence: float = 0.0) -> DecayRegression:
     """Separate viscous and Coulomb damping in a free decay from its extrema.
@@ -575,21 +650,8 @@ def decay_regression(t, x, stiffness: float | None = None, min_swing: float = 1e
         P = P[:max_swings]
     if P.size < 3:
         raise InputError("x", P.size, "needs at least 3 swings above min_swing")
-    Pn, Pn1 = P[:-1], P[1:]
-    dP = Pn - Pn1
-    A = np.vstack([Pn, np.ones_like(Pn)]).T
-    (slope, intercept), *_ = np.linalg.lstsq(A, dP, rcond=None)
-    fit = slope * Pn + intercept
-    ss_res = float(np.sum((dP - fit) ** 2))
-    ss_tot = float(np.sum((dP - dP.mean()) ** 2))
-    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
-    rho = 1.0 - slope
-    if rho <= 0:
-        zeta = math.nan
-    else:
-        delta = -math.log(rho)  # negative when the swings grow (not a decay)
-        zeta = delta / math.sqrt(math.pi ** 2 + delta ** 2)
-    h_over_k = intercept / (2.0 * (1.0 + rho))
+    fit = decrement_regression(P, per="half")
+    slope, intercept, r2, zeta, h_over_k = fit.slope, fit.intercept, fit.r_squared, fit.zeta, fit.friction_ratio
     half_periods = np.diff(te[: P.size + 1])
     wd = math.pi / float(np.mean(half_periods))
     return DecayRegression(zeta=float(zeta), friction_ratio=float(h_over_k),
