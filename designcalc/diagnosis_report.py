@@ -41,6 +41,12 @@ def _svg(fig) -> str:
 
 
 def _plots(result) -> list[dict]:
+    return [{"title": title, "uri": _svg(fig)} for title, fig in _figures(result)]
+
+
+def _figures(result) -> list[tuple]:
+    """(title, matplotlib figure) of the overlay/residual plot and the P-P acceleration bars of
+    each run."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -84,7 +90,7 @@ def _plots(result) -> list[dict]:
                 for a in ax:
                     a.axvspan(w.lo, w.hi, color="tab:green", alpha=0.07)
         ax[0].set_title(f"{name}: measured, baseline and extended (green band: held-out data)", fontsize=10)
-        out.append({"title": f"Overlay and residuals, {name}", "uri": _svg(fig)})
+        out.append((f"Overlay and residuals, {name}", fig))
         # P-P acceleration per period
         pm = result.measured[i].metrics.p2p_alpha_norm[:6]
         pb = result.baseline.signatures[i].metrics.p2p_alpha_norm[:6]
@@ -100,7 +106,7 @@ def _plots(result) -> list[dict]:
             ax.set_xlabel("period")
             ax.set_ylabel("P-P normalised θ̈ [-]")
             ax.legend(fontsize=8)
-            out.append({"title": f"Peak-to-peak normalised acceleration per period, {name}", "uri": _svg(fig)})
+            out.append((f"Peak-to-peak normalised acceleration per period, {name}", fig))
     return out
 
 
@@ -174,3 +180,129 @@ def render_html(result, doc: dict, case) -> str:
         "references": REFERENCES,
     }
     return env.get_template(TEMPLATE).render(**ctx)
+
+
+# ------------------------------------------------------------------ report section
+
+#: the equation of each mechanism as the extended model uses it: (LaTeX, description, citation,
+#: status of equations.md)
+MECHANISM_EQUATIONS = {
+    "stage_damping": (r"T_{v} = c_{s}\,K_{D}(\theta)\,\dot{\theta},\quad c_{s} = \beta/\omega_{1}",
+                      "viscous damping in the damper springs, proportional to the local stage stiffness K_D; "
+                      "c_s [s] is the fitted parameter (beta is dimensionless on the normalised time omega_1 t)",
+                      "Saleh 2015, Eqs. 11–12", "DERIVED"),
+    "viscous_damping": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) = T(t)",
+                        "uniform viscous damping: the fitted C [N·m·s/rad] replaces the case's C",
+                        "Krak 2016, Eq. 15", "SEED"),
+    "coulomb_friction": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) "
+                         r"+ T_{c}\,\mathrm{sgn}(\dot{\theta}) = T(t)",
+                         "a constant dry-friction torque T_c [N·m] independent of the stage (bearings, seals) "
+                         "added to the single-inertia model", "Krak 2016, Eq. 15 with an added term", "DERIVED"),
+    "hysteresis_level": (r"T_{D} = T_{K}(\theta) + k\,H(\theta)\,\Psi(\dot{\theta})",
+                         "the damper hysteresis scaled by the fitted factor k [-]", "Krak 2016, Eq. 16", "DERIVED"),
+    "stiffness_error": (r"K_{D}(\theta) \to f\,K_{D}(\theta)\ \text{in one stage}",
+                        "one stage's stiffness scaled by the fitted factor f [-] about its end nearest theta = 0, "
+                        "the curve beyond shifted to stay continuous", "Krak 2016, Eq. 17", "DERIVED"),
+}
+
+
+def _paragraphs(lines, prefix: str = "• "):
+    from .report import Paragraph
+
+    return [Paragraph(prefix + s) for s in lines]
+
+
+def _parameter_table(params: dict, caption: str):
+    from .report import Column, Table
+
+    rows = [[name, p.get("stage", "—"), p["value"], p["stderr"], p["unit"]] for name, p in params.items()]
+    return Table(columns=[Column("Parameter"), Column("Stage"), Column("Value (SI)"), Column("Standard error"),
+                          Column("Unit")], rows=rows, caption=caption)
+
+
+def _ranking_table(ranking: list[dict]):
+    from .report import Column, Table
+
+    rows = []
+    for r in ranking:
+        par = ", ".join(f"{k} = {_fmt_num(v['value'])}" + (f" ({v['stage']})" if "stage" in v else "")
+                        for k, v in r["parameters"].items()) or "—"
+        rows.append([r["cause"], par, r["score"], r["delta_score"], r["delta_chi2_holdout"], r["error"]])
+    return Table(columns=[Column("Cause"), Column("Parameters (SI)"), Column("BIC"), Column("ΔBIC vs baseline"),
+                          Column("Held-out Δχ²"), Column("Held-out error")],
+                 rows=rows, caption="Ranking of the candidate mechanisms (lower BIC is better; a cause is named "
+                                    "when ΔBIC > 10 and held-out Δχ² > 4)")
+
+
+def _metric_table(result, doc: dict):
+    from .report import Column, Table
+
+    errors = {"measured": None, "baseline": doc["baseline"]["error"], "extended": doc["extended"]["error"]}
+    rows = []
+    for r in _metric_rows(result):
+        pp = r["p2p"][:3]
+        rows.append([Path(r["run"]).name, r["model"], r["t_ds_ss"], r["t_ss_ni"], r["lam"], *pp,
+                     errors[r["model"]]])
+    cols = [Column("Run"), Column("Model"), Column("t̄ DS→SS"), Column("t̄ SS→NI"), Column("λ̄"),
+            Column("P-P θ̄'' 1"), Column("P-P θ̄'' 2"), Column("P-P θ̄'' 3"), Column("Held-out error")]
+    return Table(columns=cols, rows=rows,
+                 caption="Metrics measured vs baseline vs extended (normalised time t̄ = t/τ_n and acceleration "
+                         "θ̄'' of Krak 2016, Eq. 14; λ̄ the impact interval of Saleh 2015, Eq. 10; error on the fit "
+                         "signal over the held-out data)")
+
+
+def diagnosis_section(d, case):
+    """The report section (:class:`designcalc.report.Section`) of a
+    :class:`designcalc.diagnosis.pipeline.CaseDiagnosis`."""
+    from .report import Paragraph, Section
+    from .report.equations import equation
+    from .report.figures import figure_block, pyplot
+
+    result, doc = d.result, d.document
+    pyplot()  # the report's matplotlib style (Agg, text as paths)
+    runs = ", ".join(Path(f).name for f in d.files)
+    noise = doc["noise"]
+    verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): cause = {doc['cause']}"
+               + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" else "")
+               + f"; noise level {_fmt_num(noise['level'], 3)} {noise['unit']} on the fit signal {noise['signal']}.")
+    blocks = [Paragraph(verdict, emphasis=True), Paragraph("Findings (what the baseline model gets wrong):")]
+    blocks += _paragraphs(doc["discrepancies"])
+    for title, fig in _figures(result):
+        note = " (green band: held-out data)" if title.startswith("Overlay") else ""
+        blocks.append(figure_block(fig, f"{title}: measured, baseline and extended{note}"))
+    blocks.append(_metric_table(result, doc))
+    blocks.append(_ranking_table(doc["ranking"]))
+    if doc["cause"] != "none":
+        blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {doc['cause']} (all data; "
+                                                          "standard errors from the Jacobian and the noise level)"))
+        latex, desc, cite, status = MECHANISM_EQUATIONS[doc["cause"]]
+        blocks.append(Paragraph(f"Equation of the winning mechanism ({doc['cause']}):"))
+        blocks.append(equation(latex, desc, cite, status))
+        if doc["remaining_discrepancies"]:
+            blocks.append(Paragraph("Remaining discrepancies of the extended model:"))
+            blocks += _paragraphs(doc["remaining_discrepancies"])
+    else:
+        blocks.append(Paragraph("No candidate mechanism beats the baseline by more than the noise explains: "
+                                "no extended model is proposed."))
+    blocks.append(equation(r"\mathrm{BIC} = \chi^{2} + k\ln n + 2\ln m,\quad \chi^{2} = \sum_i (r_i/\sigma)^{2}",
+                           "evidence score of a candidate (k parameters, n training samples, m variants, "
+                           "residuals normalised by the noise level sigma estimated from the data)",
+                           "Kass & Raftery 1995", "SEED"))
+    for w in doc["warnings"]:
+        blocks.append(Paragraph("Warning: " + w, emphasis=True))
+    refs = ["krak2016", "saleh2015", "equations", REFERENCES[2]]
+    return Section(key="diagnosis", title="Model-discrepancy diagnosis", blocks=blocks, references=refs)
+
+
+def diagnosis_report_data(case, measured):
+    """Report provider (``docs/report.md``): the diagnosis section of ``case`` against the
+    ``measured`` runs (file paths, or :class:`designcalc.measured.Measurement` objects already
+    read). Only called when the report is given measured data."""
+    from .diagnosis.pipeline import diagnose_case
+
+    measured = list(measured)
+    if measured and all(hasattr(m, "source") and hasattr(m, "t") for m in measured):
+        d = diagnose_case(case, [m.source for m in measured], runs=measured)
+    else:
+        d = diagnose_case(case, measured)
+    return diagnosis_section(d, case)

@@ -54,16 +54,10 @@ def diagnose(
                                              help="Rig geometry for a raw u_dot column: 'L_uo,phi_o,phi_f[,theta_f]'."),
 ) -> None:
     """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it."""
-    import tomllib
-
     from ..casefile import load_case
-    from ..diagnosis import run_diagnosis
-    from ..diagnosis.casewrite import extended_case_text
-    from ..diagnosis.simulate import natural_period
+    from ..diagnosis.pipeline import check_model, diagnose_case, read_runs
     from ..diagnosis_report import render_html
     from ..io import atomic_write_text, prepare_output_dir, write_json
-    from ..measured import read_measured
-    from ..sdof import SdofStepModel
 
     if signal not in ("auto", "omega", "theta", "alpha"):
         raise InputError("--signal", signal, "must be auto, omega, theta or alpha")
@@ -75,39 +69,18 @@ def diagnose(
         raise InputError("--starts", starts, "must be between 1 and 10")
     files = list(measured) + list(more or [])
     case = load_case(case_file)
-    if not isinstance(case.model, SdofStepModel):
-        raise InputError("case.model", case.info.model, "diagnose supports the sdof-step model")
+    check_model(case)
     geometry = _geometry(vibrometer, case)
-    theta0, _ = case.model.initial_state()
-    tau_n = natural_period(case.model, theta0)
-    runs = []
-    for i, f in enumerate(files):
-        try:
-            runs.append(read_measured(f, natural_period=tau_n, initial_angle=theta0, geometry=geometry))
-        except InputError as exc:
-            raise (exc if exc.source else exc.with_source(str(f))) from None
-    if signal != "auto":
-        for r in runs:
-            if signal not in r.measured:
-                raise InputError("--signal", signal, f"{r.source} has no measured {signal} column")
+    runs = read_runs(case, files, geometry)  # bad data is refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, *files], OUTPUTS)
-    hs = float(case.validated.damper.hysteresis_scale)
-    result = run_diagnosis(case.model, runs, signal=signal, holdout=holdout, train_fraction=train_fraction,
-                           n_starts=starts, hysteresis_scale=hs)
-    from .. import __version__
-
-    doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
-    doc.update(result.to_json())
+    d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
+                      starts=starts, geometry=geometry, runs=runs)
+    result, doc = d.result, d.document
     ext = out_dir / "extended_case.toml"
-    if result.cause != "none":
-        text = extended_case_text(tomllib.loads(case_file.read_text("utf-8")), result.case_patch(),
-                                  result.cause, result.parameters(), [str(f) for f in files])
-        atomic_write_text(ext, text)
-        doc["extended_case"] = "extended_case.toml"
-    else:
-        if ext.exists():  # a stale file from an earlier run would contradict cause = none
-            ext.unlink()
-        doc["extended_case"] = None
+    if d.extended_case is not None:
+        atomic_write_text(ext, d.extended_case)
+    elif ext.exists():  # a stale file from an earlier run would contradict cause = none
+        ext.unlink()
     write_json(out_dir / "diagnosis.json", doc)
     atomic_write_text(out_dir / "diagnosis.html", render_html(result, doc, case))
     typer.echo(f"{case.id}: cause = {result.cause}, gain = {result.gain:.2f}, "

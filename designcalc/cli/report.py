@@ -1,12 +1,15 @@
-"""``designcalc report CASE.toml --out DIR``: the design report of a case (HTML and PDF)."""
+"""``designcalc report CASE.toml --out DIR [--measured FILE.csv ...]``: the design report of a case
+(HTML and PDF); with measured runs it includes the diagnosis section (``docs/diagnosis.md``)."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import List, Optional
 
 import typer
 
 from ..casefile import load_case
+from ..errors import InputError
 from ..io import prepare_output_dir
 from . import app
 
@@ -15,11 +18,26 @@ from . import app
 def report(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML)."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
+    measured: Optional[List[Path]] = typer.Option(None, "--measured",
+                                                  help="Measured run (CSV) to diagnose; repeat for more runs."),
+    more: Optional[List[Path]] = typer.Argument(None, metavar="[FILE2.csv ...]",
+                                                help="Further measured runs (after --measured)."),
 ) -> None:
-    """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out."""
+    """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out.
+
+    With --measured the report includes the model-discrepancy diagnosis of the measured runs."""
     from ..report import REPORT_FILES, write_report
 
     case = load_case(case_file)
-    out_dir = prepare_output_dir(out, [case_file], REPORT_FILES)
-    html, pdf = write_report(case, out_dir)
+    files = list(measured or []) + list(more or [])
+    if more and not measured:
+        raise InputError("FILE2.csv", str(more[0]), "measured files follow --measured")
+    options = {}
+    if files:
+        from ..diagnosis.pipeline import check_model, read_runs
+
+        check_model(case)
+        options["measured"] = read_runs(case, files)  # bad data is refused before writing
+    out_dir = prepare_output_dir(out, [case_file, *files], REPORT_FILES)
+    html, pdf = write_report(case, out_dir, options)
     typer.echo(f"{case.id}: {html} ({html.stat().st_size // 1024} KiB), {pdf} ({pdf.stat().st_size // 1024} KiB)")

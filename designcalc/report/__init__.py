@@ -23,9 +23,10 @@ from .render import environment
 REPORT_FILES = ("report.html", "report.pdf")
 
 
-def report_document(case) -> dict:
-    """Everything the template needs, computed (the templates only format)."""
-    ctx = ReportContext(case)
+def report_document(case, options: dict | None = None) -> dict:
+    """Everything the template needs, computed (the templates only format). ``options`` are the
+    report options (``measured``: measured files for the diagnosis section)."""
+    ctx = ReportContext(case, options=dict(options or {}))
     sections = [inputs_section(case)] + build_sections(ctx)
     refs = []
     for s in sections:
@@ -33,9 +34,9 @@ def report_document(case) -> dict:
     return {"title": title_block(case), "sections": sections, "references": resolve(refs)}
 
 
-def render_html(case) -> str:
+def render_html(case, options: dict | None = None) -> str:
     """The report of ``case`` as one self-contained HTML document (str)."""
-    return environment().get_template("report.html.j2").render(**report_document(case))
+    return environment().get_template("report.html.j2").render(**report_document(case, options))
 
 
 def html_to_pdf(html: str) -> bytes:
@@ -63,12 +64,12 @@ class _FontSubsetNotice:
         return "instead of HarfBuzz-Subset" not in record.getMessage()
 
 
-def write_report(case, out_dir: str | Path) -> tuple[Path, Path]:
+def write_report(case, out_dir: str | Path, options: dict | None = None) -> tuple[Path, Path]:
     """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically)."""
     from ..io import atomic_write_bytes, atomic_write_text
 
     out_dir = Path(out_dir)
-    html = render_html(case)
+    html = render_html(case, options)
     pdf = html_to_pdf(html)
     html_path = atomic_write_text(out_dir / "report.html", html)
     pdf_path = atomic_write_bytes(out_dir / "report.pdf", pdf)

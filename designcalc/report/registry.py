@@ -29,6 +29,9 @@ class ReportContext:
 
     case: Any
     cache: dict = field(default_factory=dict)
+    #: report options given on the command line (e.g. ``measured``: the measured files for the
+    #: diagnosis section); a provider that needs an option that is not given is absent
+    options: dict = field(default_factory=dict)
 
     def cached(self, key: str, compute: Callable[[], Any]) -> Any:
         if key not in self.cache:
@@ -54,7 +57,9 @@ class OptionalProvider:
     """A capability that may be absent: try ``modules`` in order for ``function(case)``.
 
     ``adapter(data, case)`` turns whatever the function returns into a Section (default:
-    :meth:`Section.coerce`); the lead can plug one in at merge time.
+    :meth:`Section.coerce`); the lead can plug one in at merge time. ``options`` names report
+    options (:attr:`ReportContext.options`) passed to the function as keyword arguments; when
+    one of them is not given, the section is absent (e.g. no diagnosis without measured data).
     """
 
     key: str
@@ -63,6 +68,7 @@ class OptionalProvider:
     function: str
     adapter: Callable[[Any, Any], Section | None] | None = None
     models: tuple[str, ...] = ()  # model kinds it applies to (empty: any)
+    options: tuple[str, ...] = ()  # report options it needs (passed as keyword arguments)
 
     def resolve(self) -> Callable | None:
         """The provider function, or None when no candidate module defines it."""
@@ -83,10 +89,12 @@ class OptionalProvider:
     def build(self, ctx: ReportContext) -> Section | None:
         if self.models and getattr(getattr(ctx.case, "info", None), "model", None) not in self.models:
             return None
+        if any(ctx.options.get(name) is None for name in self.options):
+            return None
         fn = self.resolve()
         if fn is None:
             return None
-        data = fn(ctx.case)
+        data = fn(ctx.case, **{name: ctx.options[name] for name in self.options})
         if data is None:
             return None
         if self.adapter is not None:
@@ -137,7 +145,8 @@ OPTIONAL_PROVIDERS = (
                      "modal_report_data", adapters.modal_section, ("chain",)),
     OptionalProvider("runup", 70, ("designcalc.runup.report", "designcalc.runup"), "runup_report_data",
                      adapters.runup_section, ("runup-sdof",)),
-    OptionalProvider("diagnosis", 80, ("designcalc.diagnosis",), "diagnosis_report_data"),
+    OptionalProvider("diagnosis", 80, ("designcalc.diagnosis_report",), "diagnosis_report_data",
+                     models=("sdof-step",), options=("measured",)),
 )
 
 

@@ -1,0 +1,60 @@
+"""The report's diagnosis section: present with --measured (with its cause, figures, tables,
+fitted parameters and the cited equation of the winning mechanism), absent without it, and bad
+measured data refused before anything is written."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+import diagnosis_synth as synth  # noqa: E402
+
+from designcalc.cli import main  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def measured_report(tmp_path_factory):
+    d = tmp_path_factory.mktemp("report-diag")
+    text, frame, truth = synth.scenario(11, "stage_damping", 0.01, 0.8)
+    case = d / "rig.toml"
+    case.write_text(text, encoding="utf-8")
+    csv = d / "run1.csv"
+    frame.to_csv(csv, index=False)
+    out = d / "out"
+    assert main(["report", str(case), "--out", str(out), "--measured", str(csv)]) == 0
+    return out, truth
+
+
+def test_report_with_measured_has_the_diagnosis_section(measured_report):
+    out, truth = measured_report
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert 'id="diagnosis"' in html
+    for expected in ("Model-discrepancy diagnosis", "cause = stage_damping", "Findings",
+                     "Overlay and residuals, run1.csv: measured", "Ranking of the candidate mechanisms",
+                     "Fitted parameters of stage_damping", "Standard error", "Saleh 2015, Eqs. 11–12",
+                     "Kass &amp; Raftery 1995", "Held-out error"):
+        assert expected in html, expected
+    # the ranking lists every candidate and the baseline
+    for cause in ("viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error", "none"):
+        assert cause in html
+    # the diagnosis section sits after the step-response results
+    assert html.index('id="diagnosis"') > html.index('id="results"')
+    pypdf = pytest.importorskip("pypdf", reason="pypdf is in the dev extra")
+    reader = pypdf.PdfReader(str(out / "report.pdf"))
+    text = "\n".join(p.extract_text() for p in reader.pages)
+    assert "Model-discrepancy diagnosis" in text and "stage_damping" in text
+
+
+def test_report_bad_measured_file_exits_2(tmp_path, capsys):
+    text, frame, _ = synth.scenario(11, "none", 0.01, 0.8)
+    case = tmp_path / "rig.toml"
+    case.write_text(text, encoding="utf-8")
+    csv = tmp_path / "bad.csv"
+    frame.iloc[:30].to_csv(csv, index=False)  # far shorter than one natural period
+    out = tmp_path / "out"
+    assert main(["report", str(case), "--out", str(out), "--measured", str(csv)]) == 2
+    assert "bad.csv" in capsys.readouterr().err
+    assert not (out / "report.html").exists()
