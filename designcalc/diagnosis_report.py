@@ -9,8 +9,6 @@ references.
 
 from __future__ import annotations
 
-import base64
-import io
 import math
 from pathlib import Path
 
@@ -32,12 +30,10 @@ def template_dir() -> Path:
 
 
 def _svg(fig) -> str:
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight")
-    import matplotlib.pyplot as plt
+    """SVG data URI of a figure (the report's renderer: text as paths, no DOCTYPE or metadata)."""
+    from .report.figures import svg_data_uri
 
-    plt.close(fig)
-    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue().encode("utf-8")).decode("ascii")
+    return svg_data_uri(fig)
 
 
 def _plots(result) -> list[dict]:
