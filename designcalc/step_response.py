@@ -21,14 +21,9 @@ from .metrics import contact_angles, normalization, step_metrics
 from .results import Event, StepResponse
 from .sdof import SdofStepModel
 from .solvers import reference, sdof_exact
+from .timegrid import sample_times  # noqa: F401  (re-exported for callers)
 
 METHODS = ("exact", "reference", "regularized")
-
-
-def sample_times(duration: float, sample_period: float) -> np.ndarray:
-    """Uniform output times 0, τ_s, 2τ_s, ... ≤ duration [s]."""
-    n = int(np.floor(duration / sample_period * (1 + 1e-12))) + 1
-    return np.arange(n) * sample_period
 
 
 def damper_torque(model: SdofStepModel, t, theta, omega, slip) -> np.ndarray:
@@ -93,10 +88,6 @@ def run_step_response(model: SdofStepModel, duration: float, sample_period: floa
     """
     if method not in METHODS:
         raise InputError("method", method, f"must be one of {METHODS}")
-    if not duration > 0:
-        raise InputError("simulation.duration", duration, "must be > 0 s")
-    if not 0 < sample_period <= duration:
-        raise InputError("simulation.sample_period", sample_period, "must be > 0 and <= duration")
     t = sample_times(duration, sample_period)
     if method == "exact":
         out, raw_events = sdof_exact.run(model, t, duration)

@@ -32,15 +32,11 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..errors import InputError, SimulationError
+from ..timegrid import sample_times
 from .elements import ClutchDamperCoupling
 from .model import ChainModel
 from .metrics import chain_metrics
 from .results import ChainEvent, ChainResponse
-
-
-def _samples(duration: float, sample_period: float) -> np.ndarray:
-    n = int(np.floor(duration / sample_period * (1 + 1e-12))) + 1
-    return np.arange(n) * sample_period
 
 
 class _Runner:
@@ -586,11 +582,7 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
     -------
     ChainResponse
     """
-    if not duration > 0:
-        raise InputError("simulation.duration", duration, "must be > 0 s")
-    if not 0 < sample_period <= duration:
-        raise InputError("simulation.sample_period", sample_period, "must be > 0 and <= duration")
-    t = _samples(duration, sample_period)
+    t = sample_times(duration, sample_period)
     if method == "auto":
         method = "DOP853" if any(
             i.kind == "driven" and i.motion.order != 0 and np.any(i.motion.amplitudes != 0)
