@@ -19,6 +19,7 @@ from ..chain.elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupl
                               Inertia, SpeedProfile, Spring, ViscousDamper)
 from ..chain.model import ChainModel
 from ..errors import InputError
+from ..timegrid import check_time_grid
 from ..excitation import TorqueTable
 from ..units import parse_quantity
 from . import register_model
@@ -270,12 +271,7 @@ def _apply_beta(model: ChainModel, doc: ChainDocument) -> ChainModel:
 def build(doc: ChainDocument) -> ChainModel:
     """Build the :class:`~designcalc.chain.model.ChainModel` of a validated document."""
     sim = doc.simulation
-    if not sim.duration > 0:
-        raise InputError("simulation.duration", sim.duration, "must be > 0 s")
-    if not (0 < sim.sample_period <= sim.duration):
-        raise InputError("simulation.sample_period", sim.sample_period, f"must be > 0 s and <= duration ({sim.duration} s)")
-    if sim.duration / sim.sample_period > 2_000_000:
-        raise InputError("simulation.sample_period", sim.sample_period, "gives more than 2 million samples")
+    check_time_grid(sim.duration, sim.sample_period, 2_000_000)
     if not (0 < sim.rtol < 1e-2):
         raise InputError("simulation.rtol", sim.rtol, "must be in (0, 0.01)")
     if not sim.atol > 0:

@@ -13,6 +13,7 @@ from pydantic import model_validator
 
 from ..damper import ClutchDamper
 from ..errors import InputError
+from ..timegrid import check_time_grid
 from ..excitation import TorqueTable
 from ..sdof import SdofStepModel, static_equilibrium
 from . import register_model
@@ -104,12 +105,7 @@ def damper_from_table(t: DamperTable, prefix: str = "damper") -> ClutchDamper:
 def build(doc: SdofStepDocument) -> SdofStepModel:
     """Build the :class:`~designcalc.sdof.SdofStepModel` of a validated document."""
     sim = doc.simulation
-    if not sim.duration > 0:
-        raise InputError("simulation.duration", sim.duration, "must be > 0 s")
-    if not (0 < sim.sample_period <= sim.duration):
-        raise InputError("simulation.sample_period", sim.sample_period, f"must be > 0 s and <= duration ({sim.duration} s)")
-    if sim.duration / sim.sample_period > 5_000_000:
-        raise InputError("simulation.sample_period", sim.sample_period, "gives more than 5 million samples")
+    check_time_grid(sim.duration, sim.sample_period, 5_000_000)
     for name in ("displacement_regularization", "velocity_regularization"):
         value = getattr(sim, name)
         if not (math.isfinite(value) and value > 0):
