@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 
 from ..errors import InputError, SimulationError
 from ..timegrid import sample_times
-from .elements import ClutchDamperCoupling
+from .elements import AppliedTorque, ClutchDamperCoupling
 from .model import ChainModel
 from .metrics import chain_metrics
 from .results import ChainEvent, ChainResponse
@@ -364,6 +364,11 @@ class _Runner:
         Tstack = T.reshape((K + 1) * (n + 3), n + 3)
         expo = np.arange(K + 1)
         Phi = np.tensordot(h ** expo, T, axes=1)  # expm(Ā h) by its Taylor series (h ρ ≤ π/6)
+        npow = min(32, nsteps)
+        Pw = np.empty((npow, n + 3, n + 3))  # Φ, Φ², …: npow steps in one product
+        Pw[0] = Phi
+        for j in range(1, npow):
+            Pw[j] = Phi @ Pw[j - 1]
 
         def taylor(zk):
             """V[i] = Āⁱ z_k / i!, so z(t_k + x) = Σ V[i] xⁱ on the step (exact to rounding)."""
@@ -383,8 +388,11 @@ class _Runner:
         chunk = 64
         while done < nsteps and found is None:
             end = min(nsteps, done + chunk)
-            for kstep in range(done, end):
-                Z[kstep + 1] = Phi @ Z[kstep]
+            kstep = done
+            while kstep < end:  # up to npow steps at once from the powers of Φ
+                mm = min(npow, end - kstep)
+                Z[kstep + 1:kstep + 1 + mm] = Pw[:mm] @ Z[kstep]
+                kstep += mm
             if len(rows):
                 Zc = Z[done:end + 1]
                 Gv = dirs[:, None] * (Gbar @ Zc.T)                 # (n_events, steps + 1)
@@ -432,6 +440,16 @@ class _Runner:
                     cache[kk] = taylor(zs_arr[kk])
                 zz = (tt - steps_t[kk]) ** expo @ cache[kk]
                 return np.concatenate([zz[:n], [0.0, 0.0]])
+
+            def sol_many(_, ts):
+                """States y (len(ts), 2 nf) and inputs u (len(ts), n_u) at many times of the
+                segment (the same Taylor evaluation as :meth:`sol`, vectorized)."""
+                kk = np.clip(np.searchsorted(steps_t, ts, side="right") - 1, 0, len(zs_arr) - 1)
+                x = ts - steps_t[kk]
+                P = np.tensordot(x[:, None] ** expo, T, axes=1)       # Σ Āⁱ xⁱ/i!, (s, n+3, n+3)
+                zz = np.einsum("sjk,sk->sj", P, zs_arr[kk])
+                tau = (ts - t0)[:, None]
+                return zz[:, :n], c0[None, :] + c1[None, :] * tau + c2[None, :] * tau * tau
 
         if found is not None:
             t1, fired = found
@@ -485,6 +503,21 @@ class _Runner:
                     t1, tag = missed
                     fired = [tag]
             final = not fired and t_lim >= t_end
+            if self.method == "expm":  # every sample of the segment at once
+                k_end = k
+                while k_end < ns and (samples[k_end] < t1 or (final and samples[k_end] <= t_end)):
+                    k_end += 1
+                if k_end > k:
+                    Y, U = sol.sol_many(samples[k:k_end])
+                    Y, U = Y.T, U.T
+                    theta[self.f, k:k_end], omega[self.f, k:k_end] = Y[:nf], Y[nf:2 * nf]
+                    theta[self.p, k:k_end] = U[:self.np]
+                    omega[self.p, k:k_end] = U[self.np:2 * self.np]
+                    acc = sysm.A @ Y + sysm.B @ U
+                    alpha[self.f, k:k_end] = acc[nf:]
+                    alpha[self.p, k:k_end] = U[2 * self.np:3 * self.np]
+                    force[:, k:k_end] = sysm.F_y @ Y + sysm.F_u @ U
+                    k = k_end
             while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
                 yy = sol.sol(samples[k])
                 u = self._uf(samples[k])
@@ -599,7 +632,8 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
                          delta=float(d), state=state) for time, kind, e, d, state in raw]
     # output torque: transmitted to b, r_b F
     torques = force * np.array([c.radius_b for c in model.couplings])[:, None]
-    loads = np.array([[ld(float(tt)) for tt in t] for ld in model.loads]).reshape(len(model.loads), len(t))
+    loads = np.array([ld.table(t) if isinstance(ld, AppliedTorque) else np.full(len(t), ld(0.0))
+                      for ld in model.loads]).reshape(len(model.loads), len(t))
     resp = ChainResponse(model=model, method=method, t=t, theta=theta, omega=omega, alpha=alpha,
                          coupling_torque=torques, coupling_force=force, load_torque=loads,
                          work_in=energy[0] if track_energy else np.full(len(t), np.nan),
