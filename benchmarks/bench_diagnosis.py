@@ -1,10 +1,13 @@
 """Speed of one diagnosis of a 2-s record with all candidates (issue 4: under 60 s on the 2-core
 machine; a few seconds once the exact solver is compiled).
 
-    PYTHONPATH=. python benchmarks/bench_diagnosis.py [--repeat 3]
+    PYTHONPATH=. python benchmarks/bench_diagnosis.py [--repeat 3] [--model sdof|chain|both]
 
-Prints the median wall time of the diagnosis, the median time of one 2-s simulation through the
-diagnosis' solver entry point and their ratio (the number of simulation-equivalents).
+Prints the median wall time of the diagnosis, the median time of one simulation of the record
+through the diagnosis' solver entry point and their ratio (the number of simulation-equivalents).
+``--model chain`` times the 3-inertia chain with a compliant spline (Saleh 2015, Fig. 5a; a 2-s
+record with a hidden worn spline, all seven candidates, the fits in 2 worker processes, one start):
+each chain simulation is the exact matrix-exponential path of ``designcalc.chain.solver``.
 """
 
 from __future__ import annotations
@@ -33,7 +36,44 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--starts", type=int, default=2)
+    ap.add_argument("--model", choices=("sdof", "chain", "both"), default="both")
     args = ap.parse_args(argv)
+    if args.model in ("sdof", "both"):
+        sdof(args)
+    if args.model in ("chain", "both"):
+        chain(args)
+    return 0
+
+
+def chain(args) -> None:
+    from designcalc.diagnosis.chainrig import ChainRig, simulate
+
+    text, frame, truth = synth.chain_scenario(7, "spline_compliance", 0.01, 2.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = Path(tmp) / "m.csv"
+        frame.to_csv(csv, index=False)
+        rig = ChainRig.from_chain(parse_case(text).model)
+        meas = read_measured(csv)
+        run = prepare_run(rig, meas)
+        sim_times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            simulate(run.model, run.times, float(run.times[-1]))
+            sim_times.append(time.perf_counter() - t0)
+        times = []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            r = run_diagnosis(rig, [meas], n_starts=1)
+            times.append(time.perf_counter() - t0)
+    med, sim = statistics.median(times), statistics.median(sim_times)
+    print(f"chain (3 inertias, spline contact): diagnosis of a 2-s record ({len(meas.t)} samples), all "
+          f"candidates, 1 start, 2 workers: median {med:.1f} s over {args.repeat} (min {min(times):.1f}, "
+          f"max {max(times):.1f}); cause {r.cause}")
+    print(f"one 2-s chain simulation: median {sim * 1e3:.0f} ms; ratio diagnosis / simulation = {med / sim:.0f}")
+    print(f"budget 60 s: {'met' if med < 60 else 'NOT met'}")
+
+
+def sdof(args) -> None:
     text, frame, truth = synth.scenario(7, "stage_damping", 0.01, 2.0)
     with tempfile.TemporaryDirectory() as tmp:
         csv = Path(tmp) / "m.csv"
@@ -58,7 +98,6 @@ def main(argv=None) -> int:
     print(f"one 2-s simulation: median {sim * 1e3:.1f} ms; ratio diagnosis / simulation = {med / sim:.0f} "
           f"({n_sim} fit evaluations counted in the ranking)")
     print(f"budget 60 s: {'met' if med < 60 else 'NOT met'}")
-    return 0
 
 
 if __name__ == "__main__":

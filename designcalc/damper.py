@@ -28,6 +28,7 @@ table; :meth:`ClutchDamper.segments` returns it.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -192,6 +193,15 @@ class ClutchDamper:
             elastic_torques=self.elastic_torques * elastic_scale,
             hysteresis_torques=self.hysteresis_torques * hysteresis_scale,
         )
+
+    def with_friction(self, torque: float) -> "ClutchDamper":
+        """A copy with a constant dry-friction torque T_c [N·m] ≥ 0 in parallel (bearings, seals
+        between the damper's two ends): T_c sgn(θ̇) has the damper's relative velocity, so it adds
+        to the hysteresis amplitude everywhere, H(θ) + T_c (Krak 2016, Eq. 16 with an added
+        constant; exact, the stick band included)."""
+        if not (math.isfinite(torque) and torque >= 0):
+            raise InputError(f"{self.field_prefix}.coulomb_torque", torque, "must be a torque >= 0 N·m")
+        return dataclasses.replace(self, hysteresis_torques=self.hysteresis_torques + float(torque))
 
     # ------------------------------------------------------------------ segment table
     @cached_property

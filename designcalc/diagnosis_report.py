@@ -193,12 +193,18 @@ MECHANISM_EQUATIONS = {
     "coulomb_friction": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) "
                          r"+ T_{c}\,\mathrm{sgn}(\dot{\theta}) = T(t)",
                          "a constant dry-friction torque T_c [N·m] independent of the stage (bearings, seals) "
-                         "added to the single-inertia model", "Krak 2016, Eq. 15 with an added term", "DERIVED"),
+                         "added to the single-inertia model (chain case: added to the clutch damper's H, the "
+                         "same law between its two ends)", "Krak 2016, Eq. 15 with an added term", "DERIVED"),
     "hysteresis_level": (r"T_{D} = T_{K}(\theta) + k\,H(\theta)\,\Psi(\dot{\theta})",
                          "the damper hysteresis scaled by the fitted factor k [-]", "Krak 2016, Eq. 16", "DERIVED"),
     "stiffness_error": (r"K_{D}(\theta) \to f\,K_{D}(\theta)\ \text{in one stage}",
                         "one stage's stiffness scaled by the fitted factor f [-] about its end nearest theta = 0, "
                         "the curve beyond shifted to stay continuous", "Krak 2016, Eq. 17", "DERIVED"),
+    "spline_compliance": (r"T_{23} = K_{23}\,f(	heta_{2}-	heta_{3};\,b/2) + C_{23}\,(\dot{	heta}_{2}-\dot{	heta}_{3})"
+                          r"\ 	ext{in contact},\ 0\ 	ext{in the free play}",
+                          "compliant spline contact with total free play b: the fitted contact stiffness K_23 "
+                          "[N·m/rad] and free play b [rad] replace the case's (f is the dead-zone function)",
+                          "Saleh 2015, Eq. 6", "RECON"),
 }
 
 

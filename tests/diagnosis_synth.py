@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -141,3 +142,97 @@ def scenario(seed: int, mechanism: str, noise: float, duration: float = 2.0):
     nominal = nominal_model(p)
     truth, params = hide(nominal, mechanism, rng)
     return case_text(p, duration), measure(truth, rng, noise, duration), params
+
+
+# ---------------------------------------------------------------------------------------------
+# chain rigs: the 3-inertia model with a compliant spline (Saleh 2015, Fig. 5a)
+# ---------------------------------------------------------------------------------------------
+CHAIN_CASE = Path(__file__).resolve().parent.parent / "cases" / "saleh2015-a1-3dof.toml"
+CHAIN_MECHANISMS = ("spline_compliance", "stage_damping", "viscous_damping", "coulomb_friction",
+                    "hysteresis_level", "stiffness_error", "none")
+CHAIN_DURATION = 0.8  # [s] the case's duration; the motion has died out by then
+
+
+def chain_case_text(rng: np.random.Generator | None = None) -> str:
+    """The nominal chain case (cases/saleh2015-a1-3dof.toml) with seeded random arm inertia
+    (2.3–2.9 kg·m²), release torque T_o (1500–1750 N·m) and bearing loss (3.5–6 N·m·s/rad);
+    ``rng=None`` gives the shipped case unchanged."""
+    import tomllib
+
+    from designcalc.diagnosis.casewrite import dumps
+
+    if rng is None:
+        return CHAIN_CASE.read_text()
+    doc = tomllib.loads(CHAIN_CASE.read_text())
+    doc["case"]["id"] = "synthetic-chain-rig"
+    doc["inertias"][0]["J"] = float(rng.uniform(2.3, 2.9))
+    doc["loads"][0]["initial_torque"] = float(rng.uniform(1500.0, 1750.0))
+    next(c for c in doc["couplings"] if c["name"] == "bearing")["damping"] = float(rng.uniform(3.5, 6.0))
+    doc["simulation"]["sample_period"] = SAMPLE_PERIOD
+    return dumps(doc)
+
+
+def chain_rig(text: str):
+    from designcalc.diagnosis.chainrig import ChainRig
+
+    return ChainRig.from_chain(parse_case(text).model)
+
+
+def hide_chain(rig, mechanism: str, rng: np.random.Generator):
+    """(truth rig, true parameters) with ``mechanism`` hidden at a random magnitude.
+
+    Magnitudes as :func:`hide` (reference stiffness and frequency of the rigid reduction), and for
+    ``spline_compliance`` a worn spline: contact stiffness 0.2–0.5 of the nominal and total free
+    play 0.8–1.6° (nominal 0.4°).
+    """
+    k = float(rig.damper.stiffness(rig.initial_angle))
+    w = math.sqrt(k / rig.inertia)
+    if mechanism == "none":
+        return rig, {}
+    if mechanism == "spline_compliance":
+        sp = rig.coupling("spline")
+        K = float(rng.uniform(0.2, 0.5)) * sp.stiffness
+        b = math.radians(float(rng.uniform(0.8, 1.6)))
+        return rig.with_coupling(dataclasses.replace(sp, stiffness=K, backlash=b)), \
+            {"spline_stiffness": K, "spline_backlash": b}
+    if mechanism == "stage_damping":
+        c_s = float(rng.uniform(0.02, 0.06)) / w
+        return rig.with_damper(dataclasses.replace(rig.damper, stage_damping=c_s)), {"stage_damping": c_s}
+    if mechanism == "viscous_damping":
+        bearing = rig.coupling("bearing")
+        C = bearing.damping + float(rng.uniform(0.01, 0.03)) * 2 * math.sqrt(rig.inertia * k)
+        return rig.with_coupling(dataclasses.replace(bearing, damping=C)), {"damping": C}
+    if mechanism == "coulomb_friction":
+        Tc = float(rng.uniform(5.0, 20.0))
+        return rig.with_damper(rig.damper.with_friction(Tc)), {"coulomb_torque": Tc}
+    if mechanism == "hysteresis_level":
+        kh = float(rng.uniform(0.4, 0.7)) if rng.random() < 0.5 else float(rng.uniform(1.5, 2.2))
+        return rig.with_damper(rig.damper.scaled(hysteresis_scale=kh)), {"hysteresis_scale": kh}
+    if mechanism == "stiffness_error":
+        stage = str(rng.choice(["III+", "III-"]))
+        f = float(rng.uniform(0.85, 0.93)) if rng.random() < 0.5 else float(rng.uniform(1.07, 1.15))
+        return rig.with_damper(scale_stage_stiffness(rig.damper, stage, f)), {"stiffness_scale": f, "stage": stage}
+    raise KeyError(mechanism)
+
+
+def measure_chain(truth, rng: np.random.Generator, noise: float, duration: float = CHAIN_DURATION) -> pd.DataFrame:
+    """A vibrometer-like record of the measured inertia (the torsion arm) of a chain rig, as
+    :func:`measure`: t, theta (integrated noisy ω), omega, torque."""
+    from designcalc.diagnosis.chainrig import simulate
+
+    t = np.arange(int(round(duration / SAMPLE_PERIOD)) + 1) * SAMPLE_PERIOD
+    torque = truth.excitation(t)
+    truth = truth.with_excitation(TorqueTable(t, torque))
+    theta, omega, _, _ = simulate(truth, t, float(t[-1]))
+    sigma = noise * float(np.max(np.abs(omega)))
+    w = omega + rng.normal(0.0, sigma, len(t))
+    th = theta[0] + cumulative_trapezoid(w, t)
+    return pd.DataFrame({"t": t, "theta": th, "omega": w, "torque": torque})
+
+
+def chain_scenario(seed: int, mechanism: str, noise: float, duration: float = CHAIN_DURATION):
+    """(case text, measurement frame, true parameters) of a seeded chain scenario."""
+    rng = np.random.default_rng(seed)
+    text = chain_case_text(rng)
+    truth, params = hide_chain(chain_rig(text), mechanism, rng)
+    return text, measure_chain(truth, rng, noise, duration), params

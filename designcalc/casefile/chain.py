@@ -28,6 +28,7 @@ from .common import (Angle, AngularVelocity, CaseInfo, Dimensionless, Inertia as
 from .sdof import DamperTable, damper_from_table
 
 
+
 class MotionTable(Table):
     type: Literal["run-up", "speed-table", "speed-csv"]
     speed: Optional[list[tuple[Time, AngularVelocity]]] = None
@@ -56,6 +57,7 @@ class CouplingEntry(Table):
     damper: Optional[DamperTable] = None
     beta: Optional[Dimensionless] = None
     beta_stage: Optional[str] = None
+    coulomb_torque: Optional[Torque] = None
 
 
 class LoadEntry(Table):
@@ -100,7 +102,7 @@ class ChainDocument(Table):
 _KEYS = {
     "spring": ({"stiffness"}, {"damping"}),
     "viscous": ({"damping"}, set()),
-    "clutch-damper": ({"damper"}, {"beta", "beta_stage"}),
+    "clutch-damper": ({"damper"}, {"beta", "beta_stage", "coulomb_torque"}),
     "contact": ({"stiffness", "backlash"}, {"damping"}),
     "gear-mesh": ({"stiffness", "backlash", "radius_a", "radius_b"}, {"damping"}),
 }
@@ -111,7 +113,8 @@ _KINDS = {
     "gear-mesh": {"stiffness": "linear_stiffness", "damping": "linear_damping", "backlash": "length",
                   "radius_a": "length", "radius_b": "length"},
 }
-_OPTIONAL_KEYS = ("stiffness", "damping", "backlash", "radius_a", "radius_b", "damper", "beta", "beta_stage")
+_OPTIONAL_KEYS = ("stiffness", "damping", "backlash", "radius_a", "radius_b", "damper", "beta", "beta_stage",
+                  "coulomb_torque")
 
 
 def _coupling(n: int, c: CouplingEntry):
@@ -127,6 +130,10 @@ def _coupling(n: int, c: CouplingEntry):
             raise InputError(f"{where}.{key}", None, f"is required for a '{c.type}' coupling")
     if c.type == "clutch-damper":
         damper = damper_from_table(c.damper, f"{where}.damper")
+        if c.coulomb_torque is not None:
+            if not (math.isfinite(c.coulomb_torque) and c.coulomb_torque >= 0):
+                raise InputError(f"{where}.coulomb_torque", c.coulomb_torque, "must be a torque >= 0 N·m")
+            damper = damper.with_friction(c.coulomb_torque)
         return ClutchDamperCoupling(c.name, c.a, c.b, damper)
     q = {}
     for key, kind in _KINDS[c.type].items():

@@ -17,7 +17,7 @@ from . import app
 OUTPUTS = ("diagnosis.json", "diagnosis.html", "extended_case.toml")
 
 
-def _geometry(text: str | None, case):
+def _geometry(text: str | None, model):
     if text is None:
         return None
     from ..measured import VibrometerGeometry
@@ -34,14 +34,19 @@ def _geometry(text: str | None, case):
     else:  # static balance of T_f on the elastic curve (Krak 2016, Section 4)
         import numpy as np
 
-        d = case.model.damper
-        theta_f = float(np.interp(case.model.excitation.final_torque, d.elastic_torques, d.elastic_angles))
+        from ..diagnosis.chainrig import ChainRig
+
+        if isinstance(model, ChainRig):  # the measured inertia's static angle under T_f
+            theta_f = model.final_angle
+        else:
+            d = model.damper
+            theta_f = float(np.interp(model.excitation.final_torque, d.elastic_torques, d.elastic_angles))
     return VibrometerGeometry(L, phi_o, phi_f, theta_f)
 
 
 @app.command()
 def diagnose(
-    case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Nominal case file (TOML, model sdof-step)."),
+    case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Nominal case file (TOML, model sdof-step or chain)."),
     more: Optional[List[Path]] = typer.Argument(None, metavar="[FILE2.csv ...]",
                                                 help="Further measured runs of the same rig."),
     measured: List[Path] = typer.Option(..., "--measured", help="Measured run (CSV); more may follow."),
@@ -52,10 +57,13 @@ def diagnose(
     starts: int = typer.Option(2, "--starts", help="Least-squares starts per candidate."),
     vibrometer: Optional[str] = typer.Option(None, "--vibrometer",
                                              help="Rig geometry for a raw u_dot column: 'L_uo,phi_o,phi_f[,theta_f]'."),
+    inertia: Optional[str] = typer.Option(None, "--inertia",
+                                          help="Chain case: the measured inertia (default: the one carrying the "
+                                               "applied torque)."),
 ) -> None:
     """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it."""
     from ..casefile import load_case
-    from ..diagnosis.pipeline import check_model, diagnose_case, read_runs
+    from ..diagnosis.pipeline import diagnose_case, diagnosis_model, read_runs
     from ..diagnosis_report import render_html
     from ..io import atomic_write_text, prepare_output_dir, write_json
 
@@ -69,12 +77,12 @@ def diagnose(
         raise InputError("--starts", starts, "must be between 1 and 10")
     files = list(measured) + list(more or [])
     case = load_case(case_file)
-    check_model(case)
-    geometry = _geometry(vibrometer, case)
-    runs = read_runs(case, files, geometry)  # bad data is refused before the output directory is touched
+    model = diagnosis_model(case, inertia)
+    geometry = _geometry(vibrometer, model)
+    runs = read_runs(case, files, geometry, inertia)  # bad data is refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, *files], OUTPUTS)
     d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
-                      starts=starts, geometry=geometry, runs=runs)
+                      starts=starts, geometry=geometry, runs=runs, inertia=inertia)
     result, doc = d.result, d.document
     ext = out_dir / "extended_case.toml"
     if d.extended_case is not None:

@@ -44,7 +44,7 @@ def _value(v) -> str:
 
 def dumps(doc: dict, header: str = "") -> str:
     """Minimal TOML writer for case documents (top-level tables of scalars, arrays and inline
-    tables; nested tables become ``[a.b]``)."""
+    tables; nested tables become ``[a.b]``; lists of tables become ``[[name]]`` entries)."""
     lines = [f"# {line}" if line else "#" for line in header.splitlines()]
     if lines:
         lines.append("")
@@ -60,13 +60,57 @@ def dumps(doc: dict, header: str = "") -> str:
         for k, v in subs.items():
             table(f"{name}.{_key(k)}" if name else _key(k), v)
 
-    top = {k: v for k, v in doc.items() if not isinstance(v, dict)}
+    def is_array_of_tables(v) -> bool:
+        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+    top = {k: v for k, v in doc.items() if not isinstance(v, dict) and not is_array_of_tables(v)}
     for k, v in top.items():
         lines.append(f"{_key(k)} = {_value(v)}")
     for k, v in doc.items():
         if isinstance(v, dict):
             table(_key(k), v)
+        elif is_array_of_tables(v):  # [[couplings]] entries, each with its sub-tables
+            for entry in v:
+                lines.append(f"[[{_key(k)}]]")
+                for kk, x in entry.items():
+                    if not isinstance(x, dict):
+                        lines.append(f"{_key(kk)} = {_value(x)}")
+                lines.append("")
+                for kk, x in entry.items():
+                    if isinstance(x, dict):
+                        table(f"{_key(k)}.{_key(kk)}", x)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _apply(doc: dict, path: tuple, value) -> None:
+    """Set one patch entry: ``(table, key)`` of an sdof-step case, or ``("couplings", name, key)``
+    / ``("couplings", name, "damper", key)`` of a chain case; ``("couplings", name)`` with a
+    table value adds a coupling."""
+    if path[0] != "couplings":
+        tab, key = path
+        doc.setdefault(tab, {})
+        if tab == "damping" and key == "C":
+            doc[tab].pop("zeta", None)
+        doc[tab][key] = value
+        return
+    couplings = doc.setdefault("couplings", [])
+    name = path[1]
+    entry = next((c for c in couplings if c.get("name") == name), None)
+    if len(path) == 2:
+        if entry is not None:
+            raise ValueError(f"coupling {name!r} exists already")
+        couplings.append(dict(value))
+        return
+    if entry is None:
+        raise ValueError(f"no coupling named {name!r} in the case")
+    if len(path) == 3:
+        entry[path[2]] = value
+        return
+    sub, key = path[2], path[3]
+    entry.setdefault(sub, {})[key] = value
+    if sub == "damper" and key == "stage_damping":  # the fitted c_s replaces a beta
+        entry.pop("beta", None)
+        entry.pop("beta_stage", None)
 
 
 def extended_case_text(document: dict, patch: dict, cause: str, parameters: dict, sources) -> str:
@@ -77,7 +121,8 @@ def extended_case_text(document: dict, patch: dict, cause: str, parameters: dict
     document : dict
         The nominal case document (``tomllib`` output).
     patch : dict
-        ``{(table, key): value}`` in SI (from :meth:`DiagnosisResult.case_patch`).
+        ``{(table, key): value}`` in SI (from :meth:`DiagnosisResult.case_patch`); chain cases use
+        coupling paths (see :func:`_apply`).
     cause : str
         The mechanism name.
     parameters : dict
@@ -86,11 +131,8 @@ def extended_case_text(document: dict, patch: dict, cause: str, parameters: dict
         Measured files.
     """
     doc = copy.deepcopy(document)
-    for (tab, key), value in patch.items():
-        doc.setdefault(tab, {})
-        if tab == "damping" and key == "C":
-            doc[tab].pop("zeta", None)
-        doc[tab][key] = value
+    for path, value in patch.items():
+        _apply(doc, tuple(path), value)
     case = doc.setdefault("case", {})
     case["id"] = f"{case.get('id', 'case')}-extended"
     case["title"] = f"{case.get('title', '')} (extended: {cause})".strip()

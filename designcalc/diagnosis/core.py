@@ -25,7 +25,10 @@ not see) guards against a candidate that only absorbs a feature of the training 
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import multiprocessing as mp
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +36,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..sdof import SdofStepModel
 from . import mechanisms as mech
+from .chainrig import ChainRig
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
 from .fit import FitResult, Problem, error_ratio, fit_baseline, fit_candidate, make_problem, simulate_windows
 from .simulate import Simulated, prepare_run, simulate_run
@@ -86,7 +90,7 @@ class DiagnosisResult:
         """{(table, key): value} expressing the extended model in the case format."""
         if self.final is None:
             return {}
-        return self.final.candidate.case_patch(self.final.values)
+        return mech.case_patch(self.final.candidate, self.problem.runs[0].model, self.final.values)
 
     def ranking(self) -> list[dict]:
         """Every candidate cause (best variant of each) and the baseline, best score first."""
@@ -159,7 +163,7 @@ class DiagnosisResult:
                 "error": "RMS(sim - meas) / RMS(meas - mean of the record's final tenth) of the fit signal "
                          "on the held-out windows; error_theta the same for theta",
             },
-            "absent": dict(mech.ABSENT),
+            "absent": mech.absent(p.runs[0].model),
             "warnings": list(self.warnings),
         }
 
@@ -186,7 +190,8 @@ def _view(problem: Problem, models) -> ModelView:
                      error_theta_full=error_ratio(problem, simd, windows, "theta"))
 
 
-def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale: float) -> mech.Context:
+def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale: float,
+             coulomb_torque: float = 0.0) -> mech.Context:
     m0 = measured[0].metrics
     k = m0.reference_stiffness
     model = problem.runs[0].model
@@ -194,18 +199,20 @@ def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale
     visited = tuple(dict.fromkeys(s for sig in measured for s in sig.visited))
     return mech.Context(reference_stiffness=k, reference_frequency=math.sqrt(k / model.inertia),
                         torque_step=float(max(steps)), visited_stages=visited,
-                        hysteresis_scale=hysteresis_scale)
+                        hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque)
 
 
 def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...] | None = None,
                   signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
-                  n_starts: int = 2, max_nfev: int = 40, hysteresis_scale: float = 1.0) -> DiagnosisResult:
+                  n_starts: int = 2, max_nfev: int = 40, hysteresis_scale: float = 1.0,
+                  coulomb_torque: float = 0.0, workers: int | None = None) -> DiagnosisResult:
     """Diagnose what ``model`` gets wrong about ``measurements`` (see the module docstring).
 
     Parameters
     ----------
-    model : SdofStepModel
-        The case's nominal model (its excitation and initial state are replaced per run).
+    model : SdofStepModel or ChainRig
+        The case's nominal model (its excitation and initial state are replaced per run); a chain
+        case is wrapped by :meth:`designcalc.diagnosis.chainrig.ChainRig.from_chain`.
     measurements : sequence of designcalc.measured.Measurement
         One or more runs of the same rig.
     causes : tuple of str, optional
@@ -220,6 +227,11 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         Least-squares starts per candidate and evaluations per start.
     hysteresis_scale : float
         The case's ``[damper] hysteresis_scale`` (the extended case multiplies it).
+    coulomb_torque : float
+        A chain case's clutch ``coulomb_torque`` [N·m] (already in its H; the fit adds to it).
+    workers : int, optional
+        Processes fitting candidates in parallel (default: ``DESIGNCALC_WORKERS``, else the CPU
+        count for a chain rig and 1 for the single-inertia model; the results do not depend on it).
     """
     measurements = list(measurements)
     runs = [prepare_run(model, m) for m in measurements]
@@ -237,9 +249,9 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         discrepancies += findings(sm, sb, res, problem.noise[i], problem.signal, name,
                                   p2p_noise=p2p_noise(r, sm))
 
-    ctx = _context(problem, measured, hysteresis_scale)
+    ctx = _context(problem, measured, hysteresis_scale, coulomb_torque)
     cands = mech.candidates(model, ctx, causes)
-    fits = tuple(_fit_all(problem, cands, n_starts, max_nfev))
+    fits = tuple(_fit_all(problem, cands, n_starts, max_nfev, workers))
 
     accepted = final = None
     cause = mech.NONE
@@ -303,12 +315,49 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                            warnings=tuple(warnings))
 
 
-def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int):
+_JOBS: tuple = ()  # (problem, candidates, n_starts, max_nfev) for forked workers
+
+
+def _fit_index(i: int) -> FitResult:
+    problem, cands, n_starts, max_nfev = _JOBS
+    f = fit_candidate(problem, cands[i], n_starts=n_starts, max_nfev=max_nfev)
+    return dataclasses.replace(f, candidate=None)  # closures do not pickle; the parent re-attaches
+
+
+def _workers(requested: int | None, n: int, heavy: bool) -> int:
+    """Worker processes: ``requested``, else ``DESIGNCALC_WORKERS``, else the CPU count for heavy
+    fits (chain rigs, ~0.2 s per simulation) and 1 for the compiled single-inertia solver (a whole
+    diagnosis takes less time than starting the processes)."""
+    if requested is None:
+        env = os.environ.get("DESIGNCALC_WORKERS")
+        requested = int(env) if env and env.isdigit() else ((os.cpu_count() or 1) if heavy else 1)
+    if "fork" not in mp.get_all_start_methods():
+        return 1
+    return max(1, min(int(requested), n))
+
+
+def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int | None = None):
     """Fit every candidate, every variant of a cause included (stiffness_error: one per stage the
     motion visits; a grid screening that fitted only the best few variants missed the true stage
-    when two stages gave similar grid costs)."""
-    for c in cands:
-        yield fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev)
+    when two stages gave similar grid costs).
+
+    The fits are independent and deterministic: with ``workers`` > 1 (see :func:`_workers`) they
+    run in forked processes, with identical results."""
+    global _JOBS
+    n = _workers(workers, len(cands), isinstance(problem.runs[0].model, ChainRig))
+    if n <= 1:
+        return [fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev) for c in cands]
+    from concurrent.futures import ProcessPoolExecutor
+
+    _JOBS = (problem, tuple(cands), n_starts, max_nfev)
+    try:
+        # the two-parameter fits first: the longest jobs start early
+        order = sorted(range(len(cands)), key=lambda i: -len(cands[i].parameters))
+        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as ex:
+            futures = {i: ex.submit(_fit_index, i) for i in order}
+            return [dataclasses.replace(futures[i].result(), candidate=cands[i]) for i in range(len(cands))]
+    finally:
+        _JOBS = ()
 
 
 def _residual_rms(problem: Problem, i: int, sim: Simulated) -> float:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..metrics import StepMetrics, contact_angles, normalization, step_metrics
+from .chainrig import ChainRig
 from .envelope import DecayFit, peak_amplitudes, stage_decay
 from .simulate import PreparedRun, Simulated
 
@@ -47,9 +48,15 @@ class Signature:
 
 
 def signature(run: PreparedRun, t, theta, alpha, torque) -> Signature:
-    """Metrics (:func:`designcalc.metrics.step_metrics`) and per-stage envelope of a response."""
+    """Metrics (:func:`designcalc.metrics.step_metrics`) and per-stage envelope of a response.
+
+    For a chain rig θ is the measured inertia's angle; the metrics are computed on
+    θ − ``angle_offset`` (:class:`.chainrig.ChainRig`), and the visited stages only after the
+    excitation has ended (before, the arm is twisted ahead of the damper by T(t)/K_series)."""
     model = run.model
     theta0 = float(model.initial_angle)
+    shift = float(getattr(model, "angle_offset", 0.0))
+    theta = np.asarray(theta, dtype=float) - shift
     norm = normalization(model.damper, model.inertia, theta0)
     theta_final = float(np.mean(theta[-max(len(theta) // 10, 1):]))
     contacts = contact_angles(model.damper, theta_final)
@@ -74,8 +81,12 @@ def signature(run: PreparedRun, t, theta, alpha, torque) -> Signature:
         periods = [pt[i + 1] - pt[i] for i in idx if i + 1 < len(pt)]
         stages.append(StageDecay(label, stage_decay(amp[longest]),
                                  float(np.mean(periods)) if periods else float("nan"), len(periods)))
+    span = theta
+    if isinstance(model, ChainRig):
+        after = tt >= float(model.excitation.times[-1]) - 1e-12
+        span = theta[after] if np.count_nonzero(after) > 1 else theta
     visited = tuple(dict.fromkeys(model.damper.stage_at(float(x)).short
-                                  for x in np.linspace(np.min(theta), np.max(theta), 400)))
+                                  for x in np.linspace(np.min(span), np.max(span), 400)))
     return Signature(metrics=m, peak_times=pt, amplitudes=amp, stages=tuple(stages), visited=visited)
 
 

@@ -17,7 +17,8 @@ runs the last run is held out (the fit sees the others); with one run the fit se
 ``train_fraction`` of its active part and the rest is held out.
 
 Each candidate is fitted by bounded least squares (:func:`scipy.optimize.least_squares`, trust
-region reflective) on parameters normalised to [0, 1] over their bounds, from several starts: the
+region reflective) on parameters normalised to [0, 1] over their bounds (over the logarithm of
+the bounds for a parameter flagged ``log``, the spline stiffness), from several starts: the
 best points of a coarse grid of start values. Standard errors come from the Jacobian at the
 optimum, cov = (JᵀJ)⁻¹ · max(1, χ²/(n − k)) (the factor inflates them when the model does not
 fit to the noise level).
@@ -248,14 +249,21 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
         A single start (SI values) instead of the grid (used for the final refit).
     """
     specs = candidate.parameters
-    lo = np.array([p.lower for p in specs])
-    hi = np.array([p.upper for p in specs])
+    log = np.array([p.log for p in specs], dtype=bool)
+    lo = np.array([math.log(p.lower) if p.log else p.lower for p in specs])
+    hi = np.array([math.log(p.upper) if p.log else p.upper for p in specs])
     span = np.where(hi > lo, hi - lo, 1.0)
     windows = problem.train if windows is None else windows
     nfev = 0
 
     def to_x(u):
-        return lo + np.clip(u, 0.0, 1.0) * span
+        w = lo + np.clip(u, 0.0, 1.0) * span
+        return np.where(log, np.exp(w), w)
+
+    def to_u(x):
+        x = np.asarray(x, dtype=float)
+        w = np.where(log, np.log(np.maximum(x, 1e-300)), x)
+        return np.clip((w - lo) / span, 0.0, 1.0)
 
     def fun(u):
         nonlocal nfev
@@ -268,15 +276,15 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
 
     n_res = len(residuals(problem, models_for(problem, None, None), windows))
     if start is not None:
-        starts = [np.clip((np.asarray(start, float) - lo) / span, 0.0, 1.0)]
+        starts = [to_u(start)]
     else:
         grid = np.array(np.meshgrid(*[np.array(p.grid) for p in specs], indexing="ij")).reshape(len(specs), -1).T
         costs = []
         for g in grid:
-            r = fun((g - lo) / span)
+            r = fun(to_u(g))
             costs.append(float(np.sum(r ** 2)))
         order = np.argsort(costs)
-        starts = [np.clip((grid[i] - lo) / span, 0.0, 1.0) for i in order[:max(1, n_starts)]]
+        starts = [to_u(grid[i]) for i in order[:max(1, n_starts)]]
     best = None
     for u0 in starts:
         u0 = np.clip(u0, 1e-9, 1 - 1e-9)
@@ -289,10 +297,11 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
     chi2 = float(np.sum(r ** 2))
     n = len(r)
     k = len(specs)
-    jac = np.asarray(best.jac) * (1.0 / span)  # d r / d x
+    dxdu = np.where(log, x, 1.0) * span  # dx/du (x = exp(w) on a log scale)
+    jac = np.asarray(best.jac)  # d r / d u (normalised: well conditioned, unlike d r / d x)
     try:
-        cov = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1))
-        stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        cov_u = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1))
+        stderr = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * dxdu
     except np.linalg.LinAlgError:  # pragma: no cover
         stderr = np.full(k, np.nan)
     bic = chi2 + k * math.log(max(n, 1)) + 2.0 * math.log(max(candidate.n_variants, 1))

@@ -1,34 +1,41 @@
 """Candidate mechanisms of the model-discrepancy diagnosis (the vocabulary is a contract).
 
-Each mechanism turns the nominal :class:`designcalc.sdof.SdofStepModel` into an extended one with
-``dataclasses.replace`` and names the case-file keys that express it:
+Each mechanism turns the nominal model into an extended one and names the case-file keys that
+express it. The nominal model is a :class:`designcalc.sdof.SdofStepModel` (``sdof-step`` case)
+or a :class:`.chainrig.ChainRig` (``chain`` case: the clutch damper, its parallel viscous
+coupling and the spline contact of the chain carry the mechanism):
 
 ====================  =============================================  ==============================
-name                  mechanism (parameter [unit])                   case key
+name                  mechanism (parameter [unit])                   case key (sdof-step | chain)
 ====================  =============================================  ==============================
-``stage_damping``     T_v = c_s K_D(θ) θ̇, viscous damping ∝ local     ``[damper] stage_damping``
-                      damper stiffness (Saleh 2015, Eqs. 11–12);
+``stage_damping``     T_v = c_s K_D(θ) θ̇, viscous damping ∝ local     ``[damper] stage_damping`` |
+                      damper stiffness (Saleh 2015, Eqs. 11–12);      clutch ``damper.stage_damping``
                       c_s [s] (total)
-``viscous_damping``   uniform viscous damping C θ̇; C [N·m·s/rad]      ``[damping] C``
-                      (total, the case's C plus the addition)
-``coulomb_friction``  constant dry friction T_c sgn(θ̇) of bearings    ``[friction] coulomb_torque``
-                      and seals; T_c [N·m] (total)
+``viscous_damping``   uniform viscous damping C θ̇; C [N·m·s/rad]      ``[damping] C`` | ``damping``
+                      (total, the case's C plus the addition)         of the viscous coupling in
+                                                                     parallel with the clutch
+``coulomb_friction``  constant dry friction T_c sgn(θ̇) of bearings    ``[friction] coulomb_torque`` |
+                      and seals; T_c [N·m] (total)                   clutch ``coulomb_torque``
 ``hysteresis_level``  hysteresis k·H(θ) instead of H(θ); k [-]        ``[damper] hysteresis_scale``
-                      (relative to the case)
+                      (relative to the case)                         | clutch ``damper.…``
 ``stiffness_error``   one stage's stiffness × f [-]                  ``[damper] stage_stiffness_scale``
-                      (:mod:`designcalc.stage_stiffness`)
+                      (:mod:`designcalc.stage_stiffness`)             | clutch ``damper.…``
+``spline_compliance`` compliant spline contact with backlash          ``stiffness``, ``backlash`` of
+                      (Saleh 2015, Eq. 6): contact stiffness K       the chain's ``contact``
+                      [N·m/rad] and total free play b [rad]          coupling (chain cases only)
 ``none``              the baseline explains the data within noise    (no change)
 ====================  =============================================  ==============================
 
-``spline_compliance`` (compliant spline contact with backlash) needs the multi-inertia models and
-is not available here: it is listed in :data:`ABSENT`. A new mechanism registers a builder with
+``spline_compliance`` needs a chain case with a ``contact`` coupling; for other models it is
+reported as absent (:func:`absent`). A new mechanism registers a builder with
 :func:`register_candidate`; the builder receives the nominal model and a :class:`Context` and
 returns zero or more :class:`Candidate` objects (``stiffness_error`` returns one per stage the
-motion visits).
+motion visits, ``spline_compliance`` one per contact coupling).
 
 Parameter bounds are physical and wide: damping ratios up to 0.5 in the stage that holds the
 initial angle, friction up to 10 % of the torque step, hysteresis factor 0–5, stiffness factor
-0.5–2.
+0.5–2, spline stiffness 0.02–3 times the nominal (fitted on a logarithmic scale) and free play up
+to five times the nominal or 3°, whichever is larger.
 """
 
 from __future__ import annotations
@@ -40,22 +47,33 @@ from typing import Callable
 
 import numpy as np
 
+from ..chain.elements import ViscousDamper
 from ..sdof import SdofStepModel
 from ..stage_stiffness import scalable_stages, scale_stage_stiffness
+from .chainrig import ChainRig
 
 NONE = "none"
 
-#: mechanisms of the issue that this branch cannot fit, and why
+#: mechanisms of the vocabulary that a model cannot express, and why (see :func:`absent`)
 ABSENT = {
-    "spline_compliance": "needs the multi-inertia models (compliant spline contact with backlash); "
-                         "not available for the single-inertia sdof-step model",
+    "spline_compliance": "needs a multi-inertia chain case with a spline 'contact' coupling (compliant "
+                         "contact with backlash, Saleh 2015 Fig. 5a); the single-inertia sdof-step model "
+                         "has a rigid spline",
 }
+
+
+def absent(model) -> dict[str, str]:
+    """Mechanisms of the vocabulary that ``model`` cannot express, with the reason."""
+    if isinstance(model, ChainRig) and model.contacts:
+        return {}
+    return dict(ABSENT)
 
 
 @dataclass(frozen=True)
 class ParameterSpec:
     """One fitted parameter: name (JSON key), unit, bounds, the value that reproduces the
-    baseline, and the grid of start values."""
+    baseline, the grid of start values, and whether the fit works on log(value) (a stiffness
+    that may be wrong by a factor of ten; then 0 < lower)."""
 
     name: str
     unit: str
@@ -63,6 +81,7 @@ class ParameterSpec:
     upper: float
     nominal: float
     grid: tuple[float, ...]
+    log: bool = False
 
 
 @dataclass(frozen=True)
@@ -102,13 +121,15 @@ class Candidate:
 class Context:
     """What the builders may use: reference stiffness K_o [N·m/rad] and angular frequency
     ω_o [rad/s] of the stage holding the initial angle, torque step |T_o − T_f| [N·m], the stages
-    the measured motion visits, and the case's own scale factors."""
+    the measured motion visits, and the case's own values of the keys a patch multiplies or adds
+    to (hysteresis scale [-]; a chain clutch's coulomb_torque [N·m], already inside its H)."""
 
     reference_stiffness: float
     reference_frequency: float
     torque_step: float
     visited_stages: tuple[str, ...]
     hysteresis_scale: float = 1.0
+    coulomb_torque: float = 0.0
 
 
 BUILDERS: dict[str, Callable[[SdofStepModel, Context], list[Candidate]]] = {}
@@ -129,36 +150,80 @@ def _grid(lo: float, hi: float, nominal: float, n: int = 5) -> tuple[float, ...]
     return tuple(float(p) for p in pts)
 
 
+def _set_damper(m, damper):
+    if isinstance(m, ChainRig):
+        return m.with_damper(damper)
+    return dataclasses.replace(m, damper=damper)
+
+
+def _damper_key(model, key: str) -> tuple:
+    """Case-file key of a damper parameter: ``[damper] key`` or the chain clutch's ``damper.key``."""
+    if isinstance(model, ChainRig):
+        return ("couplings", model.clutch, "damper", key)
+    return ("damper", key)
+
+
 @register_candidate("stage_damping")
-def _stage_damping(model: SdofStepModel, ctx: Context) -> list[Candidate]:
+def _stage_damping(model, ctx: Context) -> list[Candidate]:
     # ζ_o = c_s ω_o / 2 in the reference stage (Saleh 2015, Eq. 12 with K_D = K_o); up to 0.5
     upper = 2.0 * 0.5 / ctx.reference_frequency
     nom = model.damper.stage_damping
     spec = ParameterSpec("stage_damping", "s", 0.0, max(upper, 2 * nom), nom,
                          _grid(0.0, 0.2 * upper, nom))
+    key = _damper_key(model, "stage_damping")
 
-    def build(m: SdofStepModel, v) -> SdofStepModel:
-        return dataclasses.replace(m, damper=dataclasses.replace(m.damper, stage_damping=float(v[0])))
+    def build(m, v):
+        return _set_damper(m, dataclasses.replace(m.damper, stage_damping=float(v[0])))
 
-    return [Candidate("stage_damping", (spec,), build, lambda v: {("damper", "stage_damping"): float(v[0])})]
+    return [Candidate("stage_damping", (spec,), build, lambda v: {key: float(v[0])})]
 
 
 @register_candidate("viscous_damping")
-def _viscous_damping(model: SdofStepModel, ctx: Context) -> list[Candidate]:
+def _viscous_damping(model, ctx: Context) -> list[Candidate]:
     critical = 2.0 * math.sqrt(model.inertia * ctx.reference_stiffness)  # C_crit of the reference stage
     nom = model.damping
     spec = ParameterSpec("damping", "N·m·s/rad", 0.0, nom + 0.5 * critical, nom,
                          _grid(0.0, nom + 0.1 * critical, nom))
+    if not isinstance(model, ChainRig):
+        def build(m: SdofStepModel, v) -> SdofStepModel:
+            return dataclasses.replace(m, damping=float(v[0]))
 
-    def build(m: SdofStepModel, v) -> SdofStepModel:
-        return dataclasses.replace(m, damping=float(v[0]))
+        return [Candidate("viscous_damping", (spec,), build, lambda v: {("damping", "C"): float(v[0])})]
+    # chain: the viscous coupling in parallel with the clutch (bearing loss C3), or a new one
+    par = model.parallel_viscous
+    cc = model.clutch_coupling
+    name = par[0].name if par else "diagnosed_viscous"
+    rest = sum(c.damping for c in par[1:])
 
-    return [Candidate("viscous_damping", (spec,), build, lambda v: {("damping", "C"): float(v[0])})]
+    def build_chain(m: ChainRig, v) -> ChainRig:
+        c = max(float(v[0]) - rest, 0.0)
+        if par:
+            return m.with_coupling(dataclasses.replace(m.coupling(name), damping=c))
+        new = ViscousDamper(name, cc.a, cc.b, c)
+        return dataclasses.replace(m, chain=dataclasses.replace(m.chain, couplings=m.chain.couplings + (new,)))
+
+    def patch(v):
+        c = max(float(v[0]) - rest, 0.0)
+        if par:
+            return {("couplings", name, "damping"): c}
+        return {("couplings", name): {"name": name, "type": "viscous", "a": cc.a, "b": cc.b, "damping": c}}
+
+    return [Candidate("viscous_damping", (spec,), build_chain, patch)]
 
 
 @register_candidate("coulomb_friction")
-def _coulomb_friction(model: SdofStepModel, ctx: Context) -> list[Candidate]:
+def _coulomb_friction(model, ctx: Context) -> list[Candidate]:
     h_max = float(np.max(model.damper.hysteresis_torques)) if len(model.damper.hysteresis_torques) else 0.0
+    if isinstance(model, ChainRig):
+        nom = ctx.coulomb_torque  # already inside the clutch's H: only an addition is fitted
+        upper = max(0.1 * ctx.torque_step, 3.0 * h_max, 2 * nom, 1e-3)
+        spec = ParameterSpec("coulomb_torque", "N·m", nom, nom + upper, nom, _grid(nom, nom + 0.3 * upper, nom))
+
+        def build_chain(m: ChainRig, v) -> ChainRig:
+            return _set_damper(m, m.damper.with_friction(max(float(v[0]) - nom, 0.0)))
+
+        return [Candidate("coulomb_friction", (spec,), build_chain,
+                          lambda v: {("couplings", model.clutch, "coulomb_torque"): float(v[0])})]
     nom = model.coulomb_torque
     upper = max(0.1 * ctx.torque_step, 3.0 * h_max, 2 * nom, 1e-3)
     spec = ParameterSpec("coulomb_torque", "N·m", 0.0, upper, nom, _grid(0.0, 0.3 * upper, nom))
@@ -171,38 +236,79 @@ def _coulomb_friction(model: SdofStepModel, ctx: Context) -> list[Candidate]:
 
 
 @register_candidate("hysteresis_level")
-def _hysteresis_level(model: SdofStepModel, ctx: Context) -> list[Candidate]:
+def _hysteresis_level(model, ctx: Context) -> list[Candidate]:
     if not np.any(model.damper.hysteresis_torques > 0):
         return []
     spec = ParameterSpec("hysteresis_scale", "-", 0.0, 5.0, 1.0, _grid(0.0, 3.0, 1.0, 7))
     base = ctx.hysteresis_scale
+    key = _damper_key(model, "hysteresis_scale")
 
-    def build(m: SdofStepModel, v) -> SdofStepModel:
-        return dataclasses.replace(m, damper=m.damper.scaled(hysteresis_scale=float(v[0])))
+    def build(m, v):
+        return _set_damper(m, m.damper.scaled(hysteresis_scale=float(v[0])))
 
-    return [Candidate("hysteresis_level", (spec,), build,
-                      lambda v: {("damper", "hysteresis_scale"): base * float(v[0])})]
+    return [Candidate("hysteresis_level", (spec,), build, lambda v: {key: base * float(v[0])})]
 
 
 @register_candidate("stiffness_error")
-def _stiffness_error(model: SdofStepModel, ctx: Context) -> list[Candidate]:
+def _stiffness_error(model, ctx: Context) -> list[Candidate]:
     stages = [s for s in scalable_stages(model.damper) if s in ctx.visited_stages]
+    key = _damper_key(model, "stage_stiffness_scale")
     out = []
     for stage in stages:
         spec = ParameterSpec("stiffness_scale", "-", 0.5, 2.0, 1.0,
                              (0.6, 0.75, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.3, 1.6))
 
-        def build(m: SdofStepModel, v, stage=stage) -> SdofStepModel:
-            return dataclasses.replace(m, damper=scale_stage_stiffness(m.damper, stage, float(v[0])))
+        def build(m, v, stage=stage):
+            return _set_damper(m, scale_stage_stiffness(m.damper, stage, float(v[0])))
 
         def patch(v, stage=stage):
-            return {("damper", "stage_stiffness_scale"): [[stage, float(v[0])]]}
+            return {key: [[stage, float(v[0])]]}
 
         out.append(Candidate("stiffness_error", (spec,), build, patch, variant=stage))
     return [dataclasses.replace(c, n_variants=len(out)) for c in out]
 
 
-def candidates(model: SdofStepModel, ctx: Context, names: tuple[str, ...] | None = None) -> list[Candidate]:
+@register_candidate("spline_compliance")
+def _spline_compliance(model, ctx: Context) -> list[Candidate]:
+    """Contact stiffness K and total free play b of each spline contact (Saleh 2015, Eq. 6)."""
+    if not isinstance(model, ChainRig):
+        return []
+    out = []
+    contacts = model.contacts
+    for c in contacts:
+        k0, b0 = float(c.stiffness), float(c.backlash)
+        b_hi = max(5.0 * b0, math.radians(3.0))
+        k_spec = ParameterSpec("spline_stiffness", "N·m/rad", 0.02 * k0, 3.0 * k0, k0,
+                               tuple(sorted({0.05 * k0, 0.2 * k0, k0})), log=True)
+        b_grid = sorted({b0, 0.0, math.radians(0.25), math.radians(0.5), math.radians(1.0), math.radians(2.0),
+                         min(2.0 * b0, b_hi)})
+        b_spec = ParameterSpec("spline_backlash", "rad", 0.0, b_hi, b0, tuple(b_grid))
+
+        def build(m: ChainRig, v, name=c.name):
+            return m.with_coupling(dataclasses.replace(m.coupling(name), stiffness=float(v[0]),
+                                                       backlash=float(v[1])))
+
+        def patch(v, name=c.name):
+            return {("couplings", name, "stiffness"): float(v[0]), ("couplings", name, "backlash"): float(v[1])}
+
+        out.append(Candidate("spline_compliance", (k_spec, b_spec), build, patch,
+                             variant=c.name if len(contacts) > 1 else None))
+    return [dataclasses.replace(x, n_variants=len(out)) for x in out]
+
+
+def case_patch(candidate: Candidate, nominal, values) -> dict:
+    """The candidate's case patch for the fitted ``values``; for a chain case the clutch's c_s
+    [s] is also written explicitly when it is not zero (a case's ``beta`` is relative to ω₁ of
+    the chain, which a fitted spline or stage stiffness would change on reading)."""
+    patch = dict(candidate.case_patch(values))
+    if isinstance(nominal, ChainRig):
+        c_s = candidate.build(nominal, values).damper.stage_damping
+        if c_s:
+            patch.setdefault(("couplings", nominal.clutch, "damper", "stage_damping"), float(c_s))
+    return patch
+
+
+def candidates(model, ctx: Context, names: tuple[str, ...] | None = None) -> list[Candidate]:
     """All candidates of the registered (or the named) mechanisms for this model."""
     out: list[Candidate] = []
     for name, builder in BUILDERS.items():

@@ -23,6 +23,8 @@ from ..excitation import TorqueTable
 from ..measured import Measurement, difference_noise
 from ..sdof import SdofStepModel
 from ..solvers import sdof_exact
+from . import chainrig
+from .chainrig import ChainRig
 
 
 #: event budget of one simulation: a 2-s rig record has fewer than 200 events; more means the
@@ -105,7 +107,7 @@ class PreparedRun:
         return dataclasses.replace(self, model=model)
 
 
-def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun:
+def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> PreparedRun:
     """Set the nominal model up for one measured run (excitation and initial state).
 
     The excitation is the measured torque when the record has one (knots simplified within three
@@ -113,7 +115,8 @@ def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun
     a sampled ramp becomes its corner knots), otherwise the case's excitation shifted to the
     record's time origin. The initial angle is the measured θ at
     ``t_start``; the initial velocity is the measured θ̇ there, or 0 when that is within three
-    noise levels of rest (a rig released from rest).
+    noise levels of rest (a rig released from rest). A chain rig (:mod:`.chainrig`) starts in
+    static equilibrium under the measured torque at t = 0.
     """
     t = measurement.t
     first = int(np.searchsorted(t, 0.0, side="left"))
@@ -128,6 +131,9 @@ def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun
         excitation = TorqueTable(t[knots] - t_start, T[knots])
     else:
         excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
+    if isinstance(nominal, ChainRig):  # released from rest: static state under the measured T(0)
+        return PreparedRun(measurement=measurement, model=nominal.with_excitation(excitation), t_start=t_start,
+                           index=index)
     omega = measurement.omega
     noise = difference_noise(omega[-max(len(omega) // 10, 8):])
     v0 = float(omega[first])
@@ -140,7 +146,8 @@ def prepare_run(nominal: SdofStepModel, measurement: Measurement) -> PreparedRun
 
 @dataclass(frozen=True)
 class Simulated:
-    """A simulation on a measured time base: record times [s] and θ, θ̇, θ̈, slip, damper torque."""
+    """A simulation on a measured time base: record times [s] and θ, θ̇, θ̈, slip, damper torque
+    (for a chain rig: of the measured inertia; slip is NaN, the damper torque the clutch's)."""
 
     t: np.ndarray
     theta: np.ndarray
@@ -164,6 +171,12 @@ def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: fl
     if until is not None:
         tau = tau[tau <= until - run.t_start + 1e-12]
     t_end = float(tau[-1]) if len(tau) else 0.0
+    if isinstance(model, ChainRig):
+        theta, omega, alpha, torque = chainrig.simulate(model, tau, max(t_end, 1e-12))
+        if not with_torque:
+            torque = np.full_like(theta, np.nan)
+        return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha,
+                         slip=np.full_like(theta, np.nan), damper_torque=torque)
     out = solve(model, tau, max(t_end, 1e-12))
     theta, omega, alpha, slip = out.T
     torque = damper_torque(model, tau, theta, omega, slip) if with_torque else np.full_like(theta, np.nan)
