@@ -45,59 +45,46 @@ def main(argv=None) -> int:
     return 0
 
 
+def timed(fn, repeat: int) -> tuple[list[float], object]:
+    """Wall times of ``repeat`` calls of ``fn`` [s] and the last result."""
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return times, out
+
+
+def bench(label: str, text: str, frame, nominal, simulate_run, repeat: int, starts: int) -> None:
+    """Time one simulation of the record and the whole diagnosis; print medians and the ratio."""
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = Path(tmp) / "m.csv"
+        frame.to_csv(csv, index=False)
+        model = nominal(parse_case(text).model)
+        meas = read_measured(csv)
+        run = prepare_run(model, meas)
+        sim_times, _ = timed(lambda: simulate_run(run.model, run.times, float(run.times[-1])), 5)
+        times, r = timed(lambda: run_diagnosis(model, [meas], n_starts=starts), repeat)
+    med, sim = statistics.median(times), statistics.median(sim_times)
+    n_sim = sum(row["simulations"] for row in r.ranking())
+    print(f"{label}: diagnosis of a 2-s record ({len(meas.t)} samples), all candidates, {starts} starts: "
+          f"median {med:.2f} s over {repeat} (min {min(times):.2f}, max {max(times):.2f}); cause {r.cause}")
+    print(f"  one 2-s simulation: median {sim * 1e3:.1f} ms; ratio diagnosis / simulation = {med / sim:.0f} "
+          f"({n_sim} fit evaluations counted in the ranking)")
+    print(f"  budget 60 s: {'met' if med < 60 else 'NOT met'}")
+
+
 def chain(args) -> None:
     from designcalc.diagnosis.chainrig import ChainRig, simulate
 
-    text, frame, truth = synth.chain_scenario(7, "spline_compliance", 0.01, 2.0)
-    with tempfile.TemporaryDirectory() as tmp:
-        csv = Path(tmp) / "m.csv"
-        frame.to_csv(csv, index=False)
-        rig = ChainRig.from_chain(parse_case(text).model)
-        meas = read_measured(csv)
-        run = prepare_run(rig, meas)
-        sim_times = []
-        for _ in range(3):
-            t0 = time.perf_counter()
-            simulate(run.model, run.times, float(run.times[-1]))
-            sim_times.append(time.perf_counter() - t0)
-        times = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            r = run_diagnosis(rig, [meas], n_starts=1)
-            times.append(time.perf_counter() - t0)
-    med, sim = statistics.median(times), statistics.median(sim_times)
-    print(f"chain (3 inertias, spline contact): diagnosis of a 2-s record ({len(meas.t)} samples), all "
-          f"candidates, 1 start, 2 workers: median {med:.1f} s over {args.repeat} (min {min(times):.1f}, "
-          f"max {max(times):.1f}); cause {r.cause}")
-    print(f"one 2-s chain simulation: median {sim * 1e3:.0f} ms; ratio diagnosis / simulation = {med / sim:.0f}")
-    print(f"budget 60 s: {'met' if med < 60 else 'NOT met'}")
+    text, frame, _ = synth.chain_scenario(7, "spline_compliance", 0.01, 2.0)
+    bench("chain (3 inertias, spline contact, fits in worker processes)", text, frame, ChainRig.from_chain,
+          simulate, args.repeat, 1)
 
 
 def sdof(args) -> None:
-    text, frame, truth = synth.scenario(7, "stage_damping", 0.01, 2.0)
-    with tempfile.TemporaryDirectory() as tmp:
-        csv = Path(tmp) / "m.csv"
-        frame.to_csv(csv, index=False)
-        model = parse_case(text).model
-        meas = read_measured(csv)
-        run = prepare_run(model, meas)
-        sim_times = []
-        for _ in range(5):
-            t0 = time.perf_counter()
-            solve(run.model, run.times, float(run.times[-1]))
-            sim_times.append(time.perf_counter() - t0)
-        times = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            r = run_diagnosis(model, [meas], n_starts=args.starts)
-            times.append(time.perf_counter() - t0)
-    med, sim = statistics.median(times), statistics.median(sim_times)
-    n_sim = sum(row["simulations"] for row in r.ranking())
-    print(f"diagnosis of a 2-s record ({len(meas.t)} samples), all candidates, {args.starts} starts: "
-          f"median {med:.2f} s over {args.repeat} (min {min(times):.2f}, max {max(times):.2f}); cause {r.cause}")
-    print(f"one 2-s simulation: median {sim * 1e3:.1f} ms; ratio diagnosis / simulation = {med / sim:.0f} "
-          f"({n_sim} fit evaluations counted in the ranking)")
-    print(f"budget 60 s: {'met' if med < 60 else 'NOT met'}")
+    text, frame, _ = synth.scenario(7, "stage_damping", 0.01, 2.0)
+    bench("sdof-step", text, frame, lambda m: m, solve, args.repeat, args.starts)
 
 
 if __name__ == "__main__":

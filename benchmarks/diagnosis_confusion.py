@@ -85,9 +85,10 @@ def main(argv=None) -> int:
                                 params.get("stiffness_scale", {}).get("stage") == truth.get("stage"))
                     rows.append(dict(noise=noise, hidden=mechanism, seed=seed, named=r.cause,
                                      correct=r.cause == mechanism and stage_ok, rel_error=rel, z=z,
-                                     gain=r.gain, seconds=dt))
+                                     gain=r.gain, gain_excess=r.gain_excess, seconds=dt))
                     print(f"noise {noise:<6} hidden {mechanism:<17} named {r.cause:<17} "
-                          f"rel.err {rel:+.3f} z {z:+.1f} gain {r.gain:.2f} ({dt:.1f} s)", flush=True)
+                          f"rel.err {rel:+.3f} z {z:+.1f} gain {r.gain:.2f} (noise-corrected {r.gain_excess:.2f}) "
+                          f"({dt:.1f} s)", flush=True)
     df = pd.DataFrame(rows)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(args.out, index=False)
@@ -105,7 +106,8 @@ def main(argv=None) -> int:
     if len(found):
         print(f"median |relative parameter error| {np.nanmedian(np.abs(found.rel_error)) * 100:.2f} %, "
               f"median |z| {np.nanmedian(np.abs(found.z)):.2f}, median gain {found.gain.median():.2f}, "
-              f"min gain {found.gain.min():.2f}")
+              f"min gain {found.gain.min():.2f}; noise-corrected gain median {found.gain_excess.median():.2f}, "
+              f"min {found.gain_excess.min():.2f}")
     print(f"median time per diagnosis {df.seconds.median():.1f} s; total {time.perf_counter() - t_all:.0f} s "
           f"-> {args.out}")
     return 0

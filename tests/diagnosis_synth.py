@@ -236,3 +236,33 @@ def chain_scenario(seed: int, mechanism: str, noise: float, duration: float = CH
     text = chain_case_text(rng)
     truth, params = hide_chain(chain_rig(text), mechanism, rng)
     return text, measure_chain(truth, rng, noise, duration), params
+
+
+def check_recovered(result, mechanism: str, truth: dict) -> None:
+    """Assert the hidden mechanism is named, its parameters recovered within 5 SE + 2 % (the
+    tolerance justified in tests/test_diagnosis.py) and the held-out gain is ≥ 0.5."""
+    assert result.cause == mechanism, result.discrepancies
+    params = result.parameters()
+    for name, value in truth.items():
+        if name == "stage":
+            assert params["stiffness_scale"]["stage"] == value
+            continue
+        est, se = params[name]["value"], params[name]["stderr"]
+        assert abs(est - value) <= 5 * se + 0.02 * abs(value), (name, est, se, value)
+    assert result.gain >= 0.5
+
+
+def cli_diagnose(tmp_path: Path, text: str, frame: pd.DataFrame, *extra: str):
+    """Write the case and the CSV under ``tmp_path``, run ``designcalc diagnose`` (one start) and
+    return (diagnosis.json as a dict, the output directory); asserts exit code 0."""
+    import json
+
+    from designcalc.cli import main
+
+    case = tmp_path / "case.toml"
+    case.write_text(text)
+    csv = tmp_path / "m.csv"
+    frame.to_csv(csv, index=False)
+    out = tmp_path / "out"
+    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(out), "--starts", "1", *extra]) == 0
+    return json.loads((out / "diagnosis.json").read_text()), out

@@ -9,7 +9,6 @@ record; the 2 % floor covers the error of the measured initial state (θ(0) from
 velocity at t = 0 set to rest), which no candidate parameter absorbs exactly.
 """
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -19,6 +18,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 import diagnosis_synth as synth  # noqa: E402
+from diagnosis_synth import check_recovered  # noqa: E402
 
 from designcalc.casefile import parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
@@ -35,18 +35,6 @@ def diagnose(tmp_path, mechanism, noise, seed, duration=1.0, **kw):
     case = parse_case(text)
     result = run_diagnosis(case.model, [read_measured(csv)], **kw)
     return result, truth, text, csv
-
-
-def check_recovered(result, mechanism, truth):
-    assert result.cause == mechanism, result.discrepancies
-    params = result.parameters()
-    for name, value in truth.items():
-        if name == "stage":
-            assert params["stiffness_scale"]["stage"] == value
-            continue
-        est, se = params[name]["value"], params[name]["stderr"]
-        assert abs(est - value) <= 5 * se + 0.02 * abs(value), (name, est, se, value)
-    assert result.gain >= 0.5
 
 
 # ------------------------------------------------------------------ pieces
@@ -145,13 +133,7 @@ def test_krak_table4_story(tmp_path):
 
 def test_cli_contract(tmp_path):
     text, frame, truth = synth.scenario(41, "coulomb_friction", 0.01, 0.8)
-    case = tmp_path / "case.toml"
-    case.write_text(text)
-    csv = tmp_path / "m.csv"
-    frame.to_csv(csv, index=False)
-    out = tmp_path / "out"
-    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(out), "--starts", "1"]) == 0
-    doc = json.loads((out / "diagnosis.json").read_text())
+    doc, out = synth.cli_diagnose(tmp_path, text, frame)
     for key in ("cause", "parameters", "ranking", "baseline", "extended", "gain", "discrepancies", "noise"):
         assert key in doc
     assert doc["cause"] == "coulomb_friction"

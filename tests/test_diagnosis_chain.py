@@ -8,7 +8,6 @@ from its static state, which the candidate recomputes exactly, so the 2 % floor 
 """
 
 import dataclasses
-import json
 import math
 import sys
 import tomllib
@@ -19,6 +18,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 import diagnosis_synth as synth  # noqa: E402
+from diagnosis_synth import check_recovered  # noqa: E402
 
 from designcalc.casefile import load_case, parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
@@ -30,18 +30,6 @@ from designcalc.errors import InputError  # noqa: E402
 from designcalc.measured import read_measured  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def check_recovered(result, mechanism, truth):
-    assert result.cause == mechanism, result.discrepancies
-    params = result.parameters()
-    for name, value in truth.items():
-        if name == "stage":
-            assert params["stiffness_scale"]["stage"] == value
-            continue
-        est, se = params[name]["value"], params[name]["stderr"]
-        assert abs(est - value) <= 5 * se + 0.02 * abs(value), (name, est, se, value)
-    assert result.gain >= 0.5
 
 
 # ------------------------------------------------------------------ pieces
@@ -164,13 +152,7 @@ def test_hidden_worn_spline_found_via_cli(tmp_path):
     ``designcalc diagnose`` on the nominal chain case names ``spline_compliance``, recovers the
     contact stiffness and the free play, and writes an extended case that ``simulate`` runs."""
     text, frame, truth = synth.chain_scenario(7, "spline_compliance", 0.01)
-    case = tmp_path / "case.toml"
-    case.write_text(text)
-    csv = tmp_path / "m.csv"
-    frame.to_csv(csv, index=False)
-    out = tmp_path / "out"
-    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(out), "--starts", "1"]) == 0
-    doc = json.loads((out / "diagnosis.json").read_text())
+    doc, out = synth.cli_diagnose(tmp_path, text, frame)
     assert doc["cause"] == "spline_compliance" and doc["absent"] == {}
     assert doc["gain"] >= 0.5
     for name, value in truth.items():

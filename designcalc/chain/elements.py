@@ -295,11 +295,27 @@ class ClutchDamperCoupling:
         return Law(k=float(seg.tk_k[j]), c=self.damper.stage_damping * float(seg.tk_k[j]),
                    f0=float(seg.tk_a[j]), s=float(s), h_a=float(seg.h_a[j]), h_k=float(seg.h_k[j]))
 
-    def band(self, delta: float) -> tuple[float, float]:
+    def band(self, delta: float, snap: float = 0.0) -> tuple[float, float]:
         """Admissible stuck torque [lower, upper] [N·m] at relative angle δ (left/right limits at a
-        preload angle)."""
-        tkl, hl, tkr, hr = self.damper.limits_at(float(delta))
+        preload angle). Within ``snap`` [rad] of a preload angle the band is the preload's
+        (from the left limit of T_K − H to the right limit of T_K + H): a rest that close to the
+        jump is a rest on it."""
+        delta = float(delta)
+        if snap > 0.0:
+            pre = self.preload_angles
+            if len(pre):
+                k = int(np.argmin(np.abs(pre - delta)))
+                if abs(pre[k] - delta) <= snap:
+                    delta = float(pre[k])
+        tkl, hl, tkr, hr = self.damper.limits_at(delta)
         return tkl - hl, tkr + hr
+
+    @property
+    def preload_angles(self) -> np.ndarray:
+        """Angles [rad] where the elastic torque jumps (preloads)."""
+        x, y = self.damper.elastic_angles, self.damper.elastic_torques
+        same = np.nonzero(np.diff(x) == 0)[0]
+        return np.unique(x[same]) if len(same) else np.zeros(0)
 
     def potential(self, delta, mode):
         return self.damper.potential_energy(delta)

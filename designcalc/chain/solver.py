@@ -39,6 +39,14 @@ from .metrics import chain_metrics
 from .results import ChainEvent, ChainResponse
 
 
+#: a clutch damper at rest within this distance [rad] of a preload angle rests on the preload (its
+#: stick band is the preload's): a hub bouncing on a preload edge under a torque inside the jump
+#: (for example the arm mode forcing the hub through the spline) otherwise chatters with
+#: penetrations of ~1e-10 rad and never reaches the snap speed; 1e-9 rad is 6e-8°, far below any
+#: physical resolution
+EDGE_SNAP = 1e-9
+
+
 class _Runner:
     def __init__(self, model: ChainModel, rtol: float, atol: float, method: str, v_snap: float,
                  track_energy: bool):
@@ -54,6 +62,7 @@ class _Runner:
         self.clutches = model.clutch_indices
         self.contacts = model.contact_indices
         self._fired_now = set()
+        self._wmax = {}
 
     # ---------------------------------------------------------------- helpers
     def delta(self, e, y, u):
@@ -82,7 +91,7 @@ class _Runner:
             lam = sysm.L_y @ y[:2 * self.nf] + sysm.L_u @ u
             worst, excess, direction = None, 0.0, 0
             for k, e in enumerate(stuck):
-                lo, hi = self.m.couplings[e].band(self.delta(e, y, u))
+                lo, hi = self.m.couplings[e].band(self.delta(e, y, u), EDGE_SNAP)
                 scale = max(abs(lo), abs(hi), 1.0) * 1e-12
                 if lam[k] > hi + scale and lam[k] - hi > excess:
                     worst, excess, direction = e, lam[k] - hi, 1
@@ -141,41 +150,43 @@ class _Runner:
         uf = m.input_function(self._t0)
         self._uf = uf
 
-        # z = (q_f, q̇_f, q_p, q̇_p, q̈_p, Q_f, 1) = (y, u); one matrix gives ẏ and the two
-        # quadratic forms of the input power and the dissipation
-        nu = m.n_inputs
-        nz = 2 * nf + nu
-        Sq = np.zeros((n_all, nz))
-        Sv = np.zeros((n_all, nz))
-        Sq[f, np.arange(nf)] = 1.0
-        Sv[f, nf + np.arange(nf)] = 1.0
-        Sq[p, 2 * nf + np.arange(np_)] = 1.0
-        Sv[p, 2 * nf + np_ + np.arange(np_)] = 1.0
-        Gq, Gv = G @ Sq, G @ Sv
-        Fz = np.hstack([F_y, F_u])
-        W_in = np.zeros((nz, nz))
-        W_in[nf + np.arange(nf), 2 * nf + 3 * np_ + np.arange(nf)] = 1.0  # Q_f · q̇_f
-        W_in += Sv[p].T @ G[:, p].T @ Fz                                   # driver power
-        W_d = (Gv.T * cvec) @ Gv
-        one = np.zeros(nz)
-        one[-1] = 1.0
-        for e, s, ha, hk in fric:  # s (h_a + h_k δ) δ̇
-            W_d += s * (ha * np.outer(one, Gv[e]) + hk * np.outer(Gq[e], Gv[e]))
-        R = np.vstack([np.hstack([A, B]), W_in, W_d]) if track else np.hstack([A, B])
-        n2 = 2 * nf
-        zero2 = np.zeros(2)
+        rhs = None
+        if self.method != "expm":  # the exact fast path needs only A, B and the event rows
+            # z = (q_f, q̇_f, q_p, q̇_p, q̈_p, Q_f, 1) = (y, u); one matrix gives ẏ and the two
+            # quadratic forms of the input power and the dissipation
+            nu = m.n_inputs
+            nz = 2 * nf + nu
+            Sq = np.zeros((n_all, nz))
+            Sv = np.zeros((n_all, nz))
+            Sq[f, np.arange(nf)] = 1.0
+            Sv[f, nf + np.arange(nf)] = 1.0
+            Sq[p, 2 * nf + np.arange(np_)] = 1.0
+            Sv[p, 2 * nf + np_ + np.arange(np_)] = 1.0
+            Gq, Gv = G @ Sq, G @ Sv
+            Fz = np.hstack([F_y, F_u])
+            W_in = np.zeros((nz, nz))
+            W_in[nf + np.arange(nf), 2 * nf + 3 * np_ + np.arange(nf)] = 1.0  # Q_f · q̇_f
+            W_in += Sv[p].T @ G[:, p].T @ Fz                                   # driver power
+            W_d = (Gv.T * cvec) @ Gv
+            one = np.zeros(nz)
+            one[-1] = 1.0
+            for e, s, ha, hk in fric:  # s (h_a + h_k δ) δ̇
+                W_d += s * (ha * np.outer(one, Gv[e]) + hk * np.outer(Gq[e], Gv[e]))
+            R = np.vstack([np.hstack([A, B]), W_in, W_d]) if track else np.hstack([A, B])
+            n2 = 2 * nf
+            zero2 = np.zeros(2)
 
-        def rhs(t, yy):
-            z = np.concatenate((yy[:n2], uf(t)))
-            r = R @ z
-            if not track:
-                return np.concatenate((r, zero2))
-            return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
+            def rhs(t, yy):
+                z = np.concatenate((yy[:n2], uf(t)))
+                r = R @ z
+                if not track:
+                    return np.concatenate((r, zero2))
+                return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
 
         # event specs: (quantity, index, offset, direction, tag); g = quantity − offset
         specs = []
         stuck_sorted = sorted(stuck)
-        u0 = m.input_function(self._t0)(self._t0)
+        u0 = uf(self._t0)
         q0, v0 = m.full_state(self._y0[:2 * nf], u0)
 
         def eps(e):
@@ -192,7 +203,7 @@ class _Runner:
             c = m.couplings[e]
             if s == 0:
                 k = stuck_sorted.index(e)
-                lo, hi = c.band(self.delta(e, self._y0, u0))
+                lo, hi = c.band(self.delta(e, self._y0, u0), EDGE_SNAP)
                 margin = 2e-12 * max(abs(lo), abs(hi), 1.0)  # make_consistent tolerates 1e-12
                 specs.append(("lam", k, hi + margin, 1, ("release", e, 1)))
                 specs.append(("lam", k, lo - margin, -1, ("release", e, -1)))
@@ -247,7 +258,7 @@ class _Runner:
                     out[r] = L_y[i] @ Y[:2 * nf] + L_u[i] @ U - off
             return out
 
-        events = [make(sp) for sp in specs]
+        events = [make(sp) for sp in specs] if self.method != "expm" else []
         tags = [sp[4] for sp in specs]
         return sysm, rhs, events, tags, specs, values
 
@@ -351,8 +362,13 @@ class _Runner:
             tags.append(tag)
         Gbar = np.array(rows).reshape(len(rows), n + 3)
         dirs = np.array(dirs, dtype=float)
-        ev = np.abs(np.linalg.eigvals(sysm.A))
-        wmax = float(np.max(ev)) if ev.size and np.max(ev) > 0 else 0.0
+        cached = self._wmax.get(id(sysm))
+        if cached is not None and cached[0] is sysm:
+            wmax = cached[1]
+        else:  # the fastest mode of this piece (linear_system keeps one object per mode)
+            ev = np.abs(np.linalg.eigvals(sysm.A))
+            wmax = float(np.max(ev)) if ev.size and np.max(ev) > 0 else 0.0
+            self._wmax[id(sysm)] = (sysm, wmax)
         h = min(H, 2 * np.pi / wmax / 12.0 if wmax > 0 else H, 1e-3)
         nsteps = max(1, int(np.ceil(H / h)))
         h = H / nsteps

@@ -77,6 +77,14 @@ class DiagnosisResult:
     warnings: tuple[str, ...] = field(default=())
 
     @property
+    def gain_excess(self) -> float:
+        """1 − error_excess(extended)/error_excess(baseline) on held-out data: the share of the
+        model's own error (noise removed) that the extension removes (0 for ``none``)."""
+        if self.accepted is None or not self.baseline_fit.error_excess_holdout > 0:
+            return 0.0
+        return 1.0 - self.accepted.error_excess_holdout / self.baseline_fit.error_excess_holdout
+
+    @property
     def extended_model(self) -> SdofStepModel:
         return self.extended.model
 
@@ -111,6 +119,7 @@ class DiagnosisResult:
                 "score": f.bic,
                 "delta_score": base.bic - f.bic,
                 "error": f.error_holdout,
+                "error_excess": f.error_excess_holdout,
                 "error_theta": f.error_theta_holdout,
                 "chi2_train": f.chi2,
                 "chi2_holdout": f.chi2_holdout,
@@ -128,7 +137,8 @@ class DiagnosisResult:
         runs = [r.measurement.source for r in p.runs]
 
         def view(fit: FitResult, v: ModelView) -> dict:
-            return {"error": fit.error_holdout, "error_theta": fit.error_theta_holdout,
+            return {"error": fit.error_holdout, "error_excess": fit.error_excess_holdout,
+                    "error_theta": fit.error_theta_holdout,
                     "error_full": v.error_full, "error_theta_full": v.error_theta_full,
                     "score": fit.bic, "chi2_train": fit.chi2, "chi2_holdout": fit.chi2_holdout,
                     "metrics": [dict(run=name, **s.metrics.to_dict()) for name, s in zip(runs, v.signatures)]}
@@ -141,6 +151,7 @@ class DiagnosisResult:
             "baseline": view(self.baseline_fit, self.baseline),
             "extended": view(ext_fit, self.extended),
             "gain": self.gain,
+            "gain_excess": self.gain_excess,
             "discrepancies": list(self.discrepancies),
             "remaining_discrepancies": list(self.remaining),
             "noise": {
@@ -161,7 +172,9 @@ class DiagnosisResult:
                 "bic_threshold": BIC_THRESHOLD,
                 "holdout_threshold": HOLDOUT_THRESHOLD,
                 "error": "RMS(sim - meas) / RMS(meas - mean of the record's final tenth) of the fit signal "
-                         "on the held-out windows; error_theta the same for theta",
+                         "on the held-out windows; error_theta the same for theta; error_excess the same with "
+                         "the mean square that the estimated white noise explains removed (the model's own "
+                         "error); gain_excess = 1 - extended.error_excess / baseline.error_excess",
             },
             "absent": mech.absent(p.runs[0].model),
             "warnings": list(self.warnings),
@@ -373,7 +386,13 @@ def _verdict(acc: FitResult, base: FitResult, final: FitResult) -> str:
     where = f" in stage {final.candidate.variant}" if final.candidate.variant else ""
     return (f"cause: {acc.cause}{where} ({parts}); it lowers the score by {base.bic - acc.bic:.0f} and the "
             f"held-out error from {base.error_holdout:.3f} to {acc.error_holdout:.3f} "
-            f"(gain {1 - acc.error_holdout / base.error_holdout:.2f}).")
+            f"(gain {1 - acc.error_holdout / base.error_holdout:.2f}{_excess_txt(acc, base)}).")
+
+
+def _excess_txt(acc: FitResult, base: FitResult) -> str:
+    if not base.error_excess_holdout > 0 or not math.isfinite(acc.error_excess_holdout):
+        return ""
+    return f"; {1 - acc.error_excess_holdout / base.error_excess_holdout:.2f} of the error beyond the noise"
 
 
 __all__ = ["run_diagnosis", "DiagnosisResult", "simulate_windows"]

@@ -152,8 +152,13 @@ def residuals(problem: Problem, models, windows) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros(0)
 
 
-def error_ratio(problem: Problem, sims: dict[int, Simulated], windows, signal: str) -> float:
-    """RMS(sim − meas) / RMS(meas − mean of the record's final tenth) over ``windows`` [-]."""
+def error_ratio(problem: Problem, sims: dict[int, Simulated], windows, signal: str,
+                noise_corrected: bool = False) -> float:
+    """RMS(sim − meas) / RMS(meas − mean of the record's final tenth) over ``windows`` [-].
+
+    With ``noise_corrected`` (fit signal only) the mean square residual that white noise of the
+    estimated level σ explains is removed first, sqrt(max(Σr² − n σ², 0)): an estimate of the
+    model's own error, which the sensor noise does not inflate."""
     num = den = 0.0
     for w in windows:
         run, sim = problem.runs[w.run], sims[w.run]
@@ -162,8 +167,10 @@ def error_ratio(problem: Problem, sims: dict[int, Simulated], windows, signal: s
         ref = float(np.mean(y[-max(len(y) // 10, 1):]))
         meas = y[run.index[: len(sim.t)]][sel]
         num += float(np.sum((sim.signal(signal)[sel] - meas) ** 2))
+        if noise_corrected:
+            num -= int(np.count_nonzero(sel)) * problem.noise[w.run] ** 2
         den += float(np.sum((meas - ref) ** 2))
-    return math.sqrt(num / den) if den > 0 else float("nan")
+    return math.sqrt(max(num, 0.0) / den) if den > 0 else float("nan")
 
 
 @dataclass(frozen=True)
@@ -186,6 +193,7 @@ class FitResult:
     n_holdout: int
     nfev: int
     starts: tuple = field(default=())
+    error_excess_holdout: float = float("nan")
 
     @property
     def cause(self) -> str:
@@ -218,7 +226,8 @@ def _evaluate_holdout(problem: Problem, models) -> tuple[float, float, float, in
         chi2 += float(np.sum(r ** 2))
         n += int(np.count_nonzero(sel))
     return (chi2, error_ratio(problem, sims, problem.holdout, problem.signal),
-            error_ratio(problem, sims, problem.holdout, "theta"), n)
+            error_ratio(problem, sims, problem.holdout, "theta"), n,
+            error_ratio(problem, sims, problem.holdout, problem.signal, noise_corrected=True))
 
 
 def fit_baseline(problem: Problem) -> FitResult:
@@ -226,8 +235,8 @@ def fit_baseline(problem: Problem) -> FitResult:
     models = models_for(problem, None, None)
     r = residuals(problem, models, problem.train)
     chi2 = float(np.sum(r ** 2))
-    ch, e, et, nh = _evaluate_holdout(problem, models)
-    return FitResult(None, np.zeros(0), np.zeros(0), chi2, len(r), chi2, ch, e, et, nh, 1)
+    ch, e, et, nh, ex = _evaluate_holdout(problem, models)
+    return FitResult(None, np.zeros(0), np.zeros(0), chi2, len(r), chi2, ch, e, et, nh, 1, error_excess_holdout=ex)
 
 
 def _least_squares(fun, u0, max_nfev):
@@ -307,8 +316,8 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
     bic = chi2 + k * math.log(max(n, 1)) + 2.0 * math.log(max(candidate.n_variants, 1))
     models = models_for(problem, candidate, x)
     try:
-        ch, e, et, nh = _evaluate_holdout(problem, models)
+        ch, e, et, nh, ex = _evaluate_holdout(problem, models)
     except SimulationError:  # cannot be scored on held-out data: it cannot be named
-        ch, e, et, nh = math.inf, float("nan"), float("nan"), 0
+        ch, e, et, nh, ex = math.inf, float("nan"), float("nan"), 0, float("nan")
     return FitResult(candidate, x, stderr, chi2, n, bic, ch, e, et, nh, nfev,
-                     tuple(float(s) for s in to_x(starts[0])))
+                     tuple(float(s) for s in to_x(starts[0])), ex)

@@ -146,7 +146,7 @@ OPTIONAL_PROVIDERS = (
     OptionalProvider("runup", 70, ("designcalc.runup.report", "designcalc.runup"), "runup_report_data",
                      adapters.runup_section, ("runup-sdof",)),
     OptionalProvider("diagnosis", 80, ("designcalc.diagnosis_report",), "diagnosis_report_data",
-                     models=("sdof-step",), options=("measured",)),
+                     models=("sdof-step", "chain"), options=("measured",)),
 )
 
 
