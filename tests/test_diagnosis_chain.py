@@ -200,3 +200,24 @@ def test_chain_simulation_matches_the_reference_solver():
     i = model.names.index("arm")
     assert np.max(np.abs(theta - ref.theta[i])) < 1e-8
     assert np.max(np.abs(omega - ref.omega[i])) < 1e-5 * np.max(np.abs(ref.omega[i]))
+
+
+def test_cli_refuses_chains_it_cannot_diagnose(tmp_path, capsys):
+    """A run-up chain (driven flywheel, drag loads) and --inertia on an sdof-step case exit 2 with
+    the field named, before anything is written."""
+    text, frame, _ = synth.scenario(42, "none", 0.01, 0.3)
+    csv = tmp_path / "m.csv"
+    frame.to_csv(csv, index=False)
+    out = tmp_path / "o"
+    li = ROOT / "cases" / "li2015-truck-4dof.toml"
+    assert main(["diagnose", str(li), "--measured", str(csv), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "loads" in err and len(err.strip().splitlines()) == 1
+    case = tmp_path / "case.toml"
+    case.write_text(text)
+    assert main(["diagnose", str(case), "--measured", str(csv), "--out", str(out), "--inertia", "arm"]) == 2
+    assert "--inertia" in capsys.readouterr().err
+    saleh = ROOT / "cases" / "saleh2015-a1-3dof.toml"
+    assert main(["diagnose", str(saleh), "--measured", str(csv), "--out", str(out), "--inertia", "ground"]) == 2
+    assert "free inertia" in capsys.readouterr().err
+    assert not out.exists()
