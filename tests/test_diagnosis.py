@@ -82,6 +82,11 @@ def test_null_case_returns_none(tmp_path):
     assert result.cause == "none"
     assert result.gain == 0.0 and result.parameters() == {}
     assert "cause = none" in result.discrepancies[0]
+    # the model is the truth: its error is the noise, which the noise-corrected error removes up
+    # to the uncertainty of the noise level (σ from a tenth of the record, about ±10 %: a 10 %
+    # low σ leaves sqrt(1 − 1/1.1²) = 0.42 of the error) and of Σr² = nσ² ± √(2n)σ²
+    base = result.to_json()["baseline"]
+    assert base["error_excess"] < 0.7 * base["error"]
 
 
 @pytest.mark.slow
@@ -143,6 +148,8 @@ def test_cli_contract(tmp_path):
     for view in ("baseline", "extended"):
         assert set(doc[view]) >= {"error", "metrics"}
     assert doc["gain"] == pytest.approx(1 - doc["extended"]["error"] / doc["baseline"]["error"])
+    assert doc["gain_excess"] == pytest.approx(1 - doc["extended"]["error_excess"] / doc["baseline"]["error_excess"])
+    assert doc["gain_excess"] >= doc["gain"]
     assert doc["absent"] == {"spline_compliance": doc["absent"]["spline_compliance"]}
     html = (out / "diagnosis.html").read_text()
     assert "data:image/svg+xml;base64," in html and "src=\"http" not in html and "coulomb_friction" in html
