@@ -47,6 +47,40 @@ from .results import ChainEvent, ChainResponse
 EDGE_SNAP = 1e-9
 
 
+# cubic Hermite basis at 7 interior points of a step (grazing double crossings of an event function)
+_S = np.linspace(0.0, 1.0, 9)[1:-1]
+_HERMITE = (2 * _S ** 3 - 3 * _S ** 2 + 1, _S ** 3 - 2 * _S ** 2 + _S, -2 * _S ** 3 + 3 * _S ** 2, _S ** 3 - _S ** 2)
+
+
+class _Segment:
+    """The exact solution of one linear segment of the fast path: step states z_k at ``steps_t``
+    and the Taylor matrices T[i] = Āⁱ/i!, so z(t_k + x) = Σ T[i] z_k xⁱ (exact to rounding)."""
+
+    def __init__(self, t0, steps_t, zs, T, n, c0, c1, c2):
+        self.t0, self.steps_t, self.zs, self.T, self.n = t0, steps_t, zs, T, n
+        self.c0, self.c1, self.c2 = c0, c1, c2
+        self.expo = np.arange(T.shape[0])
+
+    def _step(self, ts):
+        return np.clip(np.searchsorted(self.steps_t, ts, side="right") - 1, 0, len(self.zs) - 1)
+
+    def sol(self, tt):
+        """y = (q_f, q̇_f, 0, 0) at one time of the segment (the energy slots are not tracked)."""
+        kk = int(self._step(tt))
+        P = np.tensordot((tt - self.steps_t[kk]) ** self.expo, self.T, axes=1)
+        zz = P @ self.zs[kk]
+        return np.concatenate([zz[:self.n], [0.0, 0.0]])
+
+    def sol_many(self, ts):
+        """States y (len(ts), 2 nf) and inputs u (len(ts), n_u) at many times of the segment."""
+        kk = self._step(ts)
+        x = ts - self.steps_t[kk]
+        P = np.tensordot(x[:, None] ** self.expo, self.T, axes=1)       # Σ Āⁱ xⁱ/i!, (s, n+3, n+3)
+        zz = np.einsum("sjk,sk->sj", P, self.zs[kk])
+        tau = (ts - self.t0)[:, None]
+        return zz[:, :self.n], self.c0[None, :] + self.c1[None, :] * tau + self.c2[None, :] * tau * tau
+
+
 class _Runner:
     def __init__(self, model: ChainModel, rtol: float, atol: float, method: str, v_snap: float,
                  track_energy: bool):
@@ -150,7 +184,6 @@ class _Runner:
         uf = m.input_function(self._t0)
         self._uf = uf
 
-        rhs = None
         if self.method != "expm":  # the exact fast path needs only A, B and the event rows
             # z = (q_f, q̇_f, q_p, q̇_p, q̈_p, Q_f, 1) = (y, u); one matrix gives ẏ and the two
             # quadratic forms of the input power and the dissipation
@@ -182,6 +215,8 @@ class _Runner:
                 if not track:
                     return np.concatenate((r, zero2))
                 return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
+        else:
+            rhs = None
 
         # event specs: (quantity, index, offset, direction, tag); g = quantity − offset
         specs = []
@@ -344,24 +379,29 @@ class _Runner:
         Abar[n + 2, n + 1] = 1.0
         # event rows ḡ·z (g = a_y·y + a_u·u − offset)
         np_ = self.np
-        rows, dirs, tags = [], [], []
-        for qty, i, off, direction, tag in specs:
-            a_y = np.zeros(n)
-            a_u = np.zeros(len(u0))
+        nu = len(u0)
+        Gbar = np.zeros((len(specs), n + 3))
+        Au = np.zeros((len(specs), nu))
+        offs = np.empty(len(specs))
+        dirs = np.empty(len(specs))
+        tags = []
+        for r, (qty, i, off, direction, tag) in enumerate(specs):
             if qty == "delta":
-                a_y[:nf] = self.Gf[i]
-                a_u[:np_] = self.Gp[i]
+                Gbar[r, :nf] = self.Gf[i]
+                Au[r, :np_] = self.Gp[i]
             elif qty == "ddot":
-                a_y[nf:] = self.Gf[i]
-                a_u[np_:2 * np_] = self.Gp[i]
+                Gbar[r, nf:n] = self.Gf[i]
+                Au[r, np_:2 * np_] = self.Gp[i]
             else:
-                a_y = sysm.L_y[i]
-                a_u = sysm.L_u[i]
-            rows.append(np.concatenate([a_y, [a_u @ c0 - off, a_u @ c1, 2.0 * a_u @ c2]]))
-            dirs.append(direction)
+                Gbar[r, :n] = sysm.L_y[i]
+                Au[r] = sysm.L_u[i]
+            offs[r] = off
+            dirs[r] = direction
             tags.append(tag)
-        Gbar = np.array(rows).reshape(len(rows), n + 3)
-        dirs = np.array(dirs, dtype=float)
+        rows = specs
+        Gbar[:, n] = Au @ c0 - offs
+        Gbar[:, n + 1] = Au @ c1
+        Gbar[:, n + 2] = 2.0 * (Au @ c2)
         cached = self._wmax.get(id(sysm))
         if cached is not None and cached[0] is sysm:
             wmax = cached[1]
@@ -372,7 +412,7 @@ class _Runner:
         h = min(H, 2 * np.pi / wmax / 12.0 if wmax > 0 else H, 1e-3)
         nsteps = max(1, int(np.ceil(H / h)))
         h = H / nsteps
-        K = 24  # Taylor terms inside one step: (h ρ)^K/K! < 1e-20 for h ρ ≤ π/6
+        K = 16  # Taylor terms inside one step: (h ρ)^K/K! < 2e-18 for h ρ ≤ π/6
         T = np.empty((K + 1, n + 3, n + 3))  # T[i] = Āⁱ/i!
         T[0] = np.eye(n + 3)
         for ii in range(1, K + 1):
@@ -397,9 +437,7 @@ class _Runner:
         last = nsteps
         if len(rows):
             GAb = Gbar @ Abar
-            s_ = np.linspace(0.0, 1.0, 9)[1:-1]
-            h00, h10 = 2 * s_ ** 3 - 3 * s_ ** 2 + 1, s_ ** 3 - 2 * s_ ** 2 + s_
-            h01, h11 = -2 * s_ ** 3 + 3 * s_ ** 2, s_ ** 3 - s_ ** 2
+            h00, h10, h01, h11 = _HERMITE
         done = 0
         chunk = 64
         while done < nsteps and found is None:
@@ -422,9 +460,13 @@ class _Runner:
                     best = None
                     for r in np.nonzero(flag[:, kk])[0]:
                         coef = dirs[r] * (V @ Gbar[r])  # g_r(x) as a polynomial in x
+                        rc = coef[::-1].tolist()
 
-                        def g(x, coef=coef):
-                            return float(np.polynomial.polynomial.polyval(x, coef))
+                        def g(x, rc=rc):  # Horner on Python floats (called by brentq)
+                            acc = 0.0
+                            for cc in rc:
+                                acc = acc * x + cc
+                            return acc
 
                         if Gv[r, kk + 1] > 0:
                             lo, hi = 0.0, h
@@ -444,33 +486,11 @@ class _Runner:
                         break
             done = end
             chunk = min(4 * chunk, 4096)
-        steps_t = t0 + h * np.arange(last + 1)
-        zs_arr = Z[:last + 1]
-        cache = {}
-
-        class _Sol:
-            def sol(_, tt):
-                kk = int(np.clip(np.searchsorted(steps_t, tt, side="right") - 1, 0, len(zs_arr) - 1))
-                if kk not in cache:
-                    cache.clear()
-                    cache[kk] = taylor(zs_arr[kk])
-                zz = (tt - steps_t[kk]) ** expo @ cache[kk]
-                return np.concatenate([zz[:n], [0.0, 0.0]])
-
-            def sol_many(_, ts):
-                """States y (len(ts), 2 nf) and inputs u (len(ts), n_u) at many times of the
-                segment (the same Taylor evaluation as :meth:`sol`, vectorized)."""
-                kk = np.clip(np.searchsorted(steps_t, ts, side="right") - 1, 0, len(zs_arr) - 1)
-                x = ts - steps_t[kk]
-                P = np.tensordot(x[:, None] ** expo, T, axes=1)       # Σ Āⁱ xⁱ/i!, (s, n+3, n+3)
-                zz = np.einsum("sjk,sk->sj", P, zs_arr[kk])
-                tau = (ts - t0)[:, None]
-                return zz[:, :n], c0[None, :] + c1[None, :] * tau + c2[None, :] * tau * tau
-
+        seg = _Segment(t0, t0 + h * np.arange(last + 1), Z[:last + 1], T, n, c0, c1, c2)
         if found is not None:
             t1, fired = found
-            return _Sol(), t1, fired
-        return _Sol(), t_lim, []
+            return seg, t1, fired
+        return seg, t_lim, []
 
     # ---------------------------------------------------------------- main loop
     def run(self, t_end, samples, max_events):
