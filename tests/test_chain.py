@@ -353,3 +353,27 @@ def test_random_chains_energy_balance_and_fast_path_property():
         assert np.max(np.abs(r.theta - f.theta)) < 1e-7
 
     check()
+
+
+def test_hub_held_on_a_preload_edge_rests_instead_of_chattering(monkeypatch):
+    """Saleh rig with a worn spline, 2 s: after the motion the hub sits on the 2° preload edge
+    (T_f = 20 N·m lies inside the preload jump 10 … 60 + H) while the arm mode still forces it
+    through the spline. Without the edge rest (EDGE_SNAP = 0) the hub bounces on the edge with
+    ~1e-10 rad penetrations thousands of times; with it the solver sticks it on the preload."""
+    import dataclasses
+    import math
+
+    from designcalc.casefile import load_case
+    from designcalc.chain import solver as chain_solver
+    from designcalc.errors import SimulationError
+
+    model = load_case("cases/saleh2015-a1-3dof.toml").model
+    spline = next(c for c in model.couplings if c.name == "spline")
+    worn = model.replace_coupling("spline", dataclasses.replace(spline, stiffness=1.5e5,
+                                                                 backlash=math.radians(1.2)))
+    r = chain_solver.simulate_chain(worn, 2.0, 1e-3, method="expm", max_events=2000)
+    assert len(r.events) < 600
+    assert r.events[-1].kind in ("stick", "release", "stage")
+    monkeypatch.setattr(chain_solver, "EDGE_SNAP", 0.0)
+    with pytest.raises(SimulationError):
+        chain_solver.simulate_chain(worn, 2.0, 1e-3, method="expm", max_events=2000)
