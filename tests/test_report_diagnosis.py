@@ -58,3 +58,22 @@ def test_report_bad_measured_file_exits_2(tmp_path, capsys):
     assert main(["report", str(case), "--out", str(out), "--measured", str(csv)]) == 2
     assert "bad.csv" in capsys.readouterr().err
     assert not (out / "report.html").exists()
+
+
+@pytest.mark.slow
+def test_chain_case_report_with_measured_names_the_worn_spline(tmp_path):
+    """``designcalc report`` on the 3-inertia chain case with a measured run of a worn spline:
+    the diagnosis section names ``spline_compliance`` with its cited equation (Saleh 2015, Eq. 6)
+    and the fitted contact stiffness and free play."""
+    text, frame, _ = synth.chain_scenario(7, "spline_compliance", 0.01)
+    case = tmp_path / "rig.toml"
+    case.write_text(text, encoding="utf-8")
+    csv = tmp_path / "run1.csv"
+    frame.to_csv(csv, index=False)
+    out = tmp_path / "out"
+    assert main(["report", str(case), "--out", str(out), "--measured", str(csv)]) == 0
+    html = (out / "report.html").read_text(encoding="utf-8")
+    for expected in ('id="diagnosis"', "cause = spline_compliance", "Saleh 2015, Eq. 6", "spline_stiffness",
+                     "spline_backlash", "Ranking of the candidate mechanisms"):
+        assert expected in html, expected
+    assert (out / "report.pdf").stat().st_size > 10_000
