@@ -221,3 +221,31 @@ def test_cli_refuses_chains_it_cannot_diagnose(tmp_path, capsys):
     assert main(["diagnose", str(saleh), "--measured", str(csv), "--out", str(out), "--inertia", "ground"]) == 2
     assert "free inertia" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_chain_load_levels_hold_out_the_last_run(tmp_path):
+    """Two load levels of the 3-inertia rig (Saleh 2015, Table 1 style: release from 1400 and
+    1700 N·m) with the same worn spline: the first run is fitted, the second held out, and the
+    spline parameters are shared."""
+    import tomllib
+
+    from designcalc.diagnosis.casewrite import dumps
+
+    base = tomllib.loads((ROOT / "cases" / "saleh2015-a1-3dof.toml").read_text())
+    runs = []
+    truth = None
+    for n, T_o in enumerate((1400.0, 1700.0)):
+        doc = dict(base, loads=[dict(base["loads"][0], initial_torque=T_o)])
+        rig = synth.chain_rig(dumps(doc))
+        truth, params = synth.hide_chain(rig, "spline_compliance", np.random.default_rng(91))
+        csv = tmp_path / f"run{n}.csv"
+        synth.measure_chain(truth, np.random.default_rng(92 + n), 0.01).to_csv(csv, index=False)
+        runs.append(read_measured(csv))
+    nominal = ChainRig.from_chain(load_case(ROOT / "cases" / "saleh2015-a1-3dof.toml").model)
+    r = run_diagnosis(nominal, runs, causes=("spline_compliance", "stiffness_error", "hysteresis_level"),
+                      n_starts=1)
+    assert r.problem.protocol == "runs"
+    assert [w.run for w in r.problem.train] == [0] and [w.run for w in r.problem.holdout] == [1]
+    check_recovered(r, "spline_compliance", params)
+    assert len(r.to_json()["baseline"]["metrics"]) == 2
