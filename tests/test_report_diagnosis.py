@@ -15,17 +15,22 @@ import diagnosis_synth as synth  # noqa: E402
 from designcalc.cli import main  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def measured_report(tmp_path_factory):
-    d = tmp_path_factory.mktemp("report-diag")
-    text, frame, truth = synth.scenario(11, "stage_damping", 0.01, 0.8)
+def report_with_measured(d: Path, text: str, frame) -> Path:
+    """Write the case and one measured run (run1.csv) under ``d`` and run ``designcalc report``
+    with ``--measured``; returns the output directory."""
     case = d / "rig.toml"
     case.write_text(text, encoding="utf-8")
     csv = d / "run1.csv"
     frame.to_csv(csv, index=False)
     out = d / "out"
     assert main(["report", str(case), "--out", str(out), "--measured", str(csv)]) == 0
-    return out, truth
+    return out
+
+
+@pytest.fixture(scope="module")
+def measured_report(tmp_path_factory):
+    text, frame, truth = synth.scenario(11, "stage_damping", 0.01, 0.8)
+    return report_with_measured(tmp_path_factory.mktemp("report-diag"), text, frame), truth
 
 
 def test_report_with_measured_has_the_diagnosis_section(measured_report):
@@ -66,12 +71,7 @@ def test_chain_case_report_with_measured_names_the_worn_spline(tmp_path):
     the diagnosis section names ``spline_compliance`` with its cited equation (Saleh 2015, Eq. 6)
     and the fitted contact stiffness and free play."""
     text, frame, _ = synth.chain_scenario(7, "spline_compliance", 0.01)
-    case = tmp_path / "rig.toml"
-    case.write_text(text, encoding="utf-8")
-    csv = tmp_path / "run1.csv"
-    frame.to_csv(csv, index=False)
-    out = tmp_path / "out"
-    assert main(["report", str(case), "--out", str(out), "--measured", str(csv)]) == 0
+    out = report_with_measured(tmp_path, text, frame)
     html = (out / "report.html").read_text(encoding="utf-8")
     for expected in ('id="diagnosis"', "cause = spline_compliance", "Saleh 2015, Eq. 6", "spline_stiffness",
                      "spline_backlash", "Ranking of the candidate mechanisms"):
