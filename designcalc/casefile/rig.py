@@ -47,12 +47,13 @@ class MaterialTable(Table):
 class RequirementsTable(Table):
     natural_period: Time
     min_flexural_frequency: Frequency
-    max_pressure: Pressure = 690e3
-    height_ratio: Dimensionless = 0.1
-    natural_period_tolerance: Dimensionless = 0.01
-    frequency_margin: Dimensionless = 0.0
-    max_arm_length: Optional[Length] = None
-    max_height_ratio: Dimensionless = 0.2
+    # defaults are those of designcalc.sizing.problem.Requirements (one source)
+    max_pressure: Pressure = Requirements.max_pressure
+    height_ratio: Dimensionless = Requirements.height_ratio
+    natural_period_tolerance: Dimensionless = Requirements.natural_period_tolerance
+    frequency_margin: Dimensionless = Requirements.frequency_margin
+    max_arm_length: Optional[Length] = Requirements.max_arm_length
+    max_height_ratio: Dimensionless = Requirements.max_height_ratio
 
 
 class ArmTable(Table):

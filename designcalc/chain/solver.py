@@ -619,6 +619,24 @@ class _Runner:
         return theta, omega, alpha, force, energy, raw_events, (theta0, omega0)
 
 
+def integrate_at(model: ChainModel, samples: np.ndarray, t_end: float, *, method: str = "expm",
+                 rtol: float = 1e-10, atol: float = 1e-12, v_snap: float = 1e-9, max_events: int = 200_000,
+                 track_energy: bool = False):
+    """Integrate from t = 0 to ``t_end`` and sample at arbitrary increasing ``samples`` [s]
+    (the engine of :func:`simulate_chain`, for callers with their own time base such as the
+    diagnosis' measured samples). Options as :func:`simulate_chain` (``method`` "expm" or a
+    scipy method, not "auto").
+
+    Returns
+    -------
+    tuple
+        θ, θ̇, θ̈ (n_inertias, n), coupling forces (n_couplings, n), energy accumulators (2, n),
+        raw events, and the initial state (θ(0), θ̇(0)).
+    """
+    runner = _Runner(model, rtol, atol, method, v_snap, track_energy)
+    return runner.run(t_end, np.asarray(samples, dtype=float), max_events)
+
+
 def simulate_chain(model: ChainModel, duration: float, sample_period: float, rtol: float = 1e-10,
                    atol: float = 1e-12, method: str = "DOP853", v_snap: float = 1e-9,
                    max_events: int = 200_000, track_energy: bool = True) -> ChainResponse:
@@ -662,8 +680,9 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
             if i.kind == "driven" and (i.motion.order != 0 and np.any(i.motion.amplitudes != 0)):
                 raise InputError("simulation.solver", "expm", "the exact fast path needs polynomial inputs: a driven "
                                  "inertia with a firing fluctuation needs DOP853")
-    runner = _Runner(model, rtol, atol, method, v_snap, track_energy)
-    theta, omega, alpha, force, energy, raw, (theta0, omega0) = runner.run(duration, t, max_events)
+    theta, omega, alpha, force, energy, raw, (theta0, omega0) = integrate_at(
+        model, t, duration, method=method, rtol=rtol, atol=atol, v_snap=v_snap, max_events=max_events,
+        track_energy=track_energy)
     events = [ChainEvent(time=float(time), kind=_KIND[kind], element=model.couplings[e].name,
                          delta=float(d), state=state) for time, kind, e, d, state in raw]
     # output torque: transmitted to b, r_b F
@@ -682,5 +701,5 @@ _KIND = {"stage": "stage", "reversal": "reversal", "stick": "stick", "release": 
          "close": "contact_close", "open": "contact_open"}
 
 
-__all__ = ["simulate_chain"]
+__all__ = ["simulate_chain", "integrate_at"]
 

@@ -190,12 +190,11 @@ def simulate(rig: ChainRig, samples: np.ndarray, t_end: float):
     Raises :class:`~designcalc.errors.SimulationError` when the event budget
     :data:`MAX_EVENTS` is exceeded or the trial parameters have no static initial state.
     """
-    from ..chain.solver import _Runner
+    from ..chain.solver import integrate_at
 
     m = rig.chain
     try:
-        runner = _Runner(m, 1e-10, 1e-12, "expm", 1e-9, False)
-        theta, omega, alpha, force, _, _, _ = runner.run(t_end, np.asarray(samples, dtype=float), MAX_EVENTS)
+        theta, omega, alpha, force, _, _, _ = integrate_at(m, samples, t_end, max_events=MAX_EVENTS)
     except InputError as exc:  # e.g. no static equilibrium for the trial parameters
         raise SimulationError(str(exc)) from None
     i = m.names.index(rig.measured)

@@ -214,9 +214,10 @@ def _viscous_damping(model, ctx: Context) -> list[Candidate]:
 @register_candidate("coulomb_friction")
 def _coulomb_friction(model, ctx: Context) -> list[Candidate]:
     h_max = float(np.max(model.damper.hysteresis_torques)) if len(model.damper.hysteresis_torques) else 0.0
+    # a chain clutch's case value is already inside its H: only an addition is fitted
+    nom = ctx.coulomb_torque if isinstance(model, ChainRig) else model.coulomb_torque
+    upper = max(0.1 * ctx.torque_step, 3.0 * h_max, 2 * nom, 1e-3)
     if isinstance(model, ChainRig):
-        nom = ctx.coulomb_torque  # already inside the clutch's H: only an addition is fitted
-        upper = max(0.1 * ctx.torque_step, 3.0 * h_max, 2 * nom, 1e-3)
         spec = ParameterSpec("coulomb_torque", "N·m", nom, nom + upper, nom, _grid(nom, nom + 0.3 * upper, nom))
 
         def build_chain(m: ChainRig, v) -> ChainRig:
@@ -224,8 +225,6 @@ def _coulomb_friction(model, ctx: Context) -> list[Candidate]:
 
         return [Candidate("coulomb_friction", (spec,), build_chain,
                           lambda v: {("couplings", model.clutch, "coulomb_torque"): float(v[0])})]
-    nom = model.coulomb_torque
-    upper = max(0.1 * ctx.torque_step, 3.0 * h_max, 2 * nom, 1e-3)
     spec = ParameterSpec("coulomb_torque", "N·m", 0.0, upper, nom, _grid(0.0, 0.3 * upper, nom))
 
     def build(m: SdofStepModel, v) -> SdofStepModel:

@@ -171,6 +171,16 @@ def _grow(arr, n_needed):
     return new
 
 
+def _record(events, n_ev, t, kind, x, j):
+    """Store event number ``n_ev`` (1-based): time, kind, angle, segment after; grows the array."""
+    events = _grow(events, n_ev)
+    events[n_ev - 1, 0] = t
+    events[n_ev - 1, 1] = kind
+    events[n_ev - 1, 2] = x
+    events[n_ev - 1, 3] = j
+    return events
+
+
 def integrate_chirp(m, c, edges, k, a, h, gm, ga, w0, q, x0, v0, t_end, n_steps, decimation,
                     snap, max_events, record_events):
     """Integrate (S) from t = 0 to ``t_end`` on ``n_steps`` equal steps.
@@ -251,11 +261,7 @@ def integrate_chirp(m, c, edges, k, a, h, gm, ga, w0, q, x0, v0, t_end, n_steps,
                         j = np.searchsorted(edges, x, side="left")
                 n_ev += 1
                 if record_events:
-                    events = _grow(events, n_ev)
-                    events[n_ev - 1, 0] = t
-                    events[n_ev - 1, 1] = EV_RELEASE
-                    events[n_ev - 1, 2] = x
-                    events[n_ev - 1, 3] = j
+                    events = _record(events, n_ev, t, EV_RELEASE, x, j)
                 if t >= t_next:
                     t = t_next
                 else:
@@ -322,11 +328,7 @@ def integrate_chirp(m, c, edges, k, a, h, gm, ga, w0, q, x0, v0, t_end, n_steps,
                             j = np.searchsorted(edges, x, side="right")
                             ev_kind = EV_STICK
                 if record_events:
-                    events = _grow(events, n_ev)
-                    events[n_ev - 1, 0] = t
-                    events[n_ev - 1, 1] = ev_kind
-                    events[n_ev - 1, 2] = x
-                    events[n_ev - 1, 3] = j
+                    events = _record(events, n_ev, t, ev_kind, x, j)
                 if t < t_next:
                     continue
                 t = t_next
@@ -353,6 +355,7 @@ try:  # pragma: no cover - depends on the environment
     _band = numba.njit(cache=True)(_band)
     _bisect_release = numba.njit(cache=True)(_bisect_release)
     _grow = numba.njit(cache=True)(_grow)
+    _record = numba.njit(cache=True)(_record)
     integrate_chirp = numba.njit(cache=True)(integrate_chirp)
     NUMBA = True
 except ImportError:  # plain Python fallback, identical arithmetic
