@@ -112,3 +112,29 @@ def test_exact_and_reference_agree_on_example(example_model):
     b = run_step_response(example_model, 2.0, 7.81e-4, method="reference")
     assert np.max(np.abs(a.theta - b.theta)) < 1e-8
     assert [e.kind for e in a.events] == [e.kind for e in b.events]
+
+
+@pytest.mark.parametrize("C", [9.013091501705025e-266, 1e-300, 1e-13])
+def test_vanishing_damping_in_a_clearance_gives_the_undamped_response(C):
+    """Found by hypothesis: in a zero-stiffness clearance stage with C = 9e-266 the exponential
+    form of the segment solution (P1 = F0/C) overflowed to NaN. C/J below 1e-12 /s is now the
+    undamped segment; the response equals the C = 0 one."""
+    import numpy as np
+
+    from designcalc.damper import ClutchDamper
+    from designcalc.excitation import TorqueTable
+    from designcalc.sdof import SdofStepModel
+    from designcalc.step_response import run_step_response
+
+    a = np.radians([-1.1, -0.1, 0.1, 1.1, 2.1])
+    d = ClutchDamper(a, np.array([-10.0, 0.0, 0.0, 10.0, 20.0]), a, np.zeros(5))
+
+    def theta(c):
+        m = SdofStepModel(inertia=1.0, damping=c, damper=d, excitation=TorqueTable(np.array([0.0, 0.0]),
+                                                                                    np.array([0.0, 1.0])))
+        return run_step_response(m, 0.6, 2e-4).theta
+
+    ref = theta(0.0)
+    got = theta(C)
+    assert np.all(np.isfinite(got))
+    assert np.max(np.abs(got - ref)) < 1e-12

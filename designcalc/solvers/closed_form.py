@@ -87,7 +87,8 @@ def segment_coefficients(J, C, K, F0, F1, x0, v0, k_zero):
             return KIND_REAL, A, xh - A, r1, r2, P0, P1, 0.0, 0.0
         r = -C / (2.0 * J)
         return KIND_REP, xh, vh - r * xh, r, r, P0, P1, 0.0, 0.0
-    if C > 0.0:
+    if C > 1e-12 * J:  # below, C/J < 1e-12 /s changes θ̇ by < 1e-12 of itself per second, while
+        # the exponential form A e^(−Cτ/J) + P1 τ + … overflows (P1 = F0/C; C = 1e-265 gave NaN)
         r = -C / J
         P2 = F1 / (2.0 * C)
         P1 = (F0 - 2.0 * J * P2) / C
