@@ -1,4 +1,4 @@
-"""Speed of one diagnosis of a 2-s record with all candidates (issue 4: under 60 s on the 2-core
+"""Speed of one diagnosis of a 2-s record with all candidates (goal: under 60 s on the 2-core
 machine; a few seconds once the exact solver is compiled).
 
     PYTHONPATH=. python benchmarks/bench_diagnosis.py [--repeat 3] [--model sdof|chain|both]
@@ -26,10 +26,10 @@ sys.path.insert(0, str(ROOT))
 
 import diagnosis_synth as synth  # noqa: E402
 
-from designcalc.casefile import parse_case  # noqa: E402
+from designcalc.files.cases import parse_case  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
 from designcalc.diagnosis.simulate import prepare_run, solve  # noqa: E402
-from designcalc.measured import read_measured  # noqa: E402
+from designcalc.files.measured import read_measured  # noqa: E402
 
 
 def main(argv=None) -> int:

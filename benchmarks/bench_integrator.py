@@ -35,9 +35,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from designcalc.casefile import load_case  # noqa: E402
-from designcalc.solvers import _jit, reference, sdof_exact  # noqa: E402
-from designcalc.step_response import sample_times  # noqa: E402
+from designcalc.files.cases import load_case  # noqa: E402
+from designcalc import _jit  # noqa: E402
+from designcalc.sdof import reference, exact as sdof_exact
+from designcalc.timegrid import sample_times  # noqa: E402
 
 
 def timed(fn, repeat):

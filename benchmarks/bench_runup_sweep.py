@@ -8,14 +8,14 @@ Sweep: seeded random η ∈ [0.1, 1], Th ∈ [0, 0.1], ᾱ ∈ [1e-3, 3e-2] (log
 γa = 0.2, γm = η, φ = 1, run-up over Ω ∈ [0.2, 1.8].  A "case" is: build the case arrays
 (start state, grid) + fixed-grid RK4 with located events (32 steps per shortest period) +
 Hilbert envelope (extrema mean, AR padding, FFT) + Emax/Ωp, all cases in one numba call
-(:func:`designcalc.runup.sweep.sweep_emax`, ``prange`` over cases).
+(:func:`designcalc.runup.batch.sweep_emax`, ``prange`` over cases).
 
 Printed (medians of --repeat runs; the machine is shared and noisy):
 
 * cases/s with 1 and 2 numba threads on the whole sweep;
 * the speed-up per core against the baseline a user would write — scipy ``solve_ivp`` RK45 on
   the tanh-regularized model (friction sgn θ' → tanh(1e5 θ'), Krak Eq. 19 style; rtol 1e-6,
-  sampled on the same grid) + the same :func:`designcalc.signal.envelope.hilbert_envelope` —
+  sampled on the same grid) + the same :func:`designcalc.signals.envelope.hilbert_envelope` —
   measured on --baseline cases of the sweep against the 1-thread fast batch of the same cases;
 * the median / max relative Emax error of --check cases against the adaptive event-located
   DOP853 reference (rtol 1e-10, :mod:`designcalc.runup.integrate`) with the same envelope.
@@ -40,8 +40,8 @@ sys.path.insert(0, str(ROOT))
 
 from designcalc.runup.model import RunupParams  # noqa: E402
 from designcalc.runup.simulate import run_runup, time_grid  # noqa: E402
-from designcalc.runup.sweep import NUMBA, sweep_emax  # noqa: E402
-from designcalc.signal.envelope import envelope_peak, hilbert_envelope  # noqa: E402
+from designcalc.runup.batch import NUMBA, sweep_emax  # noqa: E402
+from designcalc.signals.envelope import envelope_peak, hilbert_envelope  # noqa: E402
 
 STEPS = 32
 

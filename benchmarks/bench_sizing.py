@@ -12,7 +12,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from designcalc.casefile import load_case
+from designcalc.files.cases import load_case
 from designcalc.sizing.design import design_rig
 from designcalc.sizing.equations import RELATIONS, SYMBOLS
 from designcalc.sizing.solve import solve_for, solver

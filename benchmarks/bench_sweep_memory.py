@@ -29,7 +29,7 @@ FIXTURE = ROOT / "tests" / "fixtures" / "rig-single.toml"
 
 def child(n_points: int) -> None:
     from designcalc import sweep as sw
-    from designcalc.casefile import parse_case
+    from designcalc.files.cases import parse_case
 
     text = FIXTURE.read_text(encoding="utf-8").replace('duration = "1.5 s"', 'duration = "0.4 s"')
     case = parse_case(text, str(FIXTURE))

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from designcalc.casefile import load_case
+from designcalc.files.cases import load_case
 from designcalc.chain import simulate_chain
 
 

@@ -15,8 +15,8 @@ import argparse
 import statistics
 import time
 
-from designcalc.casefile import load_case
-from designcalc.chain.signal import predamper_sweep
+from designcalc.files.cases import load_case
+from designcalc.chain.predamper import predamper_sweep
 
 
 def main() -> None:

@@ -32,10 +32,10 @@ sys.path.insert(0, str(ROOT))
 
 import diagnosis_synth as synth  # noqa: E402
 
-from designcalc.casefile import parse_case  # noqa: E402
+from designcalc.files.cases import parse_case  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
 from designcalc.diagnosis.chainrig import ChainRig  # noqa: E402
-from designcalc.measured import read_measured  # noqa: E402
+from designcalc.files.measured import read_measured  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -1,21 +1,26 @@
 """designcalc: transient torsional dynamics of vehicle clutch dampers and drivelines.
 
-The package is layered (imports point down):
+The public API is two functions (see ``docs/api.md``)::
 
-* numerical core: :mod:`designcalc.damper`, :mod:`designcalc.excitation`,
-  :mod:`designcalc.sdof`, :mod:`designcalc.solvers`, :mod:`designcalc.metrics`
-  (never open files, print or plot);
-* results: :mod:`designcalc.results`;
-* edges: :mod:`designcalc.units` and :mod:`designcalc.casefile` (unit conversion and case files),
-  :mod:`designcalc.io` (atomic output), :mod:`designcalc.cli` (command line).
+    import designcalc
+    case = designcalc.load_case("cases/krak2016-single.toml")
+    result = designcalc.run(case)          # the case's analysis: a step response here
+    result.metrics["t_ss_ni"]              # the metrics.json document
+    result.to_dataframe()                  # the time series
+
+The package is layered, imports point down (``docs/architecture.md``; a test enforces it):
+``elements`` and ``signals`` -> ``sdof`` -> ``chain``, ``runup``, ``sizing`` -> ``diagnosis`` (the
+numerical core: never opens files, prints or plots) -> ``files`` (units, case files, measured
+files, outputs) -> ``app`` (case -> result -> documents) -> ``sweep``, ``report`` -> ``cli``.
 
 Everything inside is SI: angles in rad, torques in N·m, inertias in kg·m², times in s.
 """
 
 import hashlib as _hashlib
 import os as _os
-from importlib.metadata import PackageNotFoundError, version as _version
 from pathlib import Path as _Path
+
+from ._version import __version__
 
 
 def _numba_cache_dir() -> None:
@@ -26,7 +31,8 @@ def _numba_cache_dir() -> None:
     a fixed ``closed_form`` segment still gave NaN through the cached ``sdof_exact`` kernel). The
     cache therefore lives in ``$XDG_CACHE_HOME/designcalc/numba/<hash of the package's .py
     files>`` (``~/.cache`` by default), unless ``NUMBA_CACHE_DIR`` is set. Runs before any
-    function is compiled; hashing ~130 files takes a few milliseconds.
+    function is compiled (this module is imported before any of its submodules); hashing ~130
+    files takes a few milliseconds.
     """
     if _os.environ.get("NUMBA_CACHE_DIR"):
         return
@@ -50,9 +56,14 @@ def _numba_cache_dir() -> None:
 
 _numba_cache_dir()
 
-try:
-    __version__ = _version("designcalc")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.1.0+src"
 
-__all__ = ["__version__"]
+def __getattr__(name):
+    """``load_case`` and ``run`` are imported on first use (``import designcalc`` stays light)."""
+    if name in ("load_case", "run"):
+        from . import app
+
+        return getattr(app, name)
+    raise AttributeError(f"module 'designcalc' has no attribute {name!r}")
+
+
+__all__ = ["__version__", "load_case", "run"]

@@ -3,9 +3,10 @@
 A sweep is described by a base case and one or more ``PATH=START:STOP:N`` specifications
 (:func:`parse_vary`); several specifications make the full grid (the first varies slowest).
 Each point is the base case's TOML document with the values at PATH replaced
-(:func:`set_path`), validated exactly like a case file (:func:`case_from_document`) and analysed
-by the analysis registered for its model kind (:data:`ANALYSES`; for ``sdof-step`` the step
-response of :func:`designcalc.cli.simulate.simulate_case` and its metrics).
+(:func:`set_path`), validated exactly like a case file
+(:func:`designcalc.app.case_from_document`) and analysed by the application layer
+(:func:`designcalc.app.run`: the model kind's own analysis) into one row of scalar metrics
+(:meth:`designcalc.app.results.Result.sweep_row`). Every model kind can be swept.
 
 Execution and files (all in the output directory):
 
@@ -26,11 +27,8 @@ give identical rows.
 
 from __future__ import annotations
 
-import copy
 import csv
 import datetime as _dt
-
-import importlib
 import itertools
 import json
 import math
@@ -42,17 +40,22 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Iterable, Iterator
 
-
-
+from .app import case_from_document, run
+from .app.analyses import DEFAULT_ANALYSIS, sweep_units
 from .errors import InputError
-from .fields import field_at, si_unit, walk_fields
-from .io import jsonable
+from .files.fields import si_unit, walk_fields
+from .files.outputs import jsonable
+from .files.paths import ParameterPath, resolve, set_value
+from .files.units import parse_quantity
 
 MANIFEST = "sweep.manifest.json"
 POINTS = "sweep.points.jsonl"
 OUTPUTS = ("sweep.xlsx", "sweep.csv", MANIFEST, POINTS, "sweep.lock")
+#: a grid larger than DEFAULT_MAX_POINTS is refused unless the caller raises the limit
+#: (``--max-points``); MAX_POINTS is the hard limit (a spreadsheet holds 1,048,576 rows)
+DEFAULT_MAX_POINTS = 100_000
 MAX_POINTS = 1_000_000
 
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
@@ -75,6 +78,8 @@ class Vary:
         SI unit of the field (``"kg·m²"``), ``"-"`` for dimensionless, ``""`` for plain numbers.
     spec : str
         The specification as given.
+    target : ParameterPath
+        Where the value lives in the case document (filled by :func:`check_varies`).
     """
 
     path: str
@@ -82,6 +87,7 @@ class Vary:
     spec: str
     values_si: tuple = ()
     unit: str = ""
+    target: ParameterPath | None = None
 
 
 def parse_vary(spec: str) -> Vary:
@@ -94,8 +100,9 @@ def parse_vary(spec: str) -> Vary:
         raise InputError("--vary", spec, "must be PATH=START:STOP:N, e.g. inertia.J=2.5:3.5:5")
     path, _, rng = spec.partition("=")
     path = path.strip()
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+", path):
-        raise InputError("--vary", spec, "PATH must be a dotted table.key path, e.g. damping.C")
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*((\.[A-Za-z0-9_-]+)|(\[\d+\]))+", path):
+        raise InputError("--vary", spec, "PATH must be a dotted parameter path, e.g. damping.C, "
+                                         "damper.elastic[4].torque or couplings.spline.stiffness")
     parts = rng.split(":")
     if len(parts) != 3:
         raise InputError("--vary", spec, "the range must be START:STOP:N")
@@ -129,7 +136,7 @@ def _split_number(text: str, spec: str) -> tuple[float, str]:
 
 
 def _convert(value: float, unit_from: str, unit_to: str, spec: str) -> float:
-    from .units import _parse_string
+    from .files.units import _parse_string
 
     try:
         return float((value * _parse_string(unit_from)).to(_parse_string(unit_to)).magnitude)
@@ -138,55 +145,30 @@ def _convert(value: float, unit_from: str, unit_to: str, spec: str) -> float:
 
 
 def set_path(doc: dict, path: str, value: Any) -> dict:
-    """A deep copy of a TOML document with ``value`` at dotted ``path`` (tables created)."""
-    out = copy.deepcopy(doc)
-    cur = out
-    parts = path.split(".")
-    for part in parts[:-1]:
-        nxt = cur.get(part)
-        if nxt is None:
-            nxt = cur[part] = {}
-        if not isinstance(nxt, dict):
-            raise InputError(path, nxt, f"'{part}' is not a table")
-        cur = nxt
-    cur[parts[-1]] = value
-    return out
-
-
-def case_from_document(doc: dict, source: str = "<sweep point>", path: Path | None = None):
-    """Validate an edited case document like a case file (see
-    :func:`designcalc.casefile.case_from_document`)."""
-    from .casefile import case_from_document as _from_document
-
-    return _from_document(doc, source, path)
+    """A deep copy of a case document with ``value`` at the parameter path ``path``
+    (:func:`designcalc.files.paths.set_value`; the document is validated to find the path)."""
+    return set_value(doc, resolve(case_from_document(doc), path, "--vary"), value)
 
 
 def check_varies(case, varies: list[Vary]) -> list[Vary]:
-    """Check each PATH names a numeric field of the case's model; fill ``values_si`` and ``unit``."""
-    from .units import parse_quantity
-
+    """Check each PATH names a numeric value of the case (:func:`designcalc.files.paths.resolve`);
+    fill ``values_si``, ``unit`` and ``target``."""
     seen = set()
     out = []
     for v in varies:
-        if v.path in seen:
+        target = resolve(case, v.path, "--vary")
+        if target.text in seen:
             raise InputError("--vary", v.spec, "each PATH may be varied once")
-        seen.add(v.path)
-        info = field_at(case.validated, v.path)
-        if info is None:
-            allowed = ", ".join(f.path for f in walk_fields(case.validated, case.document)
-                                if _is_number_field(f))
-            raise InputError("--vary", v.spec, f"PATH is not a value of model '{case.info.model}'; "
-                                               f"numeric values: {allowed}")
-        if not _is_number_field(info):
-            raise InputError("--vary", v.spec, "PATH must name a single numeric value")
-        if info.kind is not None:
-            si = tuple(parse_quantity(x, info.kind, v.path) for x in v.values)
+        seen.add(target.text)
+        if target.kind is not None:
+            si = tuple(parse_quantity(x, target.kind, target.text) for x in v.values)
         else:
             if any(isinstance(x, str) for x in v.values):
                 raise InputError("--vary", v.spec, "this value is a plain number: give START and STOP without a unit")
             si = tuple(float(x) for x in v.values)
-        _preflight(case, v)
-        out.append(Vary(v.path, v.values, v.spec, si, si_unit(info.kind) if info.kind else ""))
+        checked = Vary(target.text, v.values, v.spec, si, si_unit(target.kind) if target.kind else "", target)
+        _preflight(case, checked)
+        out.append(checked)
     return out
 
 
@@ -206,16 +188,11 @@ def _preflight(case, v: Vary, max_checks: int = 200) -> None:
     first_error = None
     for k in picks:
         try:
-            case_from_document(set_path(case.document, v.path, v.values[k]))
+            case_from_document(set_value(case.document, v.target, v.values[k]))
             return
         except InputError as exc:
             first_error = first_error or exc
     raise InputError("--vary", v.spec, f"no value of this range gives a valid case; e.g. {first_error}")
-
-
-def _is_number_field(f) -> bool:
-    return f.element_kinds is None and (f.kind is not None or isinstance(f.value, (int, float))) \
-        and not isinstance(f.value, bool)
 
 
 def grid_size(varies: list[Vary]) -> int:
@@ -223,124 +200,46 @@ def grid_size(varies: list[Vary]) -> int:
 
 
 def grid(varies: list[Vary]) -> Iterator[tuple[int, tuple]]:
-    """(index, ((path, value, value_si), ...)) for every grid point, the first PATH slowest."""
-    axes = [list(zip(itertools.repeat(v.path), v.values, v.values_si)) for v in varies]
+    """(index, ((target, value, value_si), ...)) for every grid point, the first PATH slowest."""
+    axes = [list(zip(itertools.repeat(v.target), v.values, v.values_si)) for v in varies]
     return enumerate(itertools.product(*axes))
 
 
-# ------------------------------------------------------------------------------ analyses
-@dataclass(frozen=True)
-class Analysis:
-    """The sweep analysis of a model kind: ``run(case) -> {column: value}`` and the SI unit of
-    each column (per-period columns ``NAME_pK`` take the unit of ``NAME``)."""
-
-    run: Callable[[Any], dict]
-    units: dict
-
-
-#: scalar metrics of a step response and their units
-STEP_UNITS = {
-    "natural_period": "s", "clearance_angle": "rad", "reference_stiffness": "N·m/rad",
-    "contact_angle_drive": "rad", "contact_angle_coast": "rad", "theta_initial": "rad",
-    "theta_final": "rad", "theta_bar_initial": "-", "theta_bar_final": "-", "t_ds_ss": "-",
-    "t_ss_ni": "-", "impact_interval": "s", "impact_interval_norm": "-", "n_impacts": "-",
-    "n_periods": "-", "n_events": "-", "p2p_alpha_norm": "-", "p2p_torque": "N·m",
-}
-_PER_PERIOD = ("p2p_alpha_norm", "p2p_torque")
-
-
-def step_sweep_metrics(case) -> dict:
-    """Metrics of the step response of an ``sdof-step`` case, flattened to scalar columns.
-
-    Scalar fields of :class:`~designcalc.metrics.StepMetrics` as they are; the per-period lists
-    (P-P normalized acceleration, P-P damper torque) as ``p2p_alpha_norm_p1``, ``_p2``, ...;
-    counts of impacts, complete periods and events.
-    """
-    from .cli.simulate import simulate_case
-
-    result = simulate_case(case)
-    metrics = result.metrics.to_dict()
-    row: dict = {}
-    for name, value in metrics.items():
-        if value is None or isinstance(value, (int, float)):
-            row[name] = value
-    row["n_impacts"] = len(metrics["impact_times"])
-    row["n_periods"] = len(metrics["p2p_alpha_norm"])
-    row["n_events"] = len(result.events)
-    for name in _PER_PERIOD:
-        for k, value in enumerate(metrics[name], start=1):
-            row[f"{name}_p{k}"] = value
-    return row
-
-
-def runup_sweep_metrics(case) -> dict:
-    """Scalar results of a ``runup-sdof`` case (issue 8): E_max, Ω_p and the formula's values and
-    errors from :func:`designcalc.runup.analysis.analyse_runup` (dimensionless model)."""
-    from .runup.analysis import analyse_runup
-
-    doc = analyse_runup(case.model).to_dict()
-    row = {k: v for k, v in doc.items()
-           if v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))}
-    row["peak_in_edge_region"] = bool(doc.get("peak_in_edge_region"))
-    row["n_warnings"] = len(doc.get("warnings") or ())
-    return row
-
-
-#: model kind -> analysis. A capability adds its model here (see docs/sweep.md).
-ANALYSES: dict[str, Analysis] = {
-    "sdof-step": Analysis(step_sweep_metrics, STEP_UNITS),
-}
-
-#: analyses of capabilities that may be absent: model kind -> (module that must be importable,
-#: analysis). The run-up model is dimensionless: every column is [-].
-OPTIONAL_ANALYSES: dict[str, tuple[str, Analysis]] = {
-    "runup-sdof": ("designcalc.runup.analysis", Analysis(runup_sweep_metrics, {
-        "Emax": "-", "Omega_p": "-", "t_p": "-", "Emax_formula": "-", "Omega_p_formula": "-",
-        "formula_error": "-", "Omega_p_formula_error": "-", "n_events": "-", "n_samples": "-",
-        "duration": "-", "n_warnings": "-"})),
-}
-
-
-def analysis_for(model_name: str) -> Analysis:
-    """The registered analysis of a model kind (optional ones when their module is present)."""
-    if model_name in ANALYSES:
-        return ANALYSES[model_name]
-    if model_name in OPTIONAL_ANALYSES:
-        module, analysis = OPTIONAL_ANALYSES[model_name]
-        try:
-            importlib.import_module(module)
-            return analysis
-        except ModuleNotFoundError as exc:
-            if not (exc.name and (module == exc.name or module.startswith(exc.name + "."))):
-                raise
-    raise InputError("case.model", model_name,
-                     f"sweeps are available for the models {sorted(ANALYSES)}")
-
-
+# ------------------------------------------------------------------------------ columns
 def column_unit(name: str, units: dict) -> str:
+    """SI unit of a result column: its own entry, else that of ``NAME`` for a per-period column
+    ``NAME_pK``, else that of the first or the last component of a dotted name
+    (``torque_max.spline`` -> ``torque_max``)."""
     if name in units:
         return units[name]
     m = re.fullmatch(r"(.*)_p\d+", name)
-    return units.get(m.group(1), "") if m else ""
+    if m and m.group(1) in units:
+        return units[m.group(1)]
+    parts = name.split(".")
+    for part in (parts[0], parts[-1]):
+        if part in units:
+            return units[part]
+    return ""
 
 
 # ------------------------------------------------------------------------------ one point
 def run_point(base_doc: dict, assignment: tuple, index: int) -> dict:
     """Compute one grid point; never raises for a bad point (the error goes into the row).
 
-    ``assignment`` is ``((path, value, value_si), ...)``. The row holds ``point``, the SI input
-    values under their paths, ``status`` (``"ok"`` or ``"error"``), ``error`` (None or the
-    message) and the metrics.
+    ``assignment`` is ``((target, value, value_si), ...)`` with ``target`` a
+    :class:`~designcalc.files.paths.ParameterPath`. The row holds ``point``, the SI input values
+    under their paths, ``status`` (``"ok"`` or ``"error"``), ``error`` (None or the message) and
+    the metrics.
     """
     row: dict = {"point": index}
-    for path, _, value_si in assignment:
-        row[path] = value_si
+    for target, _, value_si in assignment:
+        row[target.text] = value_si
     doc = base_doc
     try:
-        for path, value, _ in assignment:
-            doc = set_path(doc, path, value)
+        for target, value, _ in assignment:
+            doc = set_value(doc, target, value)
         case = case_from_document(doc, source=f"sweep point {index}")
-        metrics = analysis_for(case.info.model).run(case)
+        metrics = run(case).sweep_row()
     except Exception as exc:  # a failing point is recorded, the sweep goes on
         row["status"] = "error"
         row["error"] = f"{type(exc).__name__}: {exc}"
@@ -590,13 +489,13 @@ class SweepSummary:
 
 def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = None,
               dask_scheduler: str | None = None, progress: bool | None = None,
-              stream=None, command: str | None = None) -> SweepSummary:
+              stream=None, command: str | None = None, max_points: int = DEFAULT_MAX_POINTS) -> SweepSummary:
     """Run (or resume) a sweep and write ``sweep.xlsx`` and ``sweep.csv``.
 
     Parameters
     ----------
     case : Case
-        The base case (:func:`designcalc.casefile.load_case`).
+        The base case (:func:`designcalc.files.cases.load_case`).
     varies : list of Vary
         From :func:`parse_vary`.
     out_dir : path
@@ -607,20 +506,23 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         Address of a dask.distributed scheduler; the points run there instead.
     progress : bool, optional
         Force the tqdm bar on (True) or the log lines (False); default: bar on a terminal.
+    max_points : int
+        Refuse a larger grid (default :data:`DEFAULT_MAX_POINTS`; at most :data:`MAX_POINTS`).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    analysis = analysis_for(case.info.model)
+    units = sweep_units(case.info.model)
     varies = check_varies(case, varies)
     n = grid_size(varies)
-    if n > MAX_POINTS:
-        raise InputError("--vary", " ".join(v.spec for v in varies), f"the grid has {n} points (max {MAX_POINTS})")
+    if n > min(max_points, MAX_POINTS):
+        raise InputError("--vary", " ".join(v.spec for v in varies),
+                         f"the grid has {n:,} points, more than {min(max_points, MAX_POINTS):,}"
+                         + (f"; allow it with --max-points {n} (at most {MAX_POINTS:,})" if n <= MAX_POINTS else ""))
     manifest = manifest_of(case, varies)
-    manifest["units"] = {"inputs": {v.path: v.unit for v in varies}, "metrics": analysis.units}
+    manifest["units"] = {"inputs": {v.path: v.unit for v in varies}, "metrics": units}
     lock = _lock(out_dir)
     try:
-        return _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_scheduler,
-                           progress, stream, command)
+        return _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progress, stream, command)
     finally:
         lock.close()
 
@@ -640,7 +542,7 @@ def _lock(out_dir: Path):
     return fh
 
 
-def _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_scheduler, progress, stream,
+def _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progress, stream,
                 command) -> SweepSummary:
     mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
     if mpath.exists():
@@ -651,7 +553,7 @@ def _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_schedul
     elif ppath.exists():
         raise InputError("--out", str(out_dir), f"holds {POINTS} without {MANIFEST}; delete it or choose another directory")
     else:
-        from .io import write_json
+        from .files.outputs import write_json
 
         write_json(mpath, manifest)
     done = recover_points(ppath)
@@ -678,7 +580,7 @@ def _run_locked(case, varies, out_dir, manifest, analysis, n, jobs, dask_schedul
     finally:
         writer.close()
         bar.close()
-    xlsx, csv_path, failed = write_outputs(case, varies, out_dir, manifest, analysis,
+    xlsx, csv_path, failed = write_outputs(case, varies, out_dir, manifest,
                                            executor=_executor_text(jobs, dask_scheduler, n_from_disk >= n),
                                            n_from_disk=n_from_disk, command=command)
     return SweepSummary(n, n_from_disk, computed, failed, xlsx, csv_path)
@@ -714,7 +616,7 @@ def provenance(case, varies, manifest, executor: str, n_from_disk: int, n_failed
     import pandas
     import scipy
 
-    from . import __version__
+    from ._version import __version__
 
     return [
         ("tool", f"designcalc {__version__}"),
@@ -729,8 +631,8 @@ def provenance(case, varies, manifest, executor: str, n_from_disk: int, n_failed
         ("points found on disk (resumed)", str(n_from_disk)),
         ("failed points", str(n_failed)),
         ("executor (last run)", executor),
-        ("analysis", "step response (designcalc.cli.simulate.simulate_case) and its metrics"
-         if case.info.model == "sdof-step" else f"sweep analysis of model '{case.info.model}'"),
+        ("analysis", f"designcalc.run(case): the '{DEFAULT_ANALYSIS[case.info.model]}' analysis of model "
+                     f"'{case.info.model}', its scalar metrics"),
         ("python", sys.version.split()[0]),
         ("platform", platform.platform()),
         ("numpy / scipy / pandas", f"{numpy.__version__} / {scipy.__version__} / {pandas.__version__}"),
@@ -745,7 +647,7 @@ def _cell(value):
     return value
 
 
-def write_outputs(case, varies, out_dir: Path, manifest: dict, analysis: Analysis, executor: str,
+def write_outputs(case, varies, out_dir: Path, manifest: dict, executor: str,
                   n_from_disk: int, command: str | None = None) -> tuple[Path, Path, int]:
     """Write ``sweep.csv`` and ``sweep.xlsx`` atomically, streaming rows from the JSONL file."""
     from openpyxl import Workbook
@@ -753,7 +655,7 @@ def write_outputs(case, varies, out_dir: Path, manifest: dict, analysis: Analysi
     ppath = out_dir / POINTS
     names, offsets = _index_points(ppath) if ppath.exists() else ([], [])
     columns = ordered_columns(names, [v.path for v in varies])
-    head = headers(columns, manifest["units"]["inputs"], analysis.units)
+    head = headers(columns, manifest["units"]["inputs"], manifest["units"]["metrics"])
     failed = 0
     xlsx_target, csv_target = out_dir / "sweep.xlsx", out_dir / "sweep.csv"
     tmp_csv, tmp_xlsx = _atomic_path(csv_target), _atomic_path(xlsx_target)

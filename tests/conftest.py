@@ -1,12 +1,11 @@
 import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from designcalc.damper import ClutchDamper
-from designcalc.excitation import TorqueTable
-from designcalc.sdof import SdofStepModel
+from designcalc.elements.damper import ClutchDamper
+from designcalc.elements.excitation import TorqueTable
+from designcalc.sdof.model import SdofStepModel
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "cases"
@@ -20,7 +19,7 @@ def linear_damper(stiffness: float, hysteresis: float = 0.0) -> ClutchDamper:
 
 @pytest.fixture
 def example_damper() -> ClutchDamper:
-    """The example damper of the foundation issue (clearance, preload, asymmetric stages)."""
+    """The example damper of the tests (clearance, preload, asymmetric stages)."""
     d = DEG
     return ClutchDamper.from_breakpoints(
         [[-10 * d, -1500], [-6 * d, -300], [-0.5 * d, 0], [0.5 * d, 0], [8 * d, 150], [8 * d, 400], [16 * d, 2000]],
@@ -31,3 +30,18 @@ def example_damper() -> ClutchDamper:
 @pytest.fixture
 def example_model(example_damper) -> SdofStepModel:
     return SdofStepModel(2.9, 5.5, example_damper, TorqueTable.ramp(1200.0, 100.0, 0.004))
+
+
+# Property tests: random exploration on a developer's machine (examples saved in .hypothesis/ and
+# replayed), a fixed derandomized example set in CI (CI=true), so that a green main stays green on
+# a fresh clone; a failure found locally is fixed and kept as a regression test.
+try:
+    from hypothesis import settings as _hsettings
+
+    _hsettings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+    import os as _os
+
+    if _os.environ.get("CI"):
+        _hsettings.load_profile("ci")
+except ImportError:  # pragma: no cover - hypothesis is a dev dependency
+    pass

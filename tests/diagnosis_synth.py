@@ -1,6 +1,6 @@
 """Synthetic measurements with one hidden mechanism, for the diagnosis tests and benchmarks.
 
-A *rig* is the example damper of the foundation issue (issue 2: clearance ±0.5°, stage I+ to 8°,
+A *rig* is the example damper of the tests (tests/conftest.py: clearance ±0.5°, stage I+ to 8°,
 a 250 N·m preload at 8°, stage III+ to 16°, coast stages I−, II−) with seeded random inertia,
 stiffness scale, preload torque, final torque and ramp time. The *truth* is the rig's nominal
 model plus one hidden mechanism of the diagnosis vocabulary with a seeded random magnitude. The
@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from designcalc.casefile import parse_case
-from designcalc.excitation import TorqueTable
-from designcalc.measured import cumulative_trapezoid
+from designcalc.files.cases import parse_case
+from designcalc.elements.excitation import TorqueTable
+from designcalc.signals.measurement import cumulative_trapezoid
 from designcalc.diagnosis.simulate import solve
-from designcalc.stage_stiffness import scale_stage_stiffness
+from designcalc.elements.variants import scale_stage_stiffness
 
 SAMPLE_PERIOD = 0.781e-3  # [s] Krak 2016, Section 4
 MECHANISMS = ("stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error", "none")
@@ -34,7 +34,7 @@ HYSTERESIS_DEG = [(-10, 10), (-0.5, 10), (0.5, 5), (8, 5), (8, 40), (16, 40)]
 
 
 def rig_parameters(rng: np.random.Generator | None = None) -> dict:
-    """Rig parameters; ``rng=None`` gives the issue-2 example (J = 2.9 kg·m², C = 5.5 N·m·s/rad)."""
+    """Rig parameters; ``rng=None`` gives the example rig (J = 2.9 kg·m², C = 5.5 N·m·s/rad)."""
     if rng is None:
         return dict(J=2.9, C=5.5, elastic_scale=1.0, T_o=1200.0, T_f=100.0, ramp=0.004)
     return dict(J=float(rng.uniform(2.5, 3.3)), C=float(rng.uniform(4.0, 7.0)),
@@ -48,7 +48,7 @@ def case_text(p: dict, duration: float = 2.0, case_id: str = "synthetic-rig") ->
     hy = ", ".join(f'["{a} deg", "{b} N*m"]' for a, b in HYSTERESIS_DEG)
     return f'''[case]
 id = "{case_id}"
-title = "Synthetic step-response rig (issue-2 example damper)"
+title = "Synthetic step-response rig (example damper)"
 model = "sdof-step"
 source = "tests/diagnosis_synth.py"
 
@@ -159,7 +159,7 @@ def chain_case_text(rng: np.random.Generator | None = None) -> str:
     ``rng=None`` gives the shipped case unchanged."""
     import tomllib
 
-    from designcalc.diagnosis.casewrite import dumps
+    from designcalc.files.toml import dumps
 
     if rng is None:
         return CHAIN_CASE.read_text()

@@ -10,10 +10,10 @@ from scipy.linalg import eigh
 
 from designcalc.chain import (AppliedTorque, ChainModel, ClearanceContact, ClutchDamperCoupling, DragTorque,
                               GearMesh, Inertia, Spring, ViscousDamper, reduce_rigid, simulate_chain)
-from designcalc.damper import ClutchDamper
-from designcalc.excitation import TorqueTable
-from designcalc.sdof import SdofStepModel
-from designcalc.step_response import run_step_response
+from designcalc.elements.damper import ClutchDamper
+from designcalc.elements.excitation import TorqueTable
+from designcalc.sdof.model import SdofStepModel
+from designcalc.sdof.response import run_step_response
 
 DEG = math.pi / 180
 
@@ -176,7 +176,7 @@ def test_sdof_reduction_of_the_4dof_powertrain():
     I_eq = I1 + I2 + I3 (R2/R3)² + I4 (R2 R3'/(R3 R4))² and reflected drags
     T_eq = T_d1 + T_d2 R2/R3 + T_d3 R2 R3'/(R3 R4); the SDOF stage-I frequency √(K_I/I_eq)/2π is
     within 1 % of the 4DOF one (the transmission modes are > 200 Hz)."""
-    from designcalc.casefile import load_case
+    from designcalc.files.cases import load_case
     from designcalc.chain.modal import modal_analysis
 
     case = load_case("cases/li2015-truck-4dof.toml")
@@ -214,7 +214,7 @@ def test_speed_profile_derivatives_are_consistent():
 def test_refined_damping_decays_faster():
     """Saleh 2015, Fig. 10: the refined model (β = 0.02) dissipates more than the hysteresis-only
     model, so the late clutch-torque swing is smaller and the dissipated energy larger."""
-    from designcalc.casefile import load_case
+    from designcalc.files.cases import load_case
 
     out = {}
     for name in ("saleh2015-a1-3dof", "saleh2015-a1-3dof-refined"):
@@ -233,7 +233,7 @@ def test_stiff_transmission_converges_to_the_li_sdof():
     relative angle approaches the lumped SDOF one (first 0.45 s of the run-up)."""
     import dataclasses
 
-    from designcalc.casefile import load_case
+    from designcalc.files.cases import load_case
 
     m = load_case("cases/li2015-truck-4dof.toml").model
     red = reduce_rigid(m, ["input_shaft", "headset", "unloaded_pair"], keep="hub")
@@ -363,7 +363,7 @@ def test_hub_held_on_a_preload_edge_rests_instead_of_chattering(monkeypatch):
     import dataclasses
     import math
 
-    from designcalc.casefile import load_case
+    from designcalc.files.cases import load_case
     from designcalc.chain import solver as chain_solver
     from designcalc.errors import SimulationError
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from designcalc.casefile import load_case
+from designcalc.files.cases import load_case
 from designcalc.chain import reduce_rigid
 from designcalc.chain.modal import modal_analysis
 

@@ -132,7 +132,7 @@ def test_rattle_metrics_from_events():
 
 def test_spectrogram_finds_a_chirp():
     """The STFT peak follows a linear chirp f(t) = 10 + 20 t Hz (Li 2015, Fig. 3 kind of plot)."""
-    from designcalc.chain.signal import spectrogram
+    from designcalc.signals.spectrogram import spectrogram
 
     t = np.arange(0, 2.0, 1e-3)
     x = 3.0 * np.sin(2 * np.pi * (10 * t + 10 * t ** 2))
@@ -143,12 +143,12 @@ def test_spectrogram_finds_a_chirp():
 
 
 def test_scale_stage_stiffness_keeps_outer_slopes():
-    from designcalc.chain.signal import scale_stage_stiffness
+    from designcalc.elements.variants import scale_stage_stiffness
     from test_chain import saleh_like_damper
 
     d = saleh_like_damper()
     for f in (0.0, 0.5, 2.0):
-        s = scale_stage_stiffness(d, f)
+        s = scale_stage_stiffness(d, 1, f)
         assert s.stiffness(0.0) == pytest.approx(f * d.stiffness(0.0))
         assert s.stiffness(0.1) == pytest.approx(d.stiffness(0.1))
         assert float(s.elastic_torque(0.0)) == pytest.approx(0.0, abs=1e-12)
@@ -159,8 +159,8 @@ def test_scale_stage_stiffness_keeps_outer_slopes():
 
 
 def test_predamper_sweep_runs_and_reports_every_mesh():
-    from designcalc.casefile import load_case
-    from designcalc.chain.signal import predamper_sweep
+    from designcalc.files.cases import load_case
+    from designcalc.chain.predamper import predamper_sweep
 
     m = load_case("cases/li2015-truck-4dof.toml").model
     pts = predamper_sweep(m, [0.5, 1.5], duration=0.12, sample_period=5e-4)

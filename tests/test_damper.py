@@ -1,11 +1,10 @@
 """The clutch-damper element: curves, stages, regularized form, quasi-static loop."""
 
-import math
 
 import numpy as np
 import pytest
 
-from designcalc.damper import ClutchDamper
+from designcalc.elements.damper import ClutchDamper
 from designcalc.errors import InputError
 
 from conftest import DEG

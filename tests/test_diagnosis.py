@@ -20,12 +20,12 @@ sys.path.insert(0, str(Path(__file__).parent))
 import diagnosis_synth as synth  # noqa: E402
 from diagnosis_synth import check_recovered  # noqa: E402
 
-from designcalc.casefile import parse_case  # noqa: E402
+from designcalc.files.cases import parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
 from designcalc.diagnosis.envelope import stage_decay  # noqa: E402
 from designcalc.diagnosis.simulate import simplify_polyline  # noqa: E402
-from designcalc.measured import read_measured  # noqa: E402
+from designcalc.files.measured import read_measured  # noqa: E402
 
 
 def diagnose(tmp_path, mechanism, noise, seed, duration=1.0, **kw):
@@ -41,7 +41,7 @@ def diagnose(tmp_path, mechanism, noise, seed, duration=1.0, **kw):
 
 def test_stage_decay_separates_viscous_and_coulomb():
     # closed forms of §6 over full cycles: viscous A_k = A0 ρ^(2k), ρ = exp(−πζ/√(1−ζ²));
-    # Coulomb A_k = A0 − k·4H/K (the regression is designcalc.signal.envelope.decrement_regression)
+    # Coulomb A_k = A0 − k·4H/K (the regression is designcalc.signals.envelope.decrement_regression)
     zeta = 0.03
     A = 0.1 * np.exp(-2 * math.pi * zeta / math.sqrt(1 - zeta ** 2) * np.arange(8))
     f = stage_decay(A)
@@ -214,10 +214,9 @@ def test_fit_signal_theta_when_no_velocity(tmp_path):
 def test_extended_case_expresses_each_mechanism(cause):
     """The case patch of every candidate, written to TOML and read back, builds the same model as
     the candidate's ``build`` (so ``designcalc simulate`` runs exactly the extended model)."""
-    import tomllib
 
     from designcalc.diagnosis import mechanisms as mech
-    from designcalc.diagnosis.casewrite import extended_case_text
+    from designcalc.app.diagnose import extended_case_text
 
     p = synth.rig_parameters(np.random.default_rng(71))
     text = synth.case_text(p).replace("elastic_scale", "hysteresis_scale = 1.5\nelastic_scale")
@@ -228,7 +227,7 @@ def test_extended_case_expresses_each_mechanism(cause):
     cand = next(c for c in mech.candidates(model, ctx, (cause,)))
     spec = cand.parameters[0]
     value = np.array([spec.lower + 0.37 * (spec.upper - spec.lower)])
-    out = extended_case_text(tomllib.loads(text), cand.case_patch(value), cause,
+    out = extended_case_text(parse_case(text), cand.case_patch(value), cause,
                              {spec.name: {"value": float(value[0]), "stderr": 0.0, "unit": spec.unit}}, ["m.csv"])
     back = parse_case(out).model
     want = cand.build(model, value)

@@ -20,14 +20,15 @@ sys.path.insert(0, str(Path(__file__).parent))
 import diagnosis_synth as synth  # noqa: E402
 from diagnosis_synth import check_recovered  # noqa: E402
 
-from designcalc.casefile import load_case, parse_case  # noqa: E402
+from designcalc.files.cases import load_case, parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
 from designcalc.diagnosis import mechanisms as mech  # noqa: E402
-from designcalc.diagnosis.casewrite import extended_case_text  # noqa: E402
+from designcalc.app import case_from_document  # noqa: E402
+from designcalc.app.diagnose import extended_case_text  # noqa: E402
 from designcalc.diagnosis.chainrig import ChainRig, simulate  # noqa: E402
 from designcalc.errors import InputError  # noqa: E402
-from designcalc.measured import read_measured  # noqa: E402
+from designcalc.files.measured import read_measured  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -63,7 +64,7 @@ def test_chain_coulomb_torque_key_adds_to_the_hysteresis():
     plain = parse_case(text).model
     doc = tomllib.loads(text)
     next(c for c in doc["couplings"] if c["name"] == "clutch")["coulomb_torque"] = "7 N*m"
-    from designcalc.diagnosis.casewrite import dumps
+    from designcalc.files.toml import dumps
 
     fric = parse_case(dumps(doc)).model
     h0 = ChainRig.from_chain(plain).damper.hysteresis(np.radians([-13, -5, 0, 5, 13]))
@@ -85,7 +86,7 @@ def test_chain_extended_case_expresses_each_mechanism(cause):
     doc = tomllib.loads(text)
     clutch = next(c for c in doc["couplings"] if c["name"] == "clutch")
     clutch.update(beta=0.01, beta_stage="III")  # replaced by a fitted c_s
-    from designcalc.diagnosis.casewrite import dumps
+    from designcalc.files.toml import dumps
 
     text = dumps(doc)
     rig = synth.chain_rig(text)
@@ -94,7 +95,7 @@ def test_chain_extended_case_expresses_each_mechanism(cause):
     cand = next(c for c in mech.candidates(rig, ctx, (cause,)))
     value = np.array([p.lower + 0.37 * (p.upper - p.lower) for p in cand.parameters])
     params = {p.name: {"value": float(v), "stderr": 0.0, "unit": p.unit} for p, v in zip(cand.parameters, value)}
-    out = extended_case_text(doc, mech.case_patch(cand, rig, value), cause, params, ["m.csv"])
+    out = extended_case_text(case_from_document(doc), mech.case_patch(cand, rig, value), cause, params, ["m.csv"])
     back = ChainRig.from_chain(parse_case(out).model)
     want = cand.build(rig, value)
     assert [type(c) for c in back.chain.couplings] == [type(c) for c in want.chain.couplings]
@@ -113,13 +114,13 @@ def test_chain_extended_case_expresses_each_mechanism(cause):
 def test_chain_viscous_candidate_adds_a_coupling_when_the_case_has_none():
     doc = tomllib.loads((ROOT / "cases" / "saleh2015-a1-3dof.toml").read_text())
     doc["couplings"] = [c for c in doc["couplings"] if c["name"] != "bearing"]
-    from designcalc.diagnosis.casewrite import dumps
+    from designcalc.files.toml import dumps
 
     rig = synth.chain_rig(dumps(doc))
     assert rig.damping == 0.0
     ctx = mech.Context(1e4, math.sqrt(1e4 / rig.inertia), 1680.0, ("III+",))
     cand = mech.candidates(rig, ctx, ("viscous_damping",))[0]
-    out = extended_case_text(doc, cand.case_patch(np.array([3.0])), "viscous_damping",
+    out = extended_case_text(case_from_document(doc), cand.case_patch(np.array([3.0])), "viscous_damping",
                              {"damping": {"value": 3.0, "stderr": 0.0, "unit": "N·m·s/rad"}}, ["m.csv"])
     back = ChainRig.from_chain(parse_case(out).model)
     assert back.damping == pytest.approx(3.0) == cand.build(rig, np.array([3.0])).damping
@@ -230,7 +231,7 @@ def test_chain_load_levels_hold_out_the_last_run(tmp_path):
     spline parameters are shared."""
     import tomllib
 
-    from designcalc.diagnosis.casewrite import dumps
+    from designcalc.files.toml import dumps
 
     base = tomllib.loads((ROOT / "cases" / "saleh2015-a1-3dof.toml").read_text())
     runs = []

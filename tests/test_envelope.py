@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from designcalc.errors import InputError
-from designcalc.signal.envelope import (decay_regression, envelope_peak, freevib,
-                                        hilbert_envelope)
+from designcalc.signals.envelope import decay_regression, envelope_peak, freevib, hilbert_envelope
 
 
 def am_fm(t):

@@ -8,18 +8,20 @@ import sys
 import numpy as np
 import pytest
 
-from designcalc.casefile import load_case
-from designcalc.solvers import _jit, sdof_exact
-from designcalc.step_response import sample_times
+from designcalc.files.cases import load_case
+from designcalc import _jit
+from designcalc.sdof import exact as sdof_exact
+from designcalc.timegrid import sample_times
 
 from conftest import CASES, ROOT
 
 SCRIPT = """
 import json, sys
 import numpy as np
-from designcalc.casefile import load_case
-from designcalc.solvers import _jit, sdof_exact
-from designcalc.step_response import sample_times
+from designcalc.files.cases import load_case
+from designcalc import _jit
+from designcalc.sdof import exact as sdof_exact
+from designcalc.timegrid import sample_times
 case = load_case(sys.argv[1])
 sim = case.validated.simulation
 t = sample_times(sim.duration, sim.sample_period)

@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 
 from designcalc.errors import InputError
-from designcalc.measured import (VibrometerGeometry, cumulative_trapezoid, difference_noise, read_measured,
-                                 vibrometer_angle, vibrometer_to_motion)
+from designcalc.signals.measurement import (VibrometerGeometry, cumulative_trapezoid, difference_noise,
+                                            vibrometer_angle, vibrometer_to_motion)
+from designcalc.files.measured import read_measured
 
 DT = 0.781e-3
 

@@ -1,12 +1,11 @@
 """Metrics on constructed responses whose regimes and periods are known analytically."""
 
-import math
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from designcalc.metrics import Normalization, period_boundaries, step_metrics
+from designcalc.sdof.metrics import Normalization, period_boundaries, step_metrics
 
 
 def signal(t):

@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from designcalc.casefile import load_case, parse_case
+from designcalc.files.cases import load_case, parse_case
 from designcalc.chain import (ChainModel, ClearanceContact, ClutchDamperCoupling, GearMesh, Inertia, Spring,
                               ViscousDamper)
 from designcalc.chain.modal import (closed_form_frequencies, closed_form_latex, modal_analysis,
                                     modal_report_data, modes, stage_choices)
 from designcalc.cli import main
-from designcalc.damper import ClutchDamper
+from designcalc.elements.damper import ClutchDamper
 
 CASES = ["cases/saleh2015-a1-3dof.toml", "cases/saleh2015-a1-3dof-refined.toml", "cases/li2015-truck-4dof.toml",
          "cases/li2015-truck-sdof.toml"]
@@ -166,13 +166,13 @@ def test_modal_of_sdof_step_case(tmp_path):
     K = (1805.3 - 60) / (10 * math.pi / 180)
     assert main_stage["frequencies_hz"][0] == pytest.approx(math.sqrt(K / 2.67) / (2 * math.pi), rel=1e-12)
     assert main_stage["damping_ratios"][0] == pytest.approx(4.9 / (2 * math.sqrt(K * 2.67)), rel=1e-12)
-    data = modal_report_data(parse_case(SDOF_CASE))
+    data = modal_report_data(parse_case(SDOF_CASE).model)
     assert data["closed_form"]["n_dof"] == 1
     assert all("citation" in e and "latex" in e for e in data["equations"])
 
 
 def test_modal_report_data_for_a_chain():
-    data = modal_report_data(load_case("cases/li2015-truck-4dof.toml"))
+    data = modal_report_data(load_case("cases/li2015-truck-4dof.toml").model)
     assert data["closed_form"] is None  # 4 DOF: numeric only
     rows = [r for r in data["table"] if r["state"] == "stage I drive"]
     assert rows[0]["frequency_hz"] == pytest.approx(12.0, abs=1e-3)

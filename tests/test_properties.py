@@ -4,10 +4,10 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from designcalc.damper import ClutchDamper
-from designcalc.excitation import TorqueTable
-from designcalc.sdof import SdofStepModel
-from designcalc.step_response import run_step_response
+from designcalc.elements.damper import ClutchDamper
+from designcalc.elements.excitation import TorqueTable
+from designcalc.sdof.model import SdofStepModel
+from designcalc.sdof.response import run_step_response
 
 DEG = np.pi / 180
 

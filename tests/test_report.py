@@ -12,12 +12,11 @@ import re
 import shutil
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import pytest
 
-from designcalc.casefile import load_case, parse_case
+from designcalc.files.cases import load_case, parse_case
 from designcalc.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,10 +44,10 @@ def test_report_writes_html_and_pdf(rendered):
     assert n_pages >= 2
     assert "test-rig-single" in text
     # a metric value as the report formats it: the natural period tau_n
-    from designcalc.cli.simulate import simulate_case
+    from designcalc.app import run
     from designcalc.report.render import fmt_quantity
 
-    tau = simulate_case(load_case(FIXTURE)).metrics.natural_period
+    tau = run(load_case(FIXTURE)).output.metrics.natural_period
     shown = fmt_quantity(tau, "time")  # e.g. "100.3 ms"
     assert shown in html
     assert shown.split()[0] in text
@@ -62,7 +61,7 @@ def test_report_contents(rendered):
                      "[FIX]", "(Krak 2016, Eq. 14)", "Saleh 2015, Eq. 10", "P-P normalized θ̈",
                      "References", "Quasi-static curve", "t̄(DS→SS)", "2.92 kg*m^2"):
         assert expected in html, expected
-    # sections of capabilities absent on this branch are absent, not faked
+    # sections of other model kinds are absent, not faked
     for absent in ('id="sizing"', 'id="modal"', 'id="runup"', 'id="diagnosis"'):
         assert absent not in html
 
@@ -148,44 +147,9 @@ def test_number_filters():
     assert significant(2.5e-7, 3) == "2.50×10^−7"
 
 
-def test_optional_providers_absent_present_and_broken(monkeypatch):
-    from designcalc.report.blocks import Paragraph, Section
-    from designcalc.report.registry import OptionalProvider, ReportContext
-
-    ctx = ReportContext(case=None)
-    missing = OptionalProvider("x", 99, ("designcalc.no_such_capability",), "x_report_data")
-    assert missing.resolve() is None and missing.build(ctx) is None
-
-    mod = types.ModuleType("designcalc_test_capability")
-    mod.x_report_data = lambda case: {"title": "X", "blocks": [Paragraph("hello")]}
-    monkeypatch.setitem(sys.modules, "designcalc_test_capability", mod)
-    present = OptionalProvider("x", 99, ("designcalc.no_such_capability", "designcalc_test_capability"),
-                               "x_report_data")
-    section = present.build(ctx)
-    assert isinstance(section, Section) and section.title == "X"
-
-    mod.x_report_data = lambda case: None  # the capability does not apply to this case
-    assert present.build(ctx) is None
-
-    # a module that exists but whose own import fails on a missing dependency is an error
-    code = "import designcalc_dependency_that_is_missing\n"
-    monkeypatch.setattr(sys, "path", [str(_write_module(code))] + sys.path)
-    failing = OptionalProvider("y", 99, ("designcalc_test_failing",), "y_report_data")
-    with pytest.raises(ModuleNotFoundError):
-        failing.resolve()
-
-
-def _write_module(code: str) -> Path:
-    import tempfile
-
-    d = Path(tempfile.mkdtemp(prefix="dc-report-test-"))
-    (d / "designcalc_test_failing.py").write_text(code)
-    return d
-
-
 def test_generic_parts_work_for_any_model_kind(monkeypatch):
     """A model kind the report knows nothing about still gets title, inputs and references."""
-    from designcalc.casefile import MODEL_LOADERS, common, register_model
+    from designcalc.files.cases import MODEL_LOADERS, common, register_model
     from designcalc.report import render_html
 
     class ToyTable(common.Table):

@@ -1,8 +1,8 @@
-"""Adapters from the capabilities' report data (sizing, modal, run-up) to report sections.
+"""Report sections from the report data of the capabilities (sizing, modal, run-up).
 
-The capability modules are not on this branch; the dicts below follow their documented shapes
-(``sizing_report_data``, ``modal_report_data``, ``runup_report_data``). The adapters must render
-what is there and nothing else.
+The dicts below follow the documented shapes of ``sizing_report_data``, ``modal_report_data`` and
+``runup_report_data``; the sections must render what is there and nothing else. The registry
+lists every section explicitly, and each applies only to its model kinds.
 """
 
 from __future__ import annotations
@@ -10,10 +10,11 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from designcalc.report import adapters
 from designcalc.report.blocks import Checklist, Equation, Figure, Section, Table
-from designcalc.report.registry import OPTIONAL_PROVIDERS, ReportContext
-from designcalc.report.render import environment
+from designcalc.report.equations import status_of
+from designcalc.report.registry import SECTIONS, ReportContext
+from designcalc.report.render import environment, friendly
+from designcalc.report.sections import modal, runup, sizing
 
 
 def _render(section: Section) -> str:
@@ -23,23 +24,22 @@ def _render(section: Section) -> str:
 
 
 def test_friendly_units_and_tags():
-    assert adapters.friendly(690e3, "Pa") == "690.0 kPa"
-    assert adapters.friendly(0.8, "m") == "800.0 mm"
-    assert adapters.friendly(0.1, "s") == "100.0 ms"
-    assert adapters.friendly(2.5, "kg*m^2") == "2.500 kg·m²"
-    assert adapters.friendly(None, "m") == "—"
-    assert adapters.status_of("[RECON]") == ("RECON", "")
-    assert adapters.status_of("FIX") == ("FIX", "")
-    assert adapters.status_of("[SEED + DERIVED]") == ("DERIVED", "[SEED + DERIVED]")
-    assert adapters.status_of("this project (not Li 2015 Eq. 15)") == ("DERIVED", "this project (not Li 2015 Eq. 15)")
-    assert adapters.reference_key("Krak, M. D., Dreyer, J. T., Singh, R. (2016). Step-response ...") == "krak2016"
+    assert friendly(690e3, "Pa") == "690.0 kPa"
+    assert friendly(0.8, "m") == "800.0 mm"
+    assert friendly(0.1, "s") == "100.0 ms"
+    assert friendly(2.5, "kg*m^2") == "2.500 kg·m²"
+    assert friendly(None, "m") == "—"
+    assert status_of("[RECON]") == ("RECON", "")
+    assert status_of("FIX") == ("FIX", "")
+    assert status_of("[SEED + DERIVED]") == ("DERIVED", "[SEED + DERIVED]")
+    assert status_of("this project (not Li 2015 Eq. 15)") == ("DERIVED", "this project (not Li 2015 Eq. 15)")
 
 
 def test_sizing_section_design_card():
     grid = pd.DataFrame({"L_A [m]": [0.5, 0.8, 1.1], "d [m]": [0.05, 0.05, 0.05], "feasible": [False, True, False]})
     data = {
         "title": "Step-response rig sizing",
-        "references": ["Krak, M. D., Dreyer, J. T., Singh, R. (2016). Step-response of a torsional device."],
+        "references": ["krak2016"],
         "inputs": [{"name": "tau_n", "description": "target period", "value": 0.1, "unit": "s", "source": "[rig]"}],
         "equations": [{"key": "eq4", "citation": "Krak 2016, Eq. 4", "tag": "FIX", "mark": "[FIX]",
                        "latex": r"J_A = K_{III} (\tau_n/2\pi)^2 - J_B", "note": "printed form garbled"}],
@@ -51,7 +51,7 @@ def test_sizing_section_design_card():
                     "margin": -0.1, "kind": "min", "source": "Krak 2016, Section 3", "description": "first mode"}],
         "feasible": False, "infeasibility": "first flexural mode below 100 Hz", "grid": grid,
     }
-    section = adapters.sizing_section(data)
+    section = sizing.sizing_section(data)
     kinds = [type(b) for b in section.blocks]
     assert Checklist in kinds and Table in kinds and Figure in kinds and Equation in kinds
     html = _render(section)
@@ -70,7 +70,7 @@ def test_modal_section_table_and_equations():
                            "citation": "Li 2015, Eqs. 1-4", "status": "[RECON]"}],
             "closed_form": {"n_dof": 1, "latex": r"\omega = \sqrt{k/J}", "citation": "sympy"},
             "dof_names": ["hub", "input"], "notes": ["Linearized with every clearance closed."]}
-    html = _render(adapters.modal_section(data))
+    html = _render(modal.modal_section(data))
     assert "12.04" in html and "Frequency [Hz]" in html and "[RECON]" in html and "[DERIVED]" in html
     assert "Linearized with every clearance closed." in html and "hub, input" in html
 
@@ -85,37 +85,24 @@ def test_runup_section_charts():
                              "Emax_formula": [2.6, 2.40], "x_scale": "log"},
             "equations": [{"name": "start-up model", "tag": "[RECON]", "citation": "Li 2015, Eqs. 8-14",
                            "latex": r"\theta'' + 2\zeta\theta' = \gamma_a\cos\psi"}],
-            "references": [{"key": "Li2015", "text": "L. Li, R. Singh, Start-up transient ..., 2015."}]}
-    section = adapters.runup_section(data)
+            "references": ["li2015"]}
+    section = runup.runup_section(data)
     assert sum(isinstance(b, Figure) for b in section.blocks) == 2
     html = _render(section)
     assert "2.450" in html and "Warning: peak near the record end" in html and "[RECON]" in html
     assert section.references == ["li2015"]
 
 
-def test_providers_apply_only_to_their_model_kinds(monkeypatch):
-    import sys
+@pytest.mark.parametrize("key, build", SECTIONS, ids=[k for k, _ in SECTIONS])
+def test_sections_apply_only_to_their_model_kinds(key, build):
+    """A model kind no section knows gets none of them (the title block and the inputs remain)."""
     import types
 
-    calls = []
-    mod = types.ModuleType("designcalc_fake_sizing")
-    mod.sizing_report_data = lambda case: calls.append(case) or {"title": "T", "checks": []}
-    monkeypatch.setitem(sys.modules, "designcalc_fake_sizing", mod)
-    sizing = next(p for p in OPTIONAL_PROVIDERS if p.key == "sizing")
-    import dataclasses
-
-    fake = dataclasses.replace(sizing, modules=("designcalc_fake_sizing",))
-    case = types.SimpleNamespace(info=types.SimpleNamespace(model="sdof-step"))
-    assert fake.build(ReportContext(case)) is None and calls == []
-    case.info.model = "rig-sizing"
-    section = fake.build(ReportContext(case))
-    assert isinstance(section, Section) and section.title == "T" and calls == [case]
+    case = types.SimpleNamespace(info=types.SimpleNamespace(model="toy-kind"), model=object())
+    assert build(ReportContext(case)) is None
 
 
-@pytest.mark.parametrize("provider", OPTIONAL_PROVIDERS, ids=[p.key for p in OPTIONAL_PROVIDERS])
-def test_absent_capabilities_give_no_section(provider):
-    """On this branch none of the capability modules exists: every optional section is absent."""
-    case = type("C", (), {"info": type("I", (), {"model": (provider.models or ("any",))[0]})()})()
-    if provider.resolve() is not None:
-        pytest.skip(f"{provider.key} is installed in this tree")
-    assert provider.build(ReportContext(case)) is None
+def test_every_section_is_listed_once():
+    keys = [k for k, _ in SECTIONS]
+    assert len(keys) == len(set(keys))
+    assert keys == ["damper", "model", "results", "sizing", "modal", "runup", "diagnosis"]

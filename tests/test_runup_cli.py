@@ -6,7 +6,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from designcalc.casefile import load_case
+from designcalc.files.cases import load_case
 from designcalc.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from designcalc.errors import InputError
-from designcalc.runup.integrate import run_reference
+from designcalc.sdof.reference import SmoothForcing, integrate_events
 from designcalc.runup.model import FlywheelDrivenSdof, RunupParams, two_stage_segments
 from designcalc.runup.simulate import run_runup
 
@@ -95,8 +95,9 @@ def test_zero_friction_two_stage_symmetry():
     a = run_runup(p)
     seg = p.segments
     x0, v0 = p.initial_state()
-    ref = run_reference(1.0, p.damping, seg, lambda t: -p.forcing(t), -x0, -v0, p.duration,
-                        a.t, scan_step=0.1)
+    table = (seg.edges, seg.tk_a, seg.tk_k, seg.h_a, seg.h_k)
+    ref = integrate_events((1.0, p.damping, 0.0, 1e-12), table, SmoothForcing(lambda t: -p.forcing(t), 0.1),
+                           (-x0, -v0, p.duration), a.t, rtol=1e-10, reversals="friction")
     assert np.max(np.abs(a.theta + ref.x)) < 1e-4
 
 
@@ -131,7 +132,9 @@ def test_flywheel_driven_sdof():
     assert F(np.array([1.0, 2.5]))[0] == pytest.approx(0.05 * 200 + 3.0, rel=1e-9)
     seg = fw.segments
     samples = np.linspace(0, 5, 2001)
-    traj = run_reference(fw.inertia, fw.damping, seg, F, 0.0, 0.0, 5.0, samples, scan_step=1e-3)
+    table = (seg.edges, seg.tk_a, seg.tk_k, seg.h_a, seg.h_k)
+    traj = integrate_events((fw.inertia, fw.damping, 0.0, 1e-12), table, SmoothForcing(F, 1e-3), (0.0, 0.0, 5.0),
+                            samples, rtol=1e-10, reversals="friction")
     target = 13.0
     # final state: in stage II with static friction: |K δ − K(1−η)φ + Tp − 13| <= Th
     d = traj.x[-1]
@@ -145,7 +148,7 @@ def test_flywheel_driven_sdof():
 def test_two_stage_segments_continuity():
     seg = two_stage_segments(3.0, 0.25, 0.1, 0.0, 0.0)
     for i, e in enumerate(seg.edges):
-        assert seg.k[i] * e + seg.a[i] == pytest.approx(seg.k[i + 1] * e + seg.a[i + 1])
+        assert seg.tk_k[i] * e + seg.tk_a[i] == pytest.approx(seg.tk_k[i + 1] * e + seg.tk_a[i + 1])
 
 
 def test_random_cases_fast_vs_reference():

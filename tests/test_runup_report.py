@@ -3,16 +3,16 @@
 import json
 from pathlib import Path
 
-from designcalc.casefile import load_case
-from designcalc.io import jsonable
-from designcalc.runup.report import runup_report_data
+from designcalc.files.cases import load_case
+from designcalc.files.outputs import jsonable
+from designcalc.runup.document import runup_report_data
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_report_data_is_plain_and_labelled():
     case = load_case(ROOT / "cases" / "li2015-fig7-th010.toml")
-    data = runup_report_data(case, max_points=500, chart_sweep_rates=(1e-3, 1e-2))
+    data = runup_report_data(case.model, max_points=500, chart_sweep_rates=(1e-3, 1e-2))
     json.dumps(jsonable(data), allow_nan=False)
     n = data["numbers"]
     assert n["Emax"] > 0 and "Emax_formula" in n and "Emax_slowflow" in n
@@ -24,4 +24,4 @@ def test_report_data_is_plain_and_labelled():
     assert "[RECON]" in tags and any("this project" in t for t in tags)
     assert all(e["latex"] and e["citation"] for e in data["equations"])
     assert "NOT the paper's lost Eq. 15" in data["labels"]["formula"]
-    assert data["case_id"] == "li2015-fig7-th010"
+    assert data["references"] and all(isinstance(r, str) for r in data["references"])

@@ -1,12 +1,12 @@
-"""Batched compiled sweep (designcalc.runup.sweep) against the scalar path and the reference."""
+"""Batched compiled sweep (designcalc.runup.batch) against the scalar path and the reference."""
 
 import numpy as np
 import pytest
 
 from designcalc.runup.model import RunupParams
 from designcalc.runup.simulate import run_runup
-from designcalc.runup.sweep import _ar_extend, _fft, _twiddles, sweep_emax
-from designcalc.signal.envelope import _ar_extend as ar_extend_np
+from designcalc.runup.batch import _ar_extend, _fft, _twiddles, sweep_emax
+from designcalc.signals.envelope import _ar_extend as ar_extend_np
 
 BASE = dict(zeta=0.03, stiffness_ratio=1.0, transition=1.0, preload=0.0, hysteresis=0.05,
             mean_torque=1.0, alternating_torque=0.2, sweep_rate=0.02, direction="up",
@@ -77,7 +77,7 @@ def test_batch_is_order_independent_and_matches_single():
 def test_batched_agrees_with_reference(kw):
     """Emax of the batched fast path against the adaptive event-located DOP853 reference with the
     same envelope: RK4 at 32 steps per shortest period gives ~1e-6 (module docstring of
-    designcalc.runup.fast: h⁵/(144ζ)); 2e-5 is issue 3's sweep goal."""
+    designcalc.runup.rk4: h⁵/(144ζ)); 2e-5 is the batch kernel's accuracy goal."""
     p = _params(kw)
     ref = run_runup(p, method="reference", steps_per_period=32, record_events=False)
     out = sweep_emax([p], 32)[0]

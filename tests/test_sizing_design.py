@@ -7,13 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from designcalc.casefile import load_case, parse_case
-from designcalc.damper import ClutchDamper
+from designcalc.files.cases import load_case, parse_case
+from designcalc.elements.damper import ClutchDamper
 from designcalc.errors import InputError
-from designcalc.sizing.design import (ArmChoice, CylinderChoice, Material, Requirements, RigProblem,
-                                      design_rig)
+from designcalc.sizing.design import ArmChoice, CylinderChoice, Material, Requirements, RigProblem, design_rig
 from designcalc.sizing.grid import sizing_grid
-from designcalc.sizing.report import sizing_document, sizing_report_data
+from designcalc.sizing.document import sizing_document, sizing_report_data
 from designcalc.sizing.stages import stage_points
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -189,7 +188,7 @@ def test_shipped_case_meets_the_paper_requirements():
     assert d.natural_period == pytest.approx(0.100, rel=1e-3)
     assert d.flexural_frequency > 100.0
     assert d.p_max < 690e3
-    doc = sizing_document(d, case)
+    doc = sizing_document(d)
     for key in ("arm", "J_A", "J_B", "T_A", "K_III", "natural_period", "flexural_frequency", "cylinder", "checks"):
         assert key in doc
     assert set(doc["arm"]) >= {"length_x", "length_y", "length_z", "effective_length", "density", "youngs_modulus"}
@@ -215,7 +214,7 @@ def test_grid_has_units_and_agrees_with_the_design():
 
 def test_report_data_marks_the_fixes():
     case = load_case(ROOT / "cases" / "krak2016-rig.toml")
-    data = sizing_report_data(case)
+    data = sizing_report_data(case.model)
     fixes = {e["key"]: e for e in data["corrections"]}
     assert set(fixes) == {"eq4", "eq6"}
     for e in fixes.values():

@@ -1,14 +1,14 @@
-"""Stiffness error of one stage (designcalc.stage_stiffness) and its case key."""
+"""Stiffness error of one stage (designcalc.elements.variants) and its case key."""
 
 import math
 
 import numpy as np
 import pytest
 
-from designcalc.casefile import parse_case
-from designcalc.damper import ClutchDamper
+from designcalc.files.cases import parse_case
+from designcalc.elements.damper import ClutchDamper
 from designcalc.errors import InputError
-from designcalc.stage_stiffness import scalable_stages, scale_stage_stiffness
+from designcalc.elements.variants import scalable_stages, scale_stage_stiffness
 
 D = math.pi / 180
 DAMPER = ClutchDamper.from_breakpoints(
@@ -45,7 +45,18 @@ def test_refuses_bad_stage_or_factor():
     with pytest.raises(InputError):
         scale_stage_stiffness(DAMPER, "IV+", 1.1)
     with pytest.raises(InputError):
-        scale_stage_stiffness(DAMPER, "III+", 0.0)
+        scale_stage_stiffness(DAMPER, "III+", -0.1)
+    with pytest.raises(InputError):
+        scale_stage_stiffness(DAMPER, 5, 1.1)  # no stage V
+
+
+def test_stage_number_scales_both_sides():
+    new = scale_stage_stiffness(DAMPER, 1, 0.5)
+    k0, k1 = stiffness_by_stage(DAMPER), stiffness_by_stage(new)
+    for s, k in k0.items():
+        assert k1[s] == pytest.approx(k * 0.5 if s in ("I+", "I-") else k, rel=1e-12)
+    both = scale_stage_stiffness(scale_stage_stiffness(DAMPER, "I+", 0.5), "I-", 0.5)
+    assert np.array_equal(new.elastic_torques, both.elastic_torques)
 
 
 CASE = '''[case]
@@ -77,3 +88,6 @@ def test_case_key():
     with pytest.raises(InputError) as e:
         parse_case(CASE.format(extra='stage_stiffness_scale = [["V+", 1.1]]'))
     assert e.value.field == "damper.stage_stiffness_scale[0][0]"
+    with pytest.raises(InputError) as e:
+        parse_case(CASE.format(extra='stage_stiffness_scale = [["III+", 0.0]]'))
+    assert e.value.field == "damper.stage_stiffness_scale[0][1]"

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from designcalc.excitation import TorqueTable
-from designcalc.sdof import SdofStepModel, static_equilibrium
-from designcalc.step_response import run_step_response
+from designcalc.elements.excitation import TorqueTable
+from designcalc.sdof.model import SdofStepModel, static_equilibrium
+from designcalc.sdof.response import run_step_response
 
 from conftest import DEG, linear_damper
 
@@ -75,7 +75,7 @@ def test_energy_balance_on_the_example_damper(example_model):
 
 def test_regularized_converges_to_exact():
     # two-stage damper with clearance, no preload; check on 0.15 s (before any long stick)
-    from designcalc.damper import ClutchDamper
+    from designcalc.elements.damper import ClutchDamper
 
     dm = ClutchDamper.from_breakpoints([[-0.1, -600.0], [-0.01, 0.0], [0.01, 0.0], [0.1, 900.0]],
                                        [[0.0, 8.0]])
@@ -121,10 +121,10 @@ def test_vanishing_damping_in_a_clearance_gives_the_undamped_response(C):
     undamped segment; the response equals the C = 0 one."""
     import numpy as np
 
-    from designcalc.damper import ClutchDamper
-    from designcalc.excitation import TorqueTable
-    from designcalc.sdof import SdofStepModel
-    from designcalc.step_response import run_step_response
+    from designcalc.elements.damper import ClutchDamper
+    from designcalc.elements.excitation import TorqueTable
+    from designcalc.sdof.model import SdofStepModel
+    from designcalc.sdof.response import run_step_response
 
     a = np.radians([-1.1, -0.1, 0.1, 1.1, 2.1])
     d = ClutchDamper(a, np.array([-10.0, 0.0, 0.0, 10.0, 20.0]), a, np.zeros(5))

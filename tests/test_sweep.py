@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from designcalc import sweep as sw
-from designcalc.casefile import load_case
+from designcalc.files.cases import load_case
 from designcalc.cli import main
 from designcalc.errors import InputError
 
@@ -103,11 +103,11 @@ def test_rows_inputs_metrics_and_errors(serial, short_case):
     k = 200.0 * 180.0 / math.pi
     assert df["natural_period [s]"][4] == pytest.approx(2 * math.pi * math.sqrt(3.0 / k), rel=1e-12)
     # the point equals a direct simulation of the same case
-    from designcalc.cli.simulate import simulate_case
+    from designcalc.app import run
 
     base = load_case(short_case)
     doc = sw.set_path(sw.set_path(base.document, "inertia.J", 3.0), "excitation.initial_torque", "1200.0 N*m")
-    direct = simulate_case(sw.case_from_document(doc)).metrics
+    direct = run(sw.case_from_document(doc)).output.metrics
     assert df["t_ss_ni [-]"][5] == direct.t_ss_ni or (pd.isna(df["t_ss_ni [-]"][5]) and direct.t_ss_ni is None)
     assert df["p2p_alpha_norm_p1 [-]"][5] == direct.p2p_alpha_norm[0]
 

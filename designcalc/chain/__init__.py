@@ -4,11 +4,11 @@
 * :mod:`designcalc.chain.model`: :class:`ChainModel` (linear pieces, statics, rigid reduction);
 * :mod:`designcalc.chain.solver`: :func:`simulate_chain` (located events, DOP853 reference);
 * :mod:`designcalc.chain.modal`: linearization per clutch stage, modes, closed forms;
-* :mod:`designcalc.chain.metrics`, :mod:`designcalc.chain.signal`: rattle metrics, STFT, sweeps.
+* :mod:`designcalc.chain.metrics`, :mod:`designcalc.chain.predamper`: rattle metrics, STFT, sweeps.
 """
 
-from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, GearMesh,
-                       Inertia, SpeedProfile, Spring, ViscousDamper)
+from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, GearMesh, Inertia,
+                       SpeedProfile, Spring, ViscousDamper)
 from .model import ChainModel, reduce_rigid
 from .solver import simulate_chain
 

@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..damper import ClutchDamper
+from ..elements.damper import ClutchDamper
 from ..errors import InputError
-from ..excitation import TorqueTable
+from ..elements.excitation import TorqueTable
 
 
 def _check(field_name: str, value: float, ok: bool, allowed: str) -> None:
@@ -313,7 +313,7 @@ class ClutchDamperCoupling:
     @property
     def preload_angles(self) -> np.ndarray:
         """Angles [rad] where the elastic torque jumps (preloads)."""
-        x, y = self.damper.elastic_angles, self.damper.elastic_torques
+        x = self.damper.elastic_angles
         same = np.nonzero(np.diff(x) == 0)[0]
         return np.unique(x[same]) if len(same) else np.zeros(0)
 
@@ -440,9 +440,7 @@ class AppliedTorque:
     table: TorqueTable
 
     def __call__(self, t: float) -> float:
-        from ..solvers.sdof_exact import forcing_at
-
-        return float(forcing_at(t, self.table.times, self.table.torques)[0])
+        return self.table.value(t)
 
     @property
     def knots(self) -> np.ndarray:

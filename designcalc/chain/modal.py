@@ -28,7 +28,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import eigh
 
-from ..damper import ClutchDamper, roman
+from ..elements.damper import ClutchDamper, roman
 from .elements import ClearanceContact, ClutchDamperCoupling, Inertia, Spring, ViscousDamper
 from .model import ChainModel
 
@@ -230,7 +230,7 @@ def modal_analysis(model: ChainModel) -> list[ModalState]:
 
 
 def chain_from_sdof(model) -> ChainModel:
-    """The single-inertia rig (``designcalc.sdof.SdofStepModel``) as a one-DOF chain: inertia J,
+    """The single-inertia rig (``designcalc.sdof.model.SdofStepModel``) as a one-DOF chain: inertia J,
     clutch damper and viscous damping C to ground (Krak 2016, Eq. 15; the Coulomb torque T_c
     has no linearization and is dropped)."""
     from .elements import AppliedTorque
@@ -291,7 +291,7 @@ def closed_form_latex(n_dof: int) -> str | None:
 # -------------------------------------------------------------------------------- model dispatch
 def analyse_model(model) -> list[ModalState]:
     """Modal states of a chain or of a single-inertia ``SdofStepModel`` (as a 1-DOF chain)."""
-    from ..sdof import SdofStepModel
+    from ..sdof.model import SdofStepModel
 
     if isinstance(model, SdofStepModel):
         model = chain_from_sdof(model)
@@ -302,13 +302,10 @@ def analyse_model(model) -> list[ModalState]:
     return modal_analysis(model)
 
 
-def modal_json(case) -> dict:
-    """The ``modal.json`` document of a case (the contract of ``designcalc modal``)."""
-    from .. import __version__
-
-    states = analyse_model(case.model)
-    return {"case_id": case.id, "model": case.info.model, "designcalc_version": __version__,
-            "case_sha256": case.sha256, "states": [s.to_dict() for s in states]}
+def modal_document(states: list[ModalState]) -> dict:
+    """The numbers of the ``modal.json`` document (``designcalc modal``; the application layer adds
+    the case header, :mod:`designcalc.app`)."""
+    return {"states": [s.to_dict() for s in states]}
 
 
 #: equations the report prints with the modal table (LaTeX, citation, status tag)
@@ -336,7 +333,7 @@ MODAL_EQUATIONS = (
 )
 
 
-def modal_report_data(case) -> dict:
+def modal_report_data(model, states: list[ModalState] | None = None) -> dict:
     """Data for the report's modal section (no formatting): one table row per state and mode,
     the equations (LaTeX with citations and status tags) and the sympy closed form for 1 or 2 DOF.
 
@@ -346,9 +343,10 @@ def modal_report_data(case) -> dict:
         ``{"states": [...modal.json states...], "table": [{"state", "mode", "frequency_hz",
         "damping_ratio", "dominant_element", "dominant_share"}], "equations": [...],
         "closed_form": {"n_dof", "latex", "frequencies_hz" (per state)} or None,
-        "dof_names": [...], "notes": [...]}``
+        "dof_names": [...], "notes": [...]}``; ``model`` is a chain or a single-inertia model
+        (:func:`analyse_model`), ``states`` its modal states when already computed.
     """
-    states = analyse_model(case.model)
+    states = analyse_model(model) if states is None else states
     table = []
     for s in states:
         for i, f in enumerate(s.frequencies_hz):

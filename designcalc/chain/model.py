@@ -30,9 +30,9 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import InputError
-from ..sdof import static_equilibrium
-from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque,
-                       Inertia, Spring, ViscousDamper)
+from ..sdof.model import static_equilibrium
+from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, Inertia, Spring,
+                       ViscousDamper)
 
 
 @dataclass(frozen=True)
@@ -202,7 +202,7 @@ class ChainModel:
 
     def input_function(self, t0: float):
         """A fast u(t) valid from t0 up to the next input knot (loads linear there)."""
-        from ..solvers.sdof_exact import forcing_at
+        from ..elements.excitation import forcing_at
 
         npres = len(self.prescribed)
         base = np.zeros(self.n_inputs)
@@ -400,7 +400,7 @@ class ChainModel:
         carries the load of the subtree behind it (peeled from the leaves); its relative
         displacement is the inverse of its loading curve: spring δ = T/k; contact δ = ±b/2 + T/K
         (an unloaded contact rests at ``backlash_side``, Saleh 2015, Eq. 9); clutch damper
-        T_K(δ) + H(δ) = T for T ≥ 0 (loading from zero, ``designcalc.sdof.static_equilibrium``).
+        T_K(δ) + H(δ) = T for T ≥ 0 (loading from zero, ``designcalc.sdof.model.static_equilibrium``).
         """
         n = len(self.inertias)
         Q = np.zeros(n)
@@ -476,6 +476,45 @@ class ChainModel:
         if isinstance(c, ClutchDamperCoupling):
             return static_equilibrium(c.damper, F)
         raise TypeError(type(c))
+
+    # ------------------------------------------------------------------ time scales
+    def rate_bound(self) -> tuple[float, int, int | None]:
+        """An upper estimate of the chain's fastest rate [rad/s] and where it comes from.
+
+        With every coupling at its stiffest (a clutch damper at its stiffest stage, contacts
+        closed), Gershgorin's theorem bounds the squared natural frequencies of the free inertias by
+        ω_K² = max_i Σ_j |K_ij| / J_i and their viscous decay rates by ω_C = max_i Σ_j |C_ij| / J_i;
+        the eigenvalues of the first-order system are then below ω_K + ω_C.
+
+        Returns
+        -------
+        (rate, inertia, coupling) : (float, int, int or None)
+            The bound [rad/s], the index of the inertia whose row attains it and the index of the
+            coupling that contributes most to that row (None without couplings).
+        """
+        G = self.kinematics
+        free = list(self.free)
+        stiff = np.zeros(len(self.couplings))
+        damp = np.zeros(len(self.couplings))
+        for e, c in enumerate(self.couplings):
+            if isinstance(c, ClutchDamperCoupling):
+                seg = c.damper.segments
+                k = np.abs(seg.tk_k) + np.abs(seg.h_k)
+                stiff[e] = float(np.max(k))
+                damp[e] = float(c.damper.stage_damping * np.max(np.abs(seg.tk_k)))
+            else:
+                stiff[e] = float(getattr(c, "stiffness", 0.0))
+                damp[e] = float(getattr(c, "damping", 0.0))
+        best = (0.0, int(free[0]), None)
+        for i in free:
+            gi = np.abs(G[:, i])
+            row = gi * np.abs(G[:, free]).sum(axis=1)
+            J = self.inertias[i].inertia
+            rate = math.sqrt(float(row @ stiff) / J) + float(row @ damp) / J
+            if rate > best[0]:
+                contrib = row * (stiff + damp)
+                best = (rate, int(i), int(np.argmax(contrib)) if len(contrib) and np.max(contrib) > 0 else None)
+        return best
 
     # ------------------------------------------------------------------ variants
     def replace_coupling(self, name: str, new) -> "ChainModel":

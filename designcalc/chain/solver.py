@@ -16,7 +16,7 @@ The mode is explicit loop state. After every event the stuck set is made consist
 clutch damper at rest is tentatively stuck, the constraint torques are solved from the KKT
 system, and the one most outside its band is released in the direction of the excess, until all
 remaining stuck elements are inside their bands (the multi-DOF form of the SDOF rest decision of
-:mod:`designcalc.solvers.sdof_exact`). A bounce on a preload edge whose relative speed has fallen
+:mod:`designcalc.sdof.exact`). A bounce on a preload edge whose relative speed has fallen
 below ``v_snap`` [rad/s] is treated as a rest on the edge (it would otherwise accumulate events).
 
 Energy bookkeeping: the input work W (loads and prescribed motions) and the dissipation D
@@ -45,6 +45,10 @@ from .results import ChainEvent, ChainResponse
 #: penetrations of ~1e-10 rad and never reaches the snap speed; 1e-9 rad is 6e-8°, far below any
 #: physical resolution
 EDGE_SNAP = 1e-9
+
+#: the expm fast path takes at most this many steps in one linear segment (bounded memory: the
+#: step states of a segment are kept for sampling)
+MAX_SEGMENT_STEPS = 2_000_000
 
 
 # cubic Hermite basis at 7 interior points of a step (grazing double crossings of an event function)
@@ -410,6 +414,9 @@ class _Runner:
             wmax = float(np.max(ev)) if ev.size and np.max(ev) > 0 else 0.0
             self._wmax[id(sysm)] = (sysm, wmax)
         h = min(H, 2 * np.pi / wmax / 12.0 if wmax > 0 else H, 1e-3)
+        if H / h > MAX_SEGMENT_STEPS:
+            raise SimulationError(f"chain solver: a segment of {H:.3g} s needs {H / h:.3g} steps of its fastest mode "
+                                  f"({wmax / (2 * np.pi):.3g} Hz), more than {MAX_SEGMENT_STEPS:.0e}")
         nsteps = max(1, int(np.ceil(H / h)))
         h = H / nsteps
         K = 16  # Taylor terms inside one step: (h ρ)^K/K! < 2e-18 for h ρ ≤ π/6
@@ -477,7 +484,12 @@ class _Runner:
                             if len(pos) == 0:
                                 continue
                             lo, hi = (xs[pos[0] - 1], xs[pos[0]]) if pos[0] > 0 else (0.0, 0.0)
-                        x = lo if g(lo) > 0 else brentq(g, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+                        if g(lo) > 0:
+                            x = lo
+                        elif g(hi) <= 0:  # rounding of the polynomial at the bracket end: take the end
+                            x = hi
+                        else:
+                            x = brentq(g, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
                         if best is None or x < best[0]:
                             best = (x, r)
                     if best is not None:

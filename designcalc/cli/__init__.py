@@ -1,9 +1,11 @@
 """Command line: ``designcalc VERB CASE.toml --out DIR``.
 
-Exit codes: 0 success; 2 bad input (one line on stderr naming the field, the value and what is
-allowed, no traceback); 1 an unexpected internal error (a bug: the traceback is shown).
+Exit codes: 0 success; 2 bad input (one line on stderr naming the field or the file, the value and
+what is allowed, no traceback); 1 an unexpected internal error: a bug, reported in one line that
+says so (``DESIGNCALC_DEBUG=1`` shows the traceback); 130 interrupted.
 
-Each verb lives in its own module of this package and registers itself on :data:`app`.
+The verbs are thin: each parses its options, calls the application layer (:mod:`designcalc.app`)
+and prints; each lives in its own module of this package and registers itself on :data:`app`.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ def _root(
     version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
 ) -> None:
     if version:
-        from .. import __version__
+        from .._version import __version__
 
         typer.echo(f"designcalc {__version__}")
         raise typer.Exit(0)
@@ -44,16 +46,42 @@ def fail(message: str) -> None:
     raise SystemExit(2)
 
 
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``designcalc`` console script; returns the exit code."""
+    import os
+
     _register_verbs()
     try:
         app(args=argv, prog_name="designcalc")  # standalone mode: ends with SystemExit
     except DesignCalcError as exc:
-        typer.echo(f"designcalc: error: {exc}", err=True)
+        typer.echo(f"designcalc: error: {_one_line(exc)}", err=True)
         return 2
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except KeyboardInterrupt:
+        typer.echo("designcalc: interrupted", err=True)
+        return 130
+    except MemoryError:
+        typer.echo("designcalc: error: out of memory: the case needs more memory than this machine has; "
+                   "shorten the record or coarsen its sampling", err=True)
+        return 2
+    except Exception as exc:  # a bug: one line that says so, the traceback on request
+        if os.environ.get("DESIGNCALC_DEBUG"):
+            raise
+        where = ""
+        tb = exc.__traceback__
+        while tb is not None:
+            if "designcalc" in tb.tb_frame.f_code.co_filename:
+                where = f" at {tb.tb_frame.f_code.co_name} ({os.path.basename(tb.tb_frame.f_code.co_filename)}:{tb.tb_lineno})"
+            tb = tb.tb_next
+        typer.echo(f"designcalc: internal error (a bug in designcalc, please report it with the case file): "
+                   f"{type(exc).__name__}: {_one_line(exc)[:300]}{where}; rerun with DESIGNCALC_DEBUG=1 for "
+                   "the traceback", err=True)
+        return 1
     return 0
 
 

@@ -17,33 +17,6 @@ from . import app
 OUTPUTS = ("diagnosis.json", "diagnosis.html", "extended_case.toml")
 
 
-def _geometry(text: str | None, model):
-    if text is None:
-        return None
-    from ..measured import VibrometerGeometry
-    from ..units import parse_quantity
-
-    parts = [p.strip() for p in text.split(",")]
-    if len(parts) not in (3, 4):
-        raise InputError("--vibrometer", text, "must be 'L_uo,phi_o,phi_f[,theta_f]', e.g. '0.45 m,12 deg,10 deg'")
-    L = parse_quantity(parts[0], "length", "--vibrometer[0]")
-    phi_o = parse_quantity(parts[1], "angle", "--vibrometer[1]")
-    phi_f = parse_quantity(parts[2], "angle", "--vibrometer[2]")
-    if len(parts) == 4:
-        theta_f = parse_quantity(parts[3], "angle", "--vibrometer[3]")
-    else:  # static balance of T_f on the elastic curve (Krak 2016, Section 4)
-        import numpy as np
-
-        from ..diagnosis.chainrig import ChainRig
-
-        if isinstance(model, ChainRig):  # the measured inertia's static angle under T_f
-            theta_f = model.final_angle
-        else:
-            d = model.damper
-            theta_f = float(np.interp(model.excitation.final_torque, d.elastic_torques, d.elastic_angles))
-    return VibrometerGeometry(L, phi_o, phi_f, theta_f)
-
-
 @app.command()
 def diagnose(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Nominal case file (TOML, model sdof-step or chain)."),
@@ -62,10 +35,10 @@ def diagnose(
                                                "applied torque)."),
 ) -> None:
     """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it."""
-    from ..casefile import load_case
-    from ..diagnosis.pipeline import diagnose_case, diagnosis_model, read_runs
-    from ..diagnosis_report import render_html
-    from ..io import atomic_write_text, prepare_output_dir, write_json
+    from ..app import load_case
+    from ..app.diagnose import diagnose_case, diagnosis_model, read_runs, vibrometer_geometry
+    from ..files.outputs import atomic_write_text, prepare_output_dir, remove_stale, write_json
+    from ..report.diagnosis_page import render_html
 
     if signal not in ("auto", "omega", "theta", "alpha"):
         raise InputError("--signal", signal, "must be auto, omega, theta or alpha")
@@ -78,18 +51,19 @@ def diagnose(
     files = list(measured) + list(more or [])
     case = load_case(case_file)
     model = diagnosis_model(case, inertia)
-    geometry = _geometry(vibrometer, model)
+    geometry = vibrometer_geometry(vibrometer, model)
     runs = read_runs(case, files, geometry, inertia)  # bad data is refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, *files], OUTPUTS)
     d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
                       starts=starts, geometry=geometry, runs=runs, inertia=inertia)
-    result, doc = d.result, d.document
+    html = render_html(d)  # rendered before anything is written: the outputs never contradict each other
     ext = out_dir / "extended_case.toml"
     if d.extended_case is not None:
         atomic_write_text(ext, d.extended_case)
-    elif ext.exists():  # a stale file from an earlier run would contradict cause = none
-        ext.unlink()
-    write_json(out_dir / "diagnosis.json", doc)
-    atomic_write_text(out_dir / "diagnosis.html", render_html(result, doc, case))
-    typer.echo(f"{case.id}: cause = {result.cause}, gain = {result.gain:.2f}, "
+    else:  # a stale file from an earlier run would contradict cause = none
+        remove_stale(ext)
+    write_json(out_dir / "diagnosis.json", d.document)
+    atomic_write_text(out_dir / "diagnosis.html", html)
+    doc = d.document
+    typer.echo(f"{case.id}: cause = {doc['cause']}, gain = {doc['gain']:.2f}, "
                f"noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")

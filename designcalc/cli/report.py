@@ -8,9 +8,7 @@ from typing import List, Optional
 
 import typer
 
-from ..casefile import load_case
 from ..errors import InputError
-from ..io import prepare_output_dir
 from . import app
 
 
@@ -26,6 +24,8 @@ def report(
     """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out.
 
     With --measured the report includes the model-discrepancy diagnosis of the measured runs."""
+    from ..app import load_case
+    from ..files.outputs import prepare_output_dir
     from ..report import REPORT_FILES, write_report
 
     case = load_case(case_file)
@@ -34,9 +34,9 @@ def report(
         raise InputError("FILE2.csv", str(more[0]), "measured files follow --measured")
     options = {}
     if files:
-        from ..diagnosis.pipeline import check_model, read_runs
+        from ..app.diagnose import diagnosis_model, read_runs
 
-        check_model(case)
+        diagnosis_model(case)  # refuses a model the diagnosis does not support
         options["measured"] = read_runs(case, files)  # bad data is refused before writing
     out_dir = prepare_output_dir(out, [case_file, *files], REPORT_FILES)
     html, pdf = write_report(case, out_dir, options)

@@ -10,9 +10,6 @@ from pathlib import Path
 
 import typer
 
-from ..casefile import load_case
-from ..errors import InputError
-from ..io import prepare_output_dir, write_csv, write_json
 from . import app
 
 OUTPUTS = ("runup.json", "timeseries.csv")
@@ -25,25 +22,19 @@ def runup(
     method: str = typer.Option("fast", "--method", help="Integrator: fast (RK4, located events) | reference (adaptive DOP853)."),
 ) -> None:
     """Run-up/run-down transient: writes runup.json and timeseries.csv to --out."""
-    from .. import __version__
-    from ..runup.analysis import analyse_runup
-    from ..runup.model import RunupParams
+    from ..app import load_case, run
+    from ..errors import InputError
+    from ..files.outputs import prepare_output_dir, write_csv, write_json
 
     if method not in ("fast", "reference"):
         raise InputError("--method", method, "must be fast or reference")
     case = load_case(case_file)
-    if not isinstance(case.model, RunupParams):
+    if case.info.model != "runup-sdof":
         raise InputError("case.model", case.info.model, "the runup verb needs model = 'runup-sdof'")
     out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
-    an = analyse_runup(case.model, method=method)
-    doc = {"case_id": case.id, "model": case.info.model, "designcalc_version": __version__,
-           "case_sha256": case.sha256}
-    doc.update(an.to_dict())
-    write_csv(out_dir / "timeseries.csv", an.result.to_dataframe())
-    write_json(out_dir / "runup.json", doc)
-    for w in an.warnings:
+    result = run(case, "runup", method=method)
+    write_csv(out_dir / "timeseries.csv", result.to_dataframe())
+    write_json(out_dir / "runup.json", result.metrics)
+    for w in result.warnings:
         typer.echo(f"warning: {w}", err=True)
-    typer.echo(f"{case.id}: Emax = {an.result.Emax:.4g} at Omega_p = {an.result.Omega_p:.4g}; "
-               f"formula {an.estimate.Emax:.4g} at {an.estimate.Omega_p:.4g} "
-               f"({100 * an.formula_error:+.1f} %); nonlinear slow flow {an.slowflow.Emax:.4g} "
-               f"at {an.slowflow.Omega_p:.4g} -> {out_dir}")
+    typer.echo(f"{case.id}: {result.summary()} -> {out_dir}")

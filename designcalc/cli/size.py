@@ -13,25 +13,10 @@ from pathlib import Path
 
 import typer
 
-from ..casefile import load_case
 from ..errors import InputError
-from ..io import prepare_output_dir, write_csv, write_json
 from . import app
 
 OUTPUTS = ("sizing.json", "sizing_grid.csv")
-
-
-def size_case(case):
-    """(design, sizing.json document, grid DataFrame) of a rig-sizing case."""
-    from ..sizing.design import design_rig
-    from ..sizing.grid import sizing_grid
-    from ..sizing.problem import RigProblem
-    from ..sizing.report import sizing_document
-
-    if not isinstance(case.model, RigProblem):
-        raise InputError("case.model", case.info.model, "'size' needs a case with model = \"rig-sizing\"")
-    design = design_rig(case.model)
-    return design, sizing_document(design, case), sizing_grid(case.model, design=design)
 
 
 def _conflict_field(design) -> str:
@@ -60,18 +45,21 @@ def size(
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
 ) -> None:
     """Size the step-response rig: writes sizing.json and sizing_grid.csv to --out."""
-    case = load_case(case_file)
-    out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
-    design, doc, grid = size_case(case)
-    write_json(out_dir / "sizing.json", doc)
-    write_csv(out_dir / "sizing_grid.csv", grid)
-    if not design.feasible:
-        from ..casefile.common import lookup, parse_loc
+    from ..app import load_case, run
+    from ..files.cases.common import lookup, parse_loc
+    from ..files.outputs import prepare_output_dir, write_csv, write_json
 
+    case = load_case(case_file)
+    if case.info.model != "rig-sizing":
+        raise InputError("case.model", case.info.model, "'size' needs a case with model = \"rig-sizing\"")
+    out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
+    result = run(case, "size")
+    design = result.output
+    write_json(out_dir / "sizing.json", result.metrics)
+    write_csv(out_dir / "sizing_grid.csv", result.to_dataframe())
+    if not design.feasible:
         field = _conflict_field(design)
-        raise InputError(field, lookup(case.document, parse_loc(field)), f"the rig requirements cannot all be met: {design.infeasibility['message']} "
+        raise InputError(field, lookup(case.document, parse_loc(field)),
+                         f"the rig requirements cannot all be met: {design.infeasibility['message']} "
                          f"(details in {out_dir / 'sizing.json'})", str(case_file))
-    typer.echo(f"{case.id}: L_A = {design.effective_length:.4g} m, L_y = {design.length_y:.4g} m, "
-               f"L_z = {design.length_z:.4g} m, J_A = {design.J_A:.4g} kg*m^2, tau_n = {design.natural_period * 1e3:.2f} ms, "
-               f"f_1 = {design.flexural_frequency:.4g} Hz, d = {design.diameter * 1e3:.4g} mm, "
-               f"p_max = {design.p_max / 1e3:.4g} kPa, all {len(design.checks)} checks passed -> {out_dir}")
+    typer.echo(f"{case.id}: {result.summary()} -> {out_dir}")

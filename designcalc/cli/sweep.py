@@ -8,9 +8,9 @@ from typing import List
 
 import typer
 
-from ..casefile import load_case
+from ..app import load_case
 from ..errors import InputError
-from ..io import prepare_output_dir
+from ..files.outputs import prepare_output_dir
 from . import app
 
 
@@ -24,18 +24,22 @@ def sweep(
     jobs: int = typer.Option(None, "--jobs", help="Local worker processes (default: CPU count; 1 = serial)."),
     dask_scheduler: str = typer.Option(None, "--dask-scheduler", metavar="ADDRESS",
                                        help="Run the points on this dask.distributed scheduler instead."),
+    max_points: int = typer.Option(100_000, "--max-points", metavar="N",
+                                   help="Refuse a grid of more points (at most 1,000,000)."),
 ) -> None:
     """Sweep a case over a grid of values: writes sweep.xlsx and sweep.csv (one row per point) to --out."""
     from ..sweep import OUTPUTS, parse_vary, run_sweep
 
     if jobs is not None and jobs < 1:
         raise InputError("--jobs", jobs, "must be >= 1")
+    if not 1 <= max_points <= 1_000_000:
+        raise InputError("--max-points", max_points, "must be between 1 and 1,000,000")
     varies = [parse_vary(v) for v in vary]
     case = load_case(case_file)
     out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
     try:
         summary = run_sweep(case, varies, out_dir, jobs=jobs, dask_scheduler=dask_scheduler,
-                            command="designcalc " + " ".join(sys.argv[1:]))
+                            command="designcalc " + " ".join(sys.argv[1:]), max_points=max_points)
     except KeyboardInterrupt:
         typer.echo(f"designcalc: interrupted; finished points are kept in {out_dir}/sweep.points.jsonl; "
                    "run the same command again to resume", err=True)

@@ -1,8 +1,8 @@
-"""Model-discrepancy diagnosis (issue 4): from measured runs, show what the simulation gets
+"""Model-discrepancy diagnosis: from measured runs, show what the simulation gets
 wrong, name the cause among candidate mechanisms, extend the model and measure the gain.
 
 Numerical core: never opens files, prints or plots. The command line is
-:mod:`designcalc.cli.diagnose`, the HTML page :mod:`designcalc.diagnosis_report`.
+:mod:`designcalc.cli.diagnose`, the HTML page :mod:`designcalc.report.diagnosis`.
 """
 
 from .core import BIC_THRESHOLD, HOLDOUT_THRESHOLD, DiagnosisResult, run_diagnosis

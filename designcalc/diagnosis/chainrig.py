@@ -35,9 +35,9 @@ import numpy as np
 
 from ..chain.elements import AppliedTorque, ClearanceContact, ClutchDamperCoupling, GearMesh, ViscousDamper
 from ..chain.model import ChainModel
-from ..damper import ClutchDamper
+from ..elements.damper import ClutchDamper
 from ..errors import InputError, SimulationError
-from ..excitation import TorqueTable
+from ..elements.excitation import TorqueTable
 
 #: event budget of one chain simulation (the Saleh 3DOF has 183 events in 0.8 s, mostly spline
 #: impacts); more means a degenerate parameter point (a penalty for the fit)

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SimulationError
-from ..sdof import SdofStepModel
+from ..sdof.model import SdofStepModel
 from . import mechanisms as mech
 from .chainrig import ChainRig
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
@@ -95,7 +95,8 @@ class DiagnosisResult:
         return _params(self.final)
 
     def case_patch(self) -> dict:
-        """{(table, key): value} expressing the extended model in the case format."""
+        """{parameter path: value} expressing the extended model in the case format
+        (:func:`designcalc.diagnosis.mechanisms.case_patch`)."""
         if self.final is None:
             return {}
         return mech.case_patch(self.final.candidate, self.problem.runs[0].model, self.final.values)
@@ -226,7 +227,7 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     model : SdofStepModel or ChainRig
         The case's nominal model (its excitation and initial state are replaced per run); a chain
         case is wrapped by :meth:`designcalc.diagnosis.chainrig.ChainRig.from_chain`.
-    measurements : sequence of designcalc.measured.Measurement
+    measurements : sequence of designcalc.signals.measurement.Measurement
         One or more runs of the same rig.
     causes : tuple of str, optional
         Restrict the candidates (default: all registered mechanisms).

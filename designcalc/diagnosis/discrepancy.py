@@ -1,6 +1,6 @@
 """What the simulation gets wrong, in engineering terms, for one measured run.
 
-The same functions measure the measurement and the simulation (:func:`designcalc.metrics.step_metrics`
+The same functions measure the measurement and the simulation (:func:`designcalc.sdof.metrics.step_metrics`
 works on sampled series): per-period P-P normalised acceleration, regime transition times
 t̄(DS→SS), t̄(SS→NI), the impact interval λ (Krak 2016, Tables 2–4; Saleh 2015), the envelope
 decay law per stage (:mod:`.envelope`) and the period per stage (frequency shift). The measured
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..metrics import StepMetrics, contact_angles, normalization, step_metrics
+from ..sdof.metrics import StepMetrics, contact_angles, normalization, step_metrics
 from .chainrig import ChainRig
 from .envelope import DecayFit, peak_amplitudes, stage_decay
 from .simulate import PreparedRun, Simulated
@@ -48,7 +48,7 @@ class Signature:
 
 
 def signature(run: PreparedRun, t, theta, alpha, torque) -> Signature:
-    """Metrics (:func:`designcalc.metrics.step_metrics`) and per-stage envelope of a response.
+    """Metrics (:func:`designcalc.sdof.metrics.step_metrics`) and per-stage envelope of a response.
 
     For a chain rig θ is the measured inertia's angle; the metrics are computed on
     θ − ``angle_offset`` (:class:`.chainrig.ChainRig`), and the visited stages only after the
@@ -105,7 +105,7 @@ def simulated_signature(run: PreparedRun, sim: Simulated) -> Signature:
 
 def p2p_noise(run: PreparedRun, sig: Signature) -> float:
     """P-P of the measured normalised acceleration that noise alone gives: 6 σ(θ̈) τ_n²/θ_0+ [-]."""
-    from ..measured import difference_noise
+    from ..signals.measurement import difference_noise
 
     a = run.measurement.alpha[run.index]
     sigma = difference_noise(a[-max(len(a) // 10, 16):])  # exact for central differences of white ω too

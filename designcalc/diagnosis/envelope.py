@@ -14,8 +14,8 @@ holds their maximum ("per stage"), and the results are *equivalent* damping desc
 measured envelope, for comparing a measurement with a simulation. The equivalent values are
 labelled as such in reports.
 
-The regression itself is :func:`designcalc.signal.envelope.decrement_regression` (``per="period"``),
-the same one that :func:`designcalc.signal.envelope.decay_regression` applies to the half-cycle
+The regression itself is :func:`designcalc.signals.envelope.decrement_regression` (``per="period"``),
+the same one that :func:`designcalc.signals.envelope.decay_regression` applies to the half-cycle
 swings of a free decay; this module only adds the law classification used in the findings.
 """
 
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..signal.envelope import decrement_regression
+from ..signals.envelope import decrement_regression
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ def stage_decay(amplitudes) -> DecayFit:
 
 
 def peak_amplitudes(t: np.ndarray, theta: np.ndarray, bounds, theta_final: float):
-    """θ at the period bounds (the maxima of :func:`designcalc.metrics.period_boundaries`) minus
+    """θ at the period bounds (the maxima of :func:`designcalc.sdof.metrics.period_boundaries`) minus
     the final angle: (times [s], amplitudes [rad]). The first bound (t = 0) is kept."""
     bt = np.asarray(bounds, dtype=float)
     return bt, np.interp(bt, t, theta) - theta_final

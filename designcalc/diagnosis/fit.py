@@ -6,7 +6,7 @@ that the sum of squares is χ² with white noise. θ obtained by integrating a n
 not used for fitting: its noise is a random walk, not white, and would make χ² meaningless.
 
 The noise level of each run is estimated from the data, from second differences of the fit signal
-in the final tenth of the record (:func:`designcalc.measured.difference_noise`: exact for white
+in the final tenth of the record (:func:`designcalc.files.measured.difference_noise`: exact for white
 noise; a slowly moving signal adds only (ω τ_s)² of its amplitude; if the record still moves fast
 there, the estimate is too large and the diagnosis more conservative).
 
@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..errors import SimulationError
-from ..measured import difference_noise
+from ..signals.measurement import difference_noise
 from .mechanisms import Candidate
 from .simulate import PreparedRun, Simulated, natural_period, simulate_run
 

@@ -1,7 +1,7 @@
 """Candidate mechanisms of the model-discrepancy diagnosis (the vocabulary is a contract).
 
 Each mechanism turns the nominal model into an extended one and names the case-file keys that
-express it. The nominal model is a :class:`designcalc.sdof.SdofStepModel` (``sdof-step`` case)
+express it. The nominal model is a :class:`designcalc.sdof.model.SdofStepModel` (``sdof-step`` case)
 or a :class:`.chainrig.ChainRig` (``chain`` case: the clutch damper, its parallel viscous
 coupling and the spline contact of the chain carry the mechanism):
 
@@ -19,7 +19,7 @@ name                  mechanism (parameter [unit])                   case key (s
 ``hysteresis_level``  hysteresis k·H(θ) instead of H(θ); k [-]        ``[damper] hysteresis_scale``
                       (relative to the case)                         | clutch ``damper.…``
 ``stiffness_error``   one stage's stiffness × f [-]                  ``[damper] stage_stiffness_scale``
-                      (:mod:`designcalc.stage_stiffness`)             | clutch ``damper.…``
+                      (:mod:`designcalc.elements.variants`)             | clutch ``damper.…``
 ``spline_compliance`` compliant spline contact with backlash          ``stiffness``, ``backlash`` of
                       (Saleh 2015, Eq. 6): contact stiffness K       the chain's ``contact``
                       [N·m/rad] and total free play b [rad]          coupling (chain cases only)
@@ -48,8 +48,8 @@ from typing import Callable
 import numpy as np
 
 from ..chain.elements import ViscousDamper
-from ..sdof import SdofStepModel
-from ..stage_stiffness import scalable_stages, scale_stage_stiffness
+from ..sdof.model import SdofStepModel
+from ..elements.variants import scalable_stages, scale_stage_stiffness
 from .chainrig import ChainRig
 
 NONE = "none"
@@ -97,7 +97,11 @@ class Candidate:
     build : callable
         ``build(nominal_model, values) -> extended model``.
     case_patch : callable
-        ``case_patch(values) -> {(table, key): value}`` for the extended case file.
+        ``case_patch(values) -> {path: value}`` for the extended case file: parameter paths of
+        the case (:mod:`designcalc.files.paths`, e.g. ``"damper.stage_damping"``,
+        ``"couplings.clutch.coulomb_torque"``) with SI values; a list value replaces a whole field
+        (``"damper.stage_stiffness_scale"``), a table value under ``"couplings.NAME"`` adds a
+        coupling.
     variant : str or None
         For ``stiffness_error``, the stage label.
     n_variants : int
@@ -156,11 +160,12 @@ def _set_damper(m, damper):
     return dataclasses.replace(m, damper=damper)
 
 
-def _damper_key(model, key: str) -> tuple:
-    """Case-file key of a damper parameter: ``[damper] key`` or the chain clutch's ``damper.key``."""
+def _damper_key(model, key: str) -> str:
+    """Parameter path of a damper parameter: ``damper.KEY`` or the chain clutch's
+    ``couplings.CLUTCH.damper.KEY``."""
     if isinstance(model, ChainRig):
-        return ("couplings", model.clutch, "damper", key)
-    return ("damper", key)
+        return f"couplings.{model.clutch}.damper.{key}"
+    return f"damper.{key}"
 
 
 @register_candidate("stage_damping")
@@ -188,7 +193,7 @@ def _viscous_damping(model, ctx: Context) -> list[Candidate]:
         def build(m: SdofStepModel, v) -> SdofStepModel:
             return dataclasses.replace(m, damping=float(v[0]))
 
-        return [Candidate("viscous_damping", (spec,), build, lambda v: {("damping", "C"): float(v[0])})]
+        return [Candidate("viscous_damping", (spec,), build, lambda v: {"damping.C": float(v[0])})]
     # chain: the viscous coupling in parallel with the clutch (bearing loss C3), or a new one
     par = model.parallel_viscous
     cc = model.clutch_coupling
@@ -205,8 +210,8 @@ def _viscous_damping(model, ctx: Context) -> list[Candidate]:
     def patch(v):
         c = max(float(v[0]) - rest, 0.0)
         if par:
-            return {("couplings", name, "damping"): c}
-        return {("couplings", name): {"name": name, "type": "viscous", "a": cc.a, "b": cc.b, "damping": c}}
+            return {f"couplings.{name}.damping": c}
+        return {f"couplings.{name}": {"name": name, "type": "viscous", "a": cc.a, "b": cc.b, "damping": c}}
 
     return [Candidate("viscous_damping", (spec,), build_chain, patch)]
 
@@ -224,14 +229,14 @@ def _coulomb_friction(model, ctx: Context) -> list[Candidate]:
             return _set_damper(m, m.damper.with_friction(max(float(v[0]) - nom, 0.0)))
 
         return [Candidate("coulomb_friction", (spec,), build_chain,
-                          lambda v: {("couplings", model.clutch, "coulomb_torque"): float(v[0])})]
+                          lambda v: {f"couplings.{model.clutch}.coulomb_torque": float(v[0])})]
     spec = ParameterSpec("coulomb_torque", "N·m", 0.0, upper, nom, _grid(0.0, 0.3 * upper, nom))
 
     def build(m: SdofStepModel, v) -> SdofStepModel:
         return dataclasses.replace(m, coulomb_torque=float(v[0]))
 
     return [Candidate("coulomb_friction", (spec,), build,
-                      lambda v: {("friction", "coulomb_torque"): float(v[0])})]
+                      lambda v: {"friction.coulomb_torque": float(v[0])})]
 
 
 @register_candidate("hysteresis_level")
@@ -288,7 +293,7 @@ def _spline_compliance(model, ctx: Context) -> list[Candidate]:
                                                        backlash=float(v[1])))
 
         def patch(v, name=c.name):
-            return {("couplings", name, "stiffness"): float(v[0]), ("couplings", name, "backlash"): float(v[1])}
+            return {f"couplings.{name}.stiffness": float(v[0]), f"couplings.{name}.backlash": float(v[1])}
 
         out.append(Candidate("spline_compliance", (k_spec, b_spec), build, patch,
                              variant=c.name if len(contacts) > 1 else None))
@@ -303,7 +308,7 @@ def case_patch(candidate: Candidate, nominal, values) -> dict:
     if isinstance(nominal, ChainRig):
         c_s = candidate.build(nominal, values).damper.stage_damping
         if c_s:
-            patch.setdefault(("couplings", nominal.clutch, "damper", "stage_damping"), float(c_s))
+            patch.setdefault(f"couplings.{nominal.clutch}.damper.stage_damping", float(c_s))
     return patch
 
 

@@ -2,11 +2,11 @@
 
 Every simulation of the diagnosis (baseline, candidate fits, Jacobians, held-out predictions)
 goes through :func:`solve`, which calls the exact event-driven solver
-:func:`designcalc.solvers.sdof_exact.run`; when that solver is compiled (the fast-integration
-issue) the whole diagnosis speeds up with it.
+:func:`designcalc.sdof.exact.run` (compiled with numba when available, so the whole diagnosis
+runs at the compiled solver's speed).
 
 A measured run becomes a simulation model here: the measured excitation (``torque`` column) is a
-:class:`designcalc.excitation.TorqueTable` (simplified to the knots needed within a tolerance, so
+:class:`designcalc.elements.excitation.TorqueTable` (simplified to the knots needed within a tolerance, so
 that a 2-s record does not become 2,560 forcing segments), and the initial state is the measured
 state at the first sample at or after t = 0.
 """
@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..excitation import TorqueTable
-from ..measured import Measurement, difference_noise
-from ..sdof import SdofStepModel
-from ..solvers import sdof_exact
+from ..elements.excitation import TorqueTable
+from ..signals.measurement import Measurement, difference_noise
+from ..sdof.model import SdofStepModel
+from ..sdof import exact as sdof_exact
 from . import chainrig
 from .chainrig import ChainRig
 
@@ -35,7 +35,7 @@ MAX_EVENTS = 2000
 def solve(model: SdofStepModel, samples: np.ndarray, t_end: float) -> np.ndarray:
     """Exact solution of ``model`` sampled at ``samples`` [s] (0 ≤ samples ≤ t_end).
 
-    Calls :func:`designcalc.solvers.sdof_exact.run` with an event budget of :data:`MAX_EVENTS`;
+    Calls :func:`designcalc.sdof.exact.run` with an event budget of :data:`MAX_EVENTS`;
     a run that exceeds it raises :class:`~designcalc.errors.SimulationError` (the fit treats it as
     a penalty). The foundation solver's degenerate event loops at rest on a stick-band edge
     (spurious zeros at τ ≈ 0, edge states within rounding) are fixed in the solver itself, so no
@@ -164,7 +164,7 @@ def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: fl
                  with_torque: bool = True) -> Simulated:
     """Simulate ``model`` (default: the run's) on the run's samples up to record time ``until``
     (the damper torque, slow to evaluate in stick, only when ``with_torque``; else NaN)."""
-    from ..step_response import damper_torque
+    from ..sdof.response import damper_torque
 
     model = run.model if model is None else model
     tau = run.times
@@ -187,7 +187,7 @@ def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: fl
 def natural_period(model: SdofStepModel, theta_initial: float) -> float:
     """τ_n of the stage holding the initial angle [s] (Krak 2016, Eq. 14), or the record-free
     fallback 2π√(J/K_max) when that stage has no stiffness."""
-    from ..metrics import normalization
+    from ..sdof.metrics import normalization
 
     try:
         return normalization(model.damper, model.inertia, theta_initial).natural_period

@@ -1,12 +1,14 @@
-"""Design reports of a case: ``report.html`` (self-contained, offline) and ``report.pdf``.
+"""Design reports of a case: ``report.html`` (self-contained, offline) and ``report.pdf``; and the
+``diagnosis.html`` page of ``designcalc diagnose`` (:mod:`.diagnosis_page`).
 
-Both are made from the same jinja2 templates (``templates/report.html.j2``); the PDF is the HTML
-laid out for paper by WeasyPrint, with running headers, footers and page numbers from the CSS
-``@page`` rules. Contents: the title block, the inputs, then the sections that apply to the case
-(:mod:`designcalc.report.registry`), then the references.
+One stack: every section is a module of :mod:`.sections` listed in :mod:`.registry`, gets its
+numbers from the application layer (:mod:`designcalc.app`), is built from the blocks of
+:mod:`.blocks` and rendered by the one jinja2 environment of :mod:`.render` from the package's
+templates, with the one bibliography of :mod:`.references`. The PDF is the HTML laid out for paper
+by WeasyPrint, with running headers, footers and page numbers from the CSS ``@page`` rules.
 
-Layering: this package sits above results and io; matplotlib, ziamath and WeasyPrint are imported
-lazily, only when a report is made.
+Layering: this package sits above the application layer; matplotlib, ziamath and WeasyPrint are
+imported lazily, only when a report is made.
 """
 
 from __future__ import annotations
@@ -15,17 +17,17 @@ from pathlib import Path
 
 from .blocks import (Check, Checklist, Column, Equation, Figure, Paragraph, Section, Table,  # noqa: F401
                      Value)
-from .generic import inputs_section, title_block
 from .references import resolve
-from .registry import OptionalProvider, ReportContext, build_sections, register_optional, register_section  # noqa: F401
+from .registry import SECTIONS, ReportContext, build_sections  # noqa: F401
 from .render import environment
+from .sections.inputs import inputs_section, title_block
 
 REPORT_FILES = ("report.html", "report.pdf")
 
 
 def report_document(case, options: dict | None = None) -> dict:
     """Everything the template needs, computed (the templates only format). ``options`` are the
-    report options (``measured``: measured files for the diagnosis section)."""
+    report options (``measured``: measured runs for the diagnosis section)."""
     ctx = ReportContext(case, options=dict(options or {}))
     sections = [inputs_section(case)] + build_sections(ctx)
     refs = []
@@ -66,7 +68,7 @@ class _FontSubsetNotice:
 
 def write_report(case, out_dir: str | Path, options: dict | None = None) -> tuple[Path, Path]:
     """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically)."""
-    from ..io import atomic_write_bytes, atomic_write_text
+    from ..files.outputs import atomic_write_bytes, atomic_write_text
 
     out_dir = Path(out_dir)
     html = render_html(case, options)

@@ -50,3 +50,33 @@ def equation(expr, description: str, citation: str, status: str = "SEED", note: 
     latex = to_latex(expr)
     return Equation(data_uri=latex_svg_uri(latex), latex=latex, description=description,
                     citation=citation, status=status, note=note)
+
+
+def status_of(tag: str | None) -> tuple[str, str]:
+    """Map an equation's tag text to (status, note about the tag): ``"[RECON]"`` -> RECON, ...
+
+    Tags that are not one of SEED/FIX/DERIVED/RECON (e.g. "this project") map to DERIVED and the
+    original text is kept in the note."""
+    text = (tag or "").strip()
+    upper = text.upper()
+    for status in ("RECON", "FIX"):
+        if status in upper:
+            return status, "" if upper.strip("[]") == status else text
+    if "DERIVED" in upper:
+        return "DERIVED", "" if upper.strip("[]") == "DERIVED" else text
+    if upper.strip("[]") in ("SEED", ""):
+        return "SEED", ""
+    return "DERIVED", text
+
+
+def equation_blocks(entries, status_key: str = "tag") -> list:
+    """Equation blocks from the equation entries the numerical core returns for reports: dicts
+    with ``latex``, ``name``/``key``, ``citation``, a tag under ``status_key`` (or ``status``,
+    ``mark``) and an optional ``note``."""
+    blocks = []
+    for e in entries or ():
+        status, tag_note = status_of(e.get(status_key) or e.get("status") or e.get("mark"))
+        note = " ".join(x for x in (e.get("note") or "", tag_note) if x)
+        blocks.append(equation(e["latex"], e.get("name") or e.get("key") or "", e.get("citation", ""),
+                               status, note))
+    return blocks

@@ -36,6 +36,13 @@ def pyplot():
     return plt
 
 
+def literal(text) -> str:
+    """Text from a user (a file name, a case title or id) for a matplotlib label or title, shown
+    literally: a ``$`` would start matplotlib's mathtext (``run_$1_$2.csv`` is a parse error), so it
+    is escaped."""
+    return str(text).replace("$", r"\$")
+
+
 def svg_data_uri(fig) -> str:
     """Render a matplotlib figure to an SVG ``data:`` URI and close it."""
     plt = pyplot()

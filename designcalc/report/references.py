@@ -1,4 +1,7 @@
-"""Bibliography of the reports (keys used by :attr:`designcalc.report.blocks.Section.references`)."""
+"""The one bibliography of every report and page designcalc writes (``report.html``/``.pdf``,
+``diagnosis.html``): sections and pages cite entries by key (:attr:`Section.references`), the
+numerical core names keys in the data it returns for reports, and :func:`resolve` turns keys into
+the reference list."""
 
 from __future__ import annotations
 
@@ -20,6 +23,21 @@ BIBLIOGRAPHY: dict[str, tuple[str, str]] = {
         "Li, L. and Singh, R., \u201cStart-Up Transient Vibration Analysis of a Vehicle Powertrain "
         "System Equipped with a Nonlinear Clutch Damper,\u201d SAE Int. J. Passeng. Cars - Mech. Syst. "
         "8(2), 2015, doi:10.4271/2015-01-2179.",
+    ),
+    "markert2001": (
+        "Markert & Seidler 2001",
+        "Markert, R. and Seidler, M., \u201cAnalytically based estimation of the maximum amplitude during "
+        "passage through resonance,\u201d Int. J. Solids Struct. 38, 1975\u20131992, 2001.",
+    ),
+    "feldman1994": (
+        "Feldman 1994",
+        "Feldman, M., \u201cNon-linear system vibration analysis using Hilbert transform \u2013 I. Free "
+        "vibration analysis method \u2018FREEVIB\u2019,\u201d Mech. Syst. Signal Process. 8(2), 119\u2013127, 1994.",
+    ),
+    "kass1995": (
+        "Kass & Raftery 1995",
+        "Kass, R. E. and Raftery, A. E., \u201cBayes factors,\u201d J. Am. Stat. Assoc. 90, 773\u2013795, 1995 "
+        "(the BIC evidence scale).",
     ),
     "equations": (
         "designcalc equations notes",

@@ -1,12 +1,10 @@
-"""Jinja2 environment of the reports: template location, number filters with units.
+"""The one jinja2 environment of every report and page: template location, number filters with
+units.
 
-Templates live in the top-level ``templates/`` directory of the repository (HTML and PDF are made
-from the same templates). They are found, in order:
-
-1. ``$DESIGNCALC_TEMPLATES`` when set (a directory);
-2. ``<repository>/templates`` next to the package (a source checkout or an editable install);
-3. ``<sys.prefix>/share/designcalc/templates`` (a regular install: ``pyproject.toml`` ships the
-   directory there with ``[tool.setuptools.data-files]``).
+Templates are package data in ``designcalc/report/templates`` (the same files in a source
+checkout, an editable and a wheel install; ``$DESIGNCALC_TEMPLATES`` overrides the directory).
+HTML and PDF are made from the same templates; ``diagnosis.html`` from ``diagnosis.html.j2``
+through the same environment and filters.
 
 Templates only format: the environment uses ``StrictUndefined`` (a missing value is an error, never
 an empty string) and autoescape; all arithmetic is done in Python before rendering and numbers
@@ -18,13 +16,12 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from functools import lru_cache
 from pathlib import Path
 
 import jinja2
 
-from ..units import to_unit
+from ..files.units import to_unit
 
 #: quantity kind -> (pint unit used for display, printed unit)
 DISPLAY_UNITS: dict[str, tuple[str, str]] = {
@@ -141,16 +138,53 @@ def heading(column) -> str:
     return f"{column.heading} [{unit}]" if unit else column.heading
 
 
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+
 def template_dir() -> Path:
     """The directory holding the report templates (see the module docstring)."""
     env = os.environ.get("DESIGNCALC_TEMPLATES")
-    candidates = [Path(env)] if env else []
-    candidates.append(Path(__file__).resolve().parents[2] / "templates")
-    candidates.append(Path(sys.prefix) / "share" / "designcalc" / "templates")
-    for path in candidates:
-        if (path / "report.html.j2").is_file():
-            return path
-    raise FileNotFoundError("report templates not found; looked in " + ", ".join(map(str, candidates)))
+    path = Path(env) if env else TEMPLATES
+    if not (path / "report.html.j2").is_file():
+        raise FileNotFoundError(f"report templates not found in {path}")
+    return path
+
+
+def fmt_with_unit(x, unit: str, digits: int = 4) -> str:
+    """A number and a unit given as text (``"0.8 s"``); None/NaN -> "—"."""
+    text = fmt_number(x, digits)
+    return text if text == "—" or not unit else f"{text} {unit}"
+
+
+def fmt_percent(x) -> str:
+    """A fraction as a whole percentage (``0.93`` -> ``"93 %"``); None/NaN -> "—"."""
+    if _missing(x):
+        return "—"
+    return f"{100 * float(x):.0f} %"
+
+
+#: unit given by a capability -> friendlier display unit
+_FRIENDLY = {"Pa": "kPa", "m": "mm", "s": "ms", "rad": "deg", "N*m/rad": "N*m/deg", "N·m/rad": "N*m/deg"}
+
+
+def friendly(value, unit: str | None, digits: int = 4) -> str:
+    """``value`` [unit] printed in a friendlier unit when one is known (Pa -> kPa, m -> mm, ...)."""
+    if _missing(value):
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if not isinstance(value, (int, float)):
+        return str(value)
+    unit = (unit or "").strip()
+    if unit in ("", "-", "1"):
+        return significant(float(value), digits)
+    target = _FRIENDLY.get(unit)
+    if target:
+        try:
+            return f"{significant(to_unit(float(value), target), digits)} {pretty_unit(target)}"
+        except Exception:  # an unparseable unit: print as given
+            pass
+    return f"{significant(float(value), digits)} {pretty_unit(unit)}"
 
 
 @lru_cache(maxsize=4)
@@ -163,10 +197,11 @@ def _environment(path: str) -> jinja2.Environment:
         lstrip_blocks=True,
         keep_trailing_newline=True,
     )
-    env.filters.update(num=fmt_number, qty=fmt_quantity, cell=fmt_cell, heading=heading)
+    env.filters.update(num=fmt_number, qty=fmt_quantity, cell=fmt_cell, heading=heading, q=fmt_with_unit,
+                       pct=fmt_percent)
     return env
 
 
 def environment() -> jinja2.Environment:
-    """The report's jinja2 environment (StrictUndefined, autoescape, unit filters)."""
+    """The jinja2 environment of every report and page (StrictUndefined, autoescape, unit filters)."""
     return _environment(str(template_dir()))

@@ -1,8 +1,12 @@
-"""Run-up / run-down transients of a powertrain with a two-stage clutch damper (issue 8).
+"""Run-up / run-down transients of a powertrain with a two-stage clutch damper (Li 2015).
 
 Modules: :mod:`.model` (the [RECON] dimensionless start-up model of Li 2015 and the
-flywheel-driven dimensional SDOF), :mod:`.integrate` (adaptive event-located reference),
-:mod:`.fast` (fixed-grid RK4 with located events, numba), :mod:`.simulate` (run a case, envelope,
-Emax, Ωp), :mod:`.slowflow` (linear passage-through-resonance reference), :mod:`.formula` (this
-project's closed-form Emax/Ωp estimate), :mod:`.report` (data for the case report).
+flywheel-driven dimensional SDOF), :mod:`.rk4` (fixed-grid RK4 with located events, numba, on the
+shared event core of :mod:`designcalc.sdof.events`), :mod:`.simulate` (run a case: the RK4 kernel
+or the event-located reference :func:`designcalc.sdof.reference.integrate_events`; envelope,
+Emax, Ωp), :mod:`.analysis` (simulation, formula and slow flow of one case), :mod:`.batch` (many
+cases in one compiled call), :mod:`.slowflow` (linear passage-through-resonance reference),
+:mod:`.averaged` (nonlinear slow flow), :mod:`.formula` (this project's closed-form Emax/Ωp
+estimate, with its failure regions as package data ``formula_regions.json``), :mod:`.errormap`
+(the formula's error map), :mod:`.document` (data for the case report).
 """

@@ -1,6 +1,6 @@
 """Error map of this project's Emax/Ωp formula against numerical integration.
 
-:func:`design_grid` is the grid of the issue (η ∈ [0.1, 1], Th ∈ [0, 0.1] with γa = 0.2,
+:func:`design_grid` is the design grid of the formula's error goal (η ∈ [0.1, 1], Th ∈ [0, 0.1] with γa = 0.2,
 ᾱ ∈ [1e-4, 3e-2], ζ ∈ [0.01, 0.1], run-up and run-down; Fig. 7 setting γm = ηφ, φ = 1, Tp = 0);
 :func:`evaluate_case` integrates one case (fast RK4 integrator, envelope, Emax, Ωp) and applies
 :func:`designcalc.runup.formula.formula`; :func:`error_map` runs a grid (optionally on several
@@ -59,7 +59,7 @@ def evaluate_case(case: dict, steps_per_period: int = 48) -> dict:
     """Numerical and formula Emax/Ωp of one grid point, with relative errors.
 
     ``steps_per_period`` = 48 gives Emax to ≈ 1e-5 (RK4 error h⁵/(144ζ), module
-    :mod:`designcalc.runup.fast`), far below the formula errors mapped.
+    :mod:`designcalc.runup.rk4`), far below the formula errors mapped.
     """
     p = case_params(case)
     r = run_runup(p, steps_per_period=steps_per_period, record_events=False)

@@ -61,7 +61,7 @@ Validity and error
 Goal: median |error| ≤ 3 % and max ≤ 10 % for Emax, ≤ 2 % for Ωp over η ∈ [0.1, 1], Th ∈ [0, 0.1]
 (γa = 0.2), ᾱ ∈ [1e-4, 3e-2], ζ ∈ [0.01, 0.1], run-up and run-down.  Where the error map shows it
 is not met, the region is published in :data:`FAILURE_REGIONS` (module
-:mod:`designcalc.runup.formula_regions` and ``docs/runup-formula-regions.json``, both written by
+the package data file ``designcalc/runup/formula_regions.json``, written by
 ``benchmarks/runup_error_map.py``) and :func:`formula` returns a warning for cases inside it.
 
 References
@@ -73,13 +73,16 @@ References
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
 
-from .model import RunupParams, Segments
+from ..elements.damper import SegmentTable
+from .model import RunupParams
 from .slowflow import D_of_x, G_of_x
 
 #: Second-order sweep correction k_dir = 1 + c √ᾱ (fitted to direct integration, linear model).
@@ -101,15 +104,12 @@ def friction_efficiency(x: float) -> float:
     during a passage at x = ζ/√ᾱ (1 for slow sweeps, ≈ 0.91 for x → 0)."""
     return 1.0 - KAPPA_A * math.exp(-x / KAPPA_X)
 
+
 def _load_regions() -> list[dict]:
-    """The failure regions published by ``benchmarks/runup_error_map.py`` (module
-    :mod:`designcalc.runup.formula_regions`, regenerated with the map; also written as
-    ``docs/runup-formula-regions.json``)."""
-    try:
-        from .formula_regions import REGIONS
-    except ImportError:  # not generated yet
-        return []
-    return list(REGIONS)
+    """The failure regions published by ``benchmarks/runup_error_map.py`` in the package data file
+    ``designcalc/runup/formula_regions.json`` (regenerated with the map; review the diff)."""
+    path = Path(__file__).resolve().parent / "formula_regions.json"
+    return list(json.loads(path.read_text(encoding="utf-8"))["regions"])
 
 
 #: Regions of the design grid where the error goal is not met; each a dict with ``ranges``
@@ -118,28 +118,28 @@ def _load_regions() -> list[dict]:
 FAILURE_REGIONS: list[dict] = _load_regions()
 
 
-def _potential_pieces(seg: Segments, mean_torque: float):
+def _potential_pieces(seg: SegmentTable, mean_torque: float):
     """Per segment: equilibrium e_j and constant c_j of V(θ) = ½ k_j (θ − e_j)² + c_j, with V
     continuous and V(0) = 0 (V = ∫_0^θ (k x + a − γm) dx)."""
-    n = seg.k.size
-    e = (mean_torque - seg.a) / seg.k
+    n = seg.tk_k.size
+    e = (mean_torque - seg.tk_a) / seg.tk_k
     c = np.zeros(n)
     j0 = int(np.searchsorted(seg.edges, 0.0, side="right"))
-    c[j0] = -0.5 * seg.k[j0] * e[j0] ** 2
+    c[j0] = -0.5 * seg.tk_k[j0] * e[j0] ** 2
     for j in range(j0 + 1, n):  # continuity at edges[j-1]
         b = seg.edges[j - 1]
-        vb = 0.5 * seg.k[j - 1] * (b - e[j - 1]) ** 2 + c[j - 1]
-        c[j] = vb - 0.5 * seg.k[j] * (b - e[j]) ** 2
+        vb = 0.5 * seg.tk_k[j - 1] * (b - e[j - 1]) ** 2 + c[j - 1]
+        c[j] = vb - 0.5 * seg.tk_k[j] * (b - e[j]) ** 2
     for j in range(j0 - 1, -1, -1):
         b = seg.edges[j]
-        vb = 0.5 * seg.k[j + 1] * (b - e[j + 1]) ** 2 + c[j + 1]
-        c[j] = vb - 0.5 * seg.k[j] * (b - e[j]) ** 2
+        vb = 0.5 * seg.tk_k[j + 1] * (b - e[j + 1]) ** 2 + c[j + 1]
+        c[j] = vb - 0.5 * seg.tk_k[j] * (b - e[j]) ** 2
     return e, c
 
 
 def _V(theta, seg, e, c):
     j = np.searchsorted(seg.edges, theta, side="right")
-    return 0.5 * seg.k[j] * (theta - e[j]) ** 2 + c[j]
+    return 0.5 * seg.tk_k[j] * (theta - e[j]) ** 2 + c[j]
 
 
 @dataclass(frozen=True)
@@ -182,7 +182,7 @@ def backbone(params: RunupParams, amplitude: float) -> Backbone:
     T = 0.0
     for p, q in zip(pts[:-1], pts[1:]):
         j = int(np.searchsorted(seg.edges, 0.5 * (p + q), side="right"))
-        kj = seg.k[j]
+        kj = seg.tk_k[j]
         R = math.sqrt(max(2.0 * (Vtop - c[j]) / kj, 0.0))
         if R == 0:
             continue

@@ -4,9 +4,11 @@ Two models are defined here; both reduce to one *segmented* equation
 
     m x'' + c x' + k_j x + a_j + s h_j = F(t)                                    (S)
 
-where the segment ``j`` (which stage of the damper is engaged) and the slip direction
-``s ∈ {−1, 0, +1}`` are explicit integrator state (:mod:`designcalc.runup.integrate`), never a
-hidden attribute: between events the right-hand side of (S) is smooth.
+— the single-inertia equation of :mod:`designcalc.sdof` (Krak 2016, Eq. 15 on one segment) with a
+two-stage damper and another forcing — where the segment ``j`` (which stage of the damper is
+engaged) and the slip direction ``s ∈ {−1, 0, +1}`` are explicit integrator state
+(:mod:`designcalc.runup.rk4`, :mod:`designcalc.sdof.reference`), never a hidden attribute: between
+events the right-hand side of (S) is smooth.
 
 1. :class:`RunupParams`, the dimensionless start-up model **[RECON]** (Li 2015, Eqs. 8–14, as
    reconstructed in ``notes/equations.md`` §4 — the paper's equations are lost from the text; this
@@ -48,6 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..elements.damper import SegmentTable
 from ..errors import InputError
 
 DIRECTIONS = ("up", "down")
@@ -58,38 +61,13 @@ def _finite(field_name: str, value: float, rule: str, ok: bool) -> None:
         raise InputError(field_name, value, rule)
 
 
-@dataclass(frozen=True)
-class Segments:
-    """The segmented form (S) of a model: ``k_j x + a_j + s h_j`` on ``edges[j-1] < x < edges[j]``.
-
-    Attributes
-    ----------
-    edges : ndarray (n,)
-        Sorted segment bounds [rad].
-    k, a, h : ndarray (n+1,)
-        Stiffness [N·m/rad or -], offset [N·m or -], friction torque magnitude [N·m or -] per
-        segment.
-    """
-
-    edges: np.ndarray
-    k: np.ndarray
-    a: np.ndarray
-    h: np.ndarray
-
-    def index(self, x: float, side: str = "right") -> int:
-        """Segment that holds ``x`` (at an edge: the one above for side='right')."""
-        return int(np.searchsorted(self.edges, x, side=side))
-
-    def restoring(self, x):
-        """Elastic + preload torque k_j x + a_j (right-continuous at the edges)."""
-        x = np.asarray(x, dtype=float)
-        j = np.searchsorted(self.edges, x, side="right")
-        return self.k[j] * x + self.a[j]
-
-
 def two_stage_segments(stiffness: float, stiffness_ratio: float, transition: float,
-                       preload: float, hysteresis: float) -> Segments:
-    """Segments of the symmetric two-stage damper (Li 2015, Eqs. 12–14 [RECON]).
+                       preload: float, hysteresis: float) -> SegmentTable:
+    """Segment table of the symmetric two-stage damper (Li 2015, Eqs. 12–14 [RECON]).
+
+    The table is the one every single-inertia integrator uses
+    (:class:`designcalc.elements.damper.SegmentTable`): on segment j the restoring torque is
+    tk_a + tk_k θ and the friction amplitude h_a (no slope, h_k = 0).
 
     Parameters
     ----------
@@ -110,10 +88,11 @@ def two_stage_segments(stiffness: float, stiffness_ratio: float, transition: flo
     """
     K, eta, phi = stiffness, stiffness_ratio, transition
     off = K * (1.0 - eta) * phi
-    return Segments(edges=np.array([-phi, phi]),
-                    k=np.array([K, eta * K, K]),
-                    a=np.array([off - preload, 0.0, -off + preload]),
-                    h=np.array([hysteresis, 0.0, hysteresis]))
+    return SegmentTable(edges=np.array([-phi, phi]),
+                        tk_a=np.array([off - preload, 0.0, -off + preload]),
+                        tk_k=np.array([K, eta * K, K]),
+                        h_a=np.array([hysteresis, 0.0, hysteresis]),
+                        h_k=np.zeros(3))
 
 
 @dataclass(frozen=True)
@@ -191,6 +170,13 @@ class RunupParams:
         if self.duration > 1e7:
             raise InputError(f"{p}.sweep_rate", self.sweep_rate,
                              "gives a record longer than 1e7 time units; increase it")
+        cycles = self.excitation_cycles
+        if cycles < 1.0:
+            fastest = self.sweep_rate * cycles
+            raise InputError(f"{p}.sweep_rate", self.sweep_rate,
+                             f"sweeps from {self.start_frequency:g} to {self.end_frequency:g} in {cycles:.3g} "
+                             f"excitation cycles; at least one is needed to resolve a passage through resonance "
+                             f"(sweep_rate at most {fastest:.3g})")
 
     # --- derived quantities -------------------------------------------------------------------
     @property
@@ -204,7 +190,12 @@ class RunupParams:
         return abs(self.end_frequency - self.start_frequency) / self.sweep_rate
 
     @property
-    def segments(self) -> Segments:
+    def excitation_cycles(self) -> float:
+        """Number of excitation cycles of the record, (ψ(t̄_end) − ψ(0))/2π [-]."""
+        return 0.5 * (self.start_frequency + self.end_frequency) * self.duration / (2.0 * math.pi)
+
+    @property
+    def segments(self) -> SegmentTable:
         return two_stage_segments(1.0, self.stiffness_ratio, self.transition, self.preload,
                                   self.hysteresis)
 
@@ -347,7 +338,7 @@ class FlywheelDrivenSdof:
         object.__setattr__(self, "flywheel_speed", w)
 
     @property
-    def segments(self) -> Segments:
+    def segments(self) -> SegmentTable:
         return two_stage_segments(self.stiffness, self.stiffness_ratio, self.transition,
                                   self.preload, self.hysteresis)
 

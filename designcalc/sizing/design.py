@@ -42,8 +42,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .derive import cantilever_roots
-from .problem import (STANDARD_GRAVITY, ArmChoice, CylinderChoice, Material,  # noqa: F401
-                      Requirements, RigProblem)
+from .problem import STANDARD_GRAVITY, ArmChoice, CylinderChoice, Material, Requirements, RigProblem  # noqa: F401
 from .solve import evaluate, solve_for, solver
 from .stages import static_angle
 

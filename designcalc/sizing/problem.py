@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..damper import ClutchDamper
+from ..elements.damper import ClutchDamper
 from ..errors import InputError
 from .stages import StagePoints
 

@@ -2,7 +2,7 @@
 
 Krak 2016 names stage transitions Θ_j± and the elastic torques there T_Kj± (Fig. 1); stage II is a
 preload (Section 2, objective 1). The sizing relations need the drive-side values below. They are
-picked from :attr:`designcalc.damper.ClutchDamper.stages` (stages numbered outward from the
+picked from :attr:`designcalc.elements.damper.ClutchDamper.stages` (stages numbered outward from the
 clearance, a preload jump counted as a stage of zero width) as follows:
 
 ``Θ_0+``   upper end of the clearance (stage 0); 0 when the curve has no clearance.
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..damper import ClutchDamper
+from ..elements.damper import ClutchDamper
 from ..errors import InputError
 
 

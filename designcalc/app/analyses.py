@@ -1,0 +1,142 @@
+"""The one dispatcher from a case to its result: ``run(case, analysis=None, **options)``.
+
+Every model kind has a default analysis (``sdof-step`` and ``chain``: ``simulate``; ``runup-sdof``:
+``runup``; ``rig-sizing``: ``size``) and may have others (``modal`` for ``chain`` and
+``sdof-step``). :data:`ANALYSES` lists them; the command line, sweeps, reports and the public API
+(:func:`designcalc.run`) all go through :func:`run`, never through each other.
+
+To add an analysis, write ``compute(case, **options) -> core result``, a :class:`Result` subclass
+that turns it into documents (:mod:`designcalc.app.results`), and register both in
+:data:`ANALYSES` (``docs/architecture.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from ..errors import InputError
+from .results import ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult
+
+
+def _simulate_step(case, method: str | None = None):
+    from ..sdof.response import run_step_response
+
+    sim = case.validated.simulation
+    if method is not None and method not in ("exact", "reference", "regularized"):
+        raise InputError("--method", method, "must be exact, reference or regularized")
+    return run_step_response(case.model, sim.duration, sim.sample_period, method or sim.solver,
+                             sim.displacement_regularization, sim.velocity_regularization)
+
+
+def _simulate_chain(case, method: str | None = None):
+    from ..chain.solver import simulate_chain
+
+    sim = case.validated.simulation
+    if method not in (None, "reference", "exact"):
+        raise InputError("--method", method, "chain cases take --method reference (event-located DOP853 "
+                         "with energy bookkeeping) or exact (matrix-exponential fast path), or omit it")
+    solver = {"reference": "DOP853", "exact": "expm", None: sim.solver}[method]
+    return simulate_chain(case.model, sim.duration, sim.sample_period, rtol=sim.rtol, atol=sim.atol,
+                          method=solver, max_events=sim.max_events)
+
+
+def _runup(case, method: str = "fast"):
+    from ..runup.analysis import analyse_runup
+
+    if method not in ("fast", "reference"):
+        raise InputError("--method", method, "must be fast or reference")
+    return analyse_runup(case.model, method=method)
+
+
+def _size(case):
+    from ..sizing.design import design_rig
+
+    return design_rig(case.model)
+
+
+def _modal(case):
+    from ..chain.modal import analyse_model
+
+    return analyse_model(case.model)
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """One analysis: its name, the model kinds it applies to, the core computation and the
+    :class:`Result` class of each model kind."""
+
+    name: str
+    compute: dict[str, Callable[..., Any]]
+    result: dict[str, type[Result]]
+    description: str
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        return tuple(self.compute)
+
+
+#: analysis name -> Analysis
+ANALYSES: dict[str, Analysis] = {
+    "simulate": Analysis("simulate", {"sdof-step": _simulate_step, "chain": _simulate_chain},
+                         {"sdof-step": StepResult, "chain": ChainResult},
+                         "time series, events and metrics of a step response or a chain"),
+    "runup": Analysis("runup", {"runup-sdof": _runup}, {"runup-sdof": RunupResult},
+                      "run-up transient, envelope, Emax/Omega_p and the formula"),
+    "size": Analysis("size", {"rig-sizing": _size}, {"rig-sizing": SizingResult},
+                     "symbolic rig sizing and its design checks"),
+    "modal": Analysis("modal", {"chain": _modal, "sdof-step": _modal},
+                      {"chain": ModalResult, "sdof-step": ModalResult},
+                      "linearized modes per clutch-damper stage"),
+}
+
+#: model kind -> its default analysis
+DEFAULT_ANALYSIS = {"sdof-step": "simulate", "chain": "simulate", "runup-sdof": "runup", "rig-sizing": "size"}
+
+
+def analyses_for(kind: str) -> list[str]:
+    """Names of the analyses that apply to a model kind (the default first)."""
+    names = [n for n, a in ANALYSES.items() if kind in a.kinds]
+    default = DEFAULT_ANALYSIS.get(kind)
+    return sorted(names, key=lambda n: n != default)
+
+
+def run(case, analysis: str | None = None, **options) -> Result:
+    """Run an analysis of a case and return its :class:`~designcalc.app.results.Result`.
+
+    Parameters
+    ----------
+    case : designcalc.files.cases.Case
+        A loaded case (:func:`designcalc.load_case`).
+    analysis : str, optional
+        ``"simulate"``, ``"runup"``, ``"size"`` or ``"modal"``; default: the model kind's own
+        (:data:`DEFAULT_ANALYSIS`).
+    **options
+        Options of the analysis: ``method`` for ``simulate`` (``exact``, ``reference``,
+        ``regularized`` for a single-inertia case; ``exact``, ``reference`` for a chain) and for
+        ``runup`` (``fast``, ``reference``).
+
+    Raises
+    ------
+    InputError
+        The analysis does not apply to the case's model kind, or an option is not allowed.
+    """
+    kind = case.info.model
+    name = analysis or DEFAULT_ANALYSIS.get(kind)
+    if name not in ANALYSES:
+        raise InputError("analysis", name, f"must be one of {sorted(ANALYSES)}")
+    spec = ANALYSES[name]
+    if kind not in spec.compute:
+        raise InputError("case.model", kind, f"the '{name}' analysis needs a case with model = "
+                         + " or ".join(f'"{k}"' for k in spec.kinds))
+    output = spec.compute[kind](case, **{k: v for k, v in options.items() if v is not None})
+    return spec.result[kind](case=case, analysis=name, output=output)
+
+
+def sweep_units(kind: str) -> dict:
+    """SI unit of each sweep column of a model kind's default analysis
+    (:attr:`designcalc.app.results.Result.SWEEP_UNITS`)."""
+    if kind not in DEFAULT_ANALYSIS:
+        raise InputError("case.model", kind, f"sweeps are available for the models {sorted(DEFAULT_ANALYSIS)}")
+    spec = ANALYSES[DEFAULT_ANALYSIS[kind]]
+    return dict(spec.result[kind].SWEEP_UNITS)

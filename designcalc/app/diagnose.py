@@ -1,0 +1,216 @@
+"""Diagnosis of a case against measured files: read the runs, diagnose, assemble the document.
+
+Shared by ``designcalc diagnose`` (:mod:`designcalc.cli.diagnose`) and the report's diagnosis
+section (``designcalc report CASE --measured FILE.csv``, :mod:`designcalc.report.sections.diagnosis`),
+so both give the same cause, parameters and numbers for the same inputs. The extended case is
+the nominal case file with the winning mechanism written in the case format
+(:func:`extended_case_text`).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+from ..errors import InputError
+from ..files.toml import dumps
+
+
+@dataclass(frozen=True)
+class CaseDiagnosis:
+    """A diagnosis of a case with its ``diagnosis.json`` document and the extended case text (or
+    None when no cause is named)."""
+
+    case: object  # designcalc.files.cases.Case
+    result: object  # designcalc.diagnosis.core.DiagnosisResult
+    document: dict
+    extended_case: str | None
+    files: tuple[str, ...]
+
+
+def diagnosis_model(case, inertia: str | None = None):
+    """The model the diagnosis fits: the case's :class:`~designcalc.sdof.model.SdofStepModel`, or a
+    chain case as a :class:`~.chainrig.ChainRig` measured on ``inertia`` (default: the inertia
+    carrying the applied torque)."""
+    from ..chain.model import ChainModel
+    from ..sdof.model import SdofStepModel
+    from ..diagnosis.chainrig import ChainRig
+
+    if isinstance(case.model, SdofStepModel):
+        if inertia is not None:
+            raise InputError("--inertia", inertia, "only a chain case has several inertias to choose from")
+        return case.model
+    if isinstance(case.model, ChainModel):
+        return ChainRig.from_chain(case.model, inertia)
+    raise InputError("case.model", case.info.model, "diagnose supports the sdof-step and chain models")
+
+
+def case_values(case, model) -> tuple[float, float]:
+    """The case's own hysteresis scale [-] and (chain) clutch coulomb_torque [N·m], which the
+    extended case multiplies or adds to."""
+    from ..diagnosis.chainrig import ChainRig
+
+    if isinstance(model, ChainRig):
+        entry = next(c for c in case.validated.couplings if c.name == model.clutch)
+        return float(entry.damper.hysteresis_scale), float(entry.coulomb_torque or 0.0)
+    return float(case.validated.damper.hysteresis_scale), 0.0
+
+
+def read_runs(case, files, geometry=None, inertia: str | None = None) -> list:
+    """Read the measured files of ``case``'s rig (:func:`designcalc.files.measured.read_measured`, with
+    the case's natural period and initial angle for the checks). Bad data raises
+    :class:`~designcalc.errors.InputError` naming the file."""
+    from ..files.measured import read_measured
+    from ..diagnosis.simulate import natural_period
+
+    from ..diagnosis.chainrig import ChainRig
+
+    model = diagnosis_model(case, inertia)
+    theta0, _ = model.initial_state()  # of the measured inertia
+    tau_n = natural_period(model, model.initial_angle if isinstance(model, ChainRig) else theta0)
+    runs = []
+    for f in files:
+        try:
+            run = read_measured(f, natural_period=tau_n, initial_angle=theta0, geometry=geometry)
+        except InputError as exc:
+            raise (exc if exc.source else exc.with_source(str(f))) from None
+        _check_motion(run)
+        runs.append(run)
+    return runs
+
+
+def _check_motion(run) -> None:
+    """Refuse a record in which nothing moves: it carries no information about the dynamics (and
+    no noise to weigh the residuals by)."""
+    import numpy as np
+
+    for name in run.measured:
+        y = run.signal(name)
+        if float(np.ptp(y)) > 1e-12 * max(float(np.max(np.abs(y))), 1e-300):
+            return
+    names = " and ".join(run.measured)
+    raise InputError(run.measured[0], run.source, f"the record shows no motion ({names} constant over the "
+                     "whole record): there is nothing to diagnose", run.source)
+
+
+def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
+                  starts: int = 2, geometry=None, runs=None, inertia: str | None = None) -> CaseDiagnosis:
+    """Run the diagnosis of ``case`` on the measured ``files`` (see ``docs/diagnosis.md``);
+    ``runs`` are the files already read by :func:`read_runs` (else they are read here);
+    ``inertia`` names the measured inertia of a chain case."""
+    from .._version import __version__
+    from ..diagnosis.core import run_diagnosis
+
+    files = [str(f) for f in files]
+    model = diagnosis_model(case, inertia)
+    if runs is None:
+        runs = read_runs(case, files, geometry, inertia)
+    if signal != "auto":
+        for r in runs:
+            if signal not in r.measured:
+                raise InputError("--signal", signal, f"{r.source} has no measured {signal} column")
+    hs, tc = case_values(case, model)
+    result = run_diagnosis(model, runs, signal=signal, holdout=holdout, train_fraction=train_fraction,
+                           n_starts=starts, hysteresis_scale=hs, coulomb_torque=tc)
+    doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
+    doc.update(result.to_json())
+    text = None
+    if result.cause != "none":
+        text = extended_case_text(case, result.case_patch(), result.cause, result.parameters(), list(files))
+    doc["extended_case"] = "extended_case.toml" if text is not None else None
+    return CaseDiagnosis(case=case, result=result, document=doc, extended_case=text, files=tuple(files))
+
+
+def vibrometer_geometry(text: str | None, model):
+    """The rig geometry of a raw ``u_dot`` column from ``--vibrometer 'L_uo,phi_o,phi_f[,theta_f]'``
+    (Krak 2016, Eqs. 11–12; units as in case files), or None. Without θ_f it is the static angle
+    under T_f (Krak 2016, Section 4): of the measured inertia for a chain rig, else from the elastic
+    curve of the damper."""
+    if text is None:
+        return None
+    import numpy as np
+
+    from ..diagnosis.chainrig import ChainRig
+    from ..files.units import parse_quantity
+    from ..signals.measurement import VibrometerGeometry
+
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) not in (3, 4):
+        raise InputError("--vibrometer", text, "must be 'L_uo,phi_o,phi_f[,theta_f]', e.g. '0.45 m,12 deg,10 deg'")
+    L = parse_quantity(parts[0], "length", "--vibrometer[0]")
+    phi_o = parse_quantity(parts[1], "angle", "--vibrometer[1]")
+    phi_f = parse_quantity(parts[2], "angle", "--vibrometer[2]")
+    if len(parts) == 4:
+        theta_f = parse_quantity(parts[3], "angle", "--vibrometer[3]")
+    elif isinstance(model, ChainRig):  # the measured inertia's static angle under T_f
+        theta_f = model.final_angle
+    else:
+        d = model.damper
+        theta_f = float(np.interp(model.excitation.final_torque, d.elastic_torques, d.elastic_angles))
+    return VibrometerGeometry(L, phi_o, phi_f, theta_f)
+
+
+#: a written value replaces these alternatives of its table (keys of the same table)
+REPLACES = {"C": ("zeta",)}
+
+
+def _apply(case, doc: dict, text: str, value) -> dict:
+    """Write one patch entry (see :meth:`designcalc.diagnosis.core.DiagnosisResult.case_patch`)
+    into the document ``doc`` of ``case`` and return the new document."""
+    from ..files import paths
+
+    if isinstance(value, dict):  # a new coupling table "couplings.NAME"
+        table, _, name = text.partition(".")
+        entries = list(doc.get(table, []))
+        if any(e.get("name") == name for e in entries):
+            raise ValueError(f"coupling {name!r} exists already")
+        new = dict(doc)
+        new[table] = entries + [dict(value)]
+        return new
+    key = text.rsplit(".", 1)[-1]
+    if isinstance(value, list):  # a whole field (a list of stage factors)
+        doc = paths.set_field(doc, paths.field_location(case, text), value)
+    else:
+        doc = paths.set_value(doc, paths.resolve(case, text, "extended case"), value, drop=REPLACES.get(key, ()))
+    if text.startswith("couplings.") and text.endswith(".damper.stage_damping"):  # a fitted c_s replaces beta
+        loc = paths.field_location(case, text)[:2]
+        entry = doc[loc[0]][loc[1]]
+        entry.pop("beta", None)
+        entry.pop("beta_stage", None)
+    return doc
+
+
+def extended_case_text(case, patch: dict, cause: str, parameters: dict, sources) -> str:
+    """TOML text of the extended case: the nominal case file with the patch written by parameter
+    path (:mod:`designcalc.files.paths`); values in SI (bare numbers), everything else kept. When
+    the case gave its damping as ``zeta``, a fitted ``C`` replaces it; a fitted stage damping of a
+    chain clutch replaces its ``beta``. The ``[case] id`` gets the suffix ``-extended`` and the
+    notes say where the values came from.
+
+    Parameters
+    ----------
+    case : designcalc.files.cases.Case
+        The nominal case.
+    patch : dict
+        ``{parameter path: value}`` in SI (from :meth:`DiagnosisResult.case_patch`).
+    cause : str
+        The mechanism name.
+    parameters : dict
+        Fitted parameters with standard errors (for the header comment).
+    sources : list of str
+        Measured files.
+    """
+    doc = copy.deepcopy(case.document)
+    for text, value in patch.items():
+        doc = _apply(case, doc, text, value)
+    case = doc.setdefault("case", {})
+    case["id"] = f"{case.get('id', 'case')}-extended"
+    case["title"] = f"{case.get('title', '')} (extended: {cause})".strip()
+    fitted = "; ".join(f"{k} = {p['value']:.6g} +/- {p['stderr']:.2g} {p['unit']}"
+                       + (f" (stage {p['stage']})" if "stage" in p else "") for k, p in parameters.items())
+    note = f"designcalc diagnose: cause {cause}, fitted {fitted} from {', '.join(map(str, sources))}"
+    case["notes"] = (case.get("notes", "") + "\n" + note).strip()
+    header = (f"Extended case written by designcalc diagnose.\n"
+              f"Cause: {cause}. Fitted (SI): {fitted}.\n"
+              f"Measured: {', '.join(map(str, sources))}.")
+    return dumps(doc, header)

@@ -1,0 +1,367 @@
+"""Schema of a lumped torsional chain case (``model = "chain"``).
+
+See ``docs/chain.md`` for the format and ``cases/saleh2015-a1-3dof.toml`` or
+``cases/li2015-truck-4dof.toml`` for examples. Quantities follow the rules of every case file
+(bare SI numbers or pint strings, :mod:`designcalc.files.units`); the unit kind of a coupling parameter
+depends on the coupling type (a gear mesh stiffness is N/m, a spring stiffness N·m/rad), so the
+coupling tables are parsed here, after pydantic has checked the key names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Literal, Optional, Union
+
+import numpy as np
+
+from ...chain.elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, GearMesh,
+                               Inertia, SpeedProfile, Spring, ViscousDamper)
+from ...chain.model import ChainModel
+from ...errors import InputError
+from ...timegrid import check_time_grid
+from ...elements.excitation import TorqueTable
+from ..units import parse_quantity
+from . import register_model
+from .common import Angle, AngularVelocity, CaseInfo, Dimensionless, Inertia as InertiaQ, Table, Time, Torque
+from .sdof import DamperTable, damper_from_table
+
+
+
+class MotionTable(Table):
+    type: Literal["run-up", "speed-table", "speed-csv"]
+    speed: Optional[list[tuple[Time, AngularVelocity]]] = None
+    file: Optional[str] = None
+    order: Dimensionless = 0.0
+    amplitude: Union[Angle, list[tuple[Time, Angle]]] = 0.0
+
+
+class InertiaEntry(Table):
+    name: str
+    kind: Literal["free", "ground", "driven"] = "free"
+    J: Optional[InertiaQ] = None
+    motion: Optional[MotionTable] = None
+
+    def parameter_kinds(self) -> dict[str, str]:
+        """Numeric parameters of this inertia for parameter paths: J of a free inertia (a ground or
+        driven inertia has none; a driven one's motion is its own table)."""
+        return {"J": "inertia"} if self.kind == "free" else {}
+
+
+class CouplingEntry(Table):
+    name: str
+    type: Literal["spring", "viscous", "clutch-damper", "contact", "gear-mesh"]
+    a: str
+    b: str
+    stiffness: Any = None
+    damping: Any = None
+    backlash: Any = None
+    radius_a: Any = None
+    radius_b: Any = None
+    damper: Optional[DamperTable] = None
+    beta: Optional[Dimensionless] = None
+    beta_stage: Optional[str] = None
+    coulomb_torque: Optional[Torque] = None
+
+    def parameter_kinds(self) -> dict[str, str]:
+        """Quantity kind of each numeric parameter of this coupling's type (its unit depends on the
+        type: a gear mesh stiffness is N/m, a spring's N·m/rad), for parameter paths."""
+        kinds = dict(_KINDS.get(self.type, {}))
+        if self.type == "clutch-damper":
+            kinds.update(beta="dimensionless", coulomb_torque="torque")
+        return kinds
+
+
+class LoadEntry(Table):
+    name: str
+    type: Literal["drag", "ramp", "table"]
+    inertia: str
+    torque: Optional[Torque] = None
+    initial_torque: Optional[Torque] = None
+    final_torque: Optional[Torque] = None
+    ramp_time: Optional[Time] = None
+    points: Optional[list[tuple[Time, Torque]]] = None
+
+    def parameter_kinds(self) -> dict[str, str]:
+        """Numeric parameters of this load's type for parameter paths (a table load's points are a
+        curve: ``loads.NAME.points[i].torque``)."""
+        return {"drag": {"torque": "torque"},
+                "ramp": {"initial_torque": "torque", "final_torque": "torque", "ramp_time": "time"},
+                "table": {}}[self.type]
+
+
+class ChainInitial(Table):
+    state: Literal["static", "zero"] = "static"
+    backlash_side: Literal["drive", "coast", "center"] = "center"
+    theta: dict[str, Angle] = {}
+    omega: dict[str, AngularVelocity] = {}
+
+
+class ChainSimulation(Table):
+    duration: Time
+    sample_period: Time
+    # "auto" (default): the exact fast path (expm) when every input is polynomial in time between
+    # knots, else the event-located DOP853 reference (which also keeps the energy bookkeeping)
+    solver: Literal["auto", "DOP853", "Radau", "LSODA", "RK45", "expm"] = "auto"
+    rtol: float = 1e-10
+    atol: Angle = 1e-12
+    max_events: int = 200_000
+
+
+class ChainDocument(Table):
+    case: CaseInfo
+    inertias: list[InertiaEntry]
+    couplings: list[CouplingEntry]
+    loads: list[LoadEntry] = []
+    initial: ChainInitial = ChainInitial()
+    simulation: ChainSimulation
+
+
+#: keys each coupling type needs (required, optional); unit kind of each quantity key
+_KEYS = {
+    "spring": ({"stiffness"}, {"damping"}),
+    "viscous": ({"damping"}, set()),
+    "clutch-damper": ({"damper"}, {"beta", "beta_stage", "coulomb_torque"}),
+    "contact": ({"stiffness", "backlash"}, {"damping"}),
+    "gear-mesh": ({"stiffness", "backlash", "radius_a", "radius_b"}, {"damping"}),
+}
+_KINDS = {
+    "spring": {"stiffness": "stiffness", "damping": "damping"},
+    "viscous": {"damping": "damping"},
+    "contact": {"stiffness": "stiffness", "damping": "damping", "backlash": "angle"},
+    "gear-mesh": {"stiffness": "linear_stiffness", "damping": "linear_damping", "backlash": "length",
+                  "radius_a": "length", "radius_b": "length"},
+}
+_OPTIONAL_KEYS = ("stiffness", "damping", "backlash", "radius_a", "radius_b", "damper", "beta", "beta_stage",
+                  "coulomb_torque")
+
+
+def _coupling(n: int, c: CouplingEntry):
+    where = f"couplings[{n}]"
+    required, optional = _KEYS[c.type]
+    for key in _OPTIONAL_KEYS:
+        given = getattr(c, key) is not None
+        if given and key not in required | optional:
+            raise InputError(f"{where}.{key}", getattr(c, key),
+                             f"is not a parameter of a '{c.type}' coupling (allowed: "
+                             f"{', '.join(sorted(required | optional))})")
+        if not given and key in required:
+            raise InputError(f"{where}.{key}", None, f"is required for a '{c.type}' coupling")
+    if c.type == "clutch-damper":
+        damper = damper_from_table(c.damper, f"{where}.damper")
+        if c.coulomb_torque is not None:
+            if not (math.isfinite(c.coulomb_torque) and c.coulomb_torque >= 0):
+                raise InputError(f"{where}.coulomb_torque", c.coulomb_torque, "must be a torque >= 0 N·m")
+            damper = damper.with_friction(c.coulomb_torque)
+        return ClutchDamperCoupling(c.name, c.a, c.b, damper)
+    q = {}
+    for key, kind in _KINDS[c.type].items():
+        raw = getattr(c, key)
+        value = 0.0 if raw is None else parse_quantity(raw, kind, f"{where}.{key}")
+        if not math.isfinite(value) or value < 0:
+            raise InputError(f"{where}.{key}", raw, "must be >= 0")
+        q[key] = value
+    if c.type == "spring":
+        return Spring(c.name, c.a, c.b, q["stiffness"], q["damping"])
+    if c.type == "viscous":
+        return ViscousDamper(c.name, c.a, c.b, q["damping"])
+    for key in ("stiffness", "radius_a", "radius_b"):
+        if key in q and q[key] <= 0:
+            raise InputError(f"{where}.{key}", getattr(c, key), "must be > 0")
+    if c.type == "contact":
+        return ClearanceContact(c.name, c.a, c.b, q["stiffness"], q["damping"], q["backlash"])
+    return GearMesh(c.name, c.a, c.b, q["stiffness"], q["damping"], q["backlash"],
+                    radius_a=q["radius_a"], radius_b=q["radius_b"])
+
+
+def _load(n: int, ld: LoadEntry):
+    where = f"loads[{n}]"
+    need = {"drag": ["torque"], "ramp": ["initial_torque", "final_torque", "ramp_time"], "table": ["points"]}[ld.type]
+    for key in ("torque", "initial_torque", "final_torque", "ramp_time", "points"):
+        v = getattr(ld, key)
+        if key in need and v is None:
+            raise InputError(f"{where}.{key}", None, f"is required for a '{ld.type}' load")
+        if key not in need and v is not None:
+            raise InputError(f"{where}.{key}", v, f"is not a parameter of a '{ld.type}' load (allowed: {', '.join(need)})")
+    if ld.type == "drag":
+        return DragTorque(ld.name, ld.inertia, ld.torque)
+    if ld.type == "ramp":
+        if not ld.ramp_time >= 0:
+            raise InputError(f"{where}.ramp_time", ld.ramp_time, "must be >= 0 s")
+        return AppliedTorque(ld.name, ld.inertia, TorqueTable.ramp(ld.initial_torque, ld.final_torque, ld.ramp_time))
+    pts = np.asarray(ld.points, dtype=float).reshape(-1, 2)
+    if len(pts) == 0 or np.any(np.diff(pts[:, 0]) < 0):
+        raise InputError(f"{where}.points", ld.points, "a non-empty list of [time, torque] with non-decreasing times")
+    return AppliedTorque(ld.name, ld.inertia, TorqueTable(pts[:, 0], pts[:, 1]))
+
+
+def _inertia(n: int, i: InertiaEntry) -> Inertia:
+    where = f"inertias[{n}]"
+    if i.kind == "free":
+        if i.J is None:
+            raise InputError(f"{where}.J", None, "is required for a free inertia")
+        if not (math.isfinite(i.J) and i.J > 0):
+            raise InputError(f"{where}.J", i.J, "must be > 0 kg·m²")
+        if i.motion is not None:
+            raise InputError(f"{where}.motion", "...", "only a driven inertia has a motion")
+        return Inertia(i.name, i.J, "free")
+    if i.J is not None:
+        raise InputError(f"{where}.J", i.J, f"a {i.kind} inertia has no J (its motion is prescribed)")
+    if i.kind == "ground":
+        if i.motion is not None:
+            raise InputError(f"{where}.motion", "...", "only a driven inertia has a motion")
+        return Inertia(i.name, 0.0, "ground")
+    if i.motion is None:
+        raise InputError(f"{where}.motion", None, "is required for a driven inertia")
+    mo = i.motion
+    if mo.type == "speed-csv":
+        if mo.file is None:
+            raise InputError(f"{where}.motion.file", None, "is required for a 'speed-csv' motion")
+        if mo.speed is not None or mo.order or mo.amplitude:
+            raise InputError(f"{where}.motion.speed", mo.speed, "a 'speed-csv' motion takes only 'file'")
+        t, w = read_speed_csv(mo.file, f"{where}.motion.file")
+        return Inertia(i.name, 0.0, "driven", SpeedProfile(t, w, field_prefix=f"{where}.motion"))
+    if mo.file is not None:
+        raise InputError(f"{where}.motion.file", mo.file, "only a 'speed-csv' motion reads a file")
+    if mo.speed is None:
+        raise InputError(f"{where}.motion.speed", None, f"is required for a '{mo.type}' motion")
+    if mo.type == "speed-table" and (mo.order or mo.amplitude):
+        raise InputError(f"{where}.motion.order", mo.order, "a 'speed-table' motion is a measured speed record "
+                         "(no firing order or amplitude); use type = 'run-up' for a synthetic profile")
+    sp = np.asarray(mo.speed, dtype=float).reshape(-1, 2)
+    if isinstance(mo.amplitude, list):
+        amp = np.asarray(mo.amplitude, dtype=float).reshape(-1, 2)
+        profile = SpeedProfile(sp[:, 0], sp[:, 1], mo.order, 0.0, amplitude_times=amp[:, 0], amplitudes=amp[:, 1],
+                               field_prefix=f"{where}.motion")
+    else:
+        profile = SpeedProfile(sp[:, 0], sp[:, 1], mo.order, mo.amplitude, field_prefix=f"{where}.motion")
+    return Inertia(i.name, 0.0, "driven", profile)
+
+
+def read_speed_csv(path: str, field: str) -> tuple[np.ndarray, np.ndarray]:
+    """A measured flywheel speed record: CSV with a header, columns ``t`` [s] and either
+    ``omega`` [rad/s] or ``speed_rpm`` [rpm]; strictly increasing times. The path is taken
+    relative to the working directory (case-file build functions do not know the case's
+    directory). Returns (t [s], ω [rad/s])."""
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise InputError(field, path, f"cannot be read as CSV ({exc})") from None
+    if "t" not in frame.columns or not ({"omega", "speed_rpm"} & set(frame.columns)):
+        raise InputError(field, path, f"needs columns 't' and 'omega' or 'speed_rpm' (has {list(frame.columns)})")
+    t = frame["t"].to_numpy(dtype=float)
+    w = frame["omega"].to_numpy(dtype=float) if "omega" in frame.columns else \
+        frame["speed_rpm"].to_numpy(dtype=float) * (2 * math.pi / 60)
+    if len(t) < 2 or not np.all(np.isfinite(t)) or not np.all(np.isfinite(w)) or np.any(np.diff(t) <= 0):
+        raise InputError(field, path, "needs >= 2 finite rows with strictly increasing t")
+    return t, w
+
+
+def _apply_beta(model: ChainModel, doc: ChainDocument) -> ChainModel:
+    """Refined damping c_s = β/ω₁ (Saleh 2015, Eqs. 11–12; ``equations.md`` §3): ω₁ is the lowest
+    non-zero natural frequency [rad/s] of the chain linearized in stage ``beta_stage`` (drive)."""
+    from ...chain.modal import element_matrices, linearize, modes, stage_choices
+
+    for n, c in enumerate(doc.couplings):
+        if c.type != "clutch-damper" or c.beta is None:
+            if c.type == "clutch-damper" and c.beta_stage is not None:
+                raise InputError(f"couplings[{n}].beta_stage", c.beta_stage, "needs beta")
+            continue
+        if not (math.isfinite(c.beta) and c.beta >= 0):
+            raise InputError(f"couplings[{n}].beta", c.beta, "must be a factor >= 0")
+        if c.damper.stage_damping:
+            raise InputError(f"couplings[{n}].beta", c.beta, "give either beta or damper.stage_damping, not both")
+        e = [x.name for x in model.couplings].index(c.name)
+        el = model.couplings[e]
+        choices = {ch.label: ch for ch in stage_choices(el.damper) if ch.side == "drive"}
+        stage = c.beta_stage or "II"
+        label = f"stage {stage} drive"
+        if label not in choices:
+            raise InputError(f"couplings[{n}].beta_stage", stage,
+                             f"must name a drive stage ({', '.join(k.split()[1] for k in choices)})")
+        choice = {k: 0.0 for k in model.clutch_indices}
+        for k in model.clutch_indices:  # other clutch dampers: their first drive stage
+            choice[k] = [ch for ch in stage_choices(model.couplings[k].damper) if ch.side == "drive"][0].stiffness
+        choice[e] = choices[label].stiffness
+        M, K, C, Gf = linearize(model, choice)
+        f, _, _, _ = modes(M, K, C, Gf, element_matrices(model, choice)[0])
+        w1 = 2 * math.pi * float(np.min(f[f > 0]))
+        damper = dataclasses.replace(el.damper, stage_damping=c.beta / w1)
+        model = model.replace_coupling(c.name, dataclasses.replace(el, damper=damper))
+    return model
+
+
+#: a simulation may take at most this many steps of its fastest mode (12 per period; about
+#: 1 GiB of step states for a ten-inertia chain): more means inertias and stiffnesses out of
+#: proportion for the record
+MAX_STEPS = 2_000_000
+MIN_PERIOD = 1e-7  # [s], as for the single-inertia rig (designcalc.sdof.model)
+SMALL_INERTIA = 1e-6  # [kg·m²] below: the inertia is taken as the cause, above: the coupling
+
+
+def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
+    """Refuse a chain whose fastest mode is absurdly fast for its record (see :data:`MAX_STEPS`),
+    naming the inertia or the coupling that makes it so."""
+    rate, i, e = model.rate_bound()
+    if rate <= 0:
+        return
+    period = 2 * math.pi / rate
+    steps = doc.simulation.duration * max(12.0 / period, 1e3)
+    if period >= MIN_PERIOD and steps <= MAX_STEPS:
+        return
+    n = [x.name for x in doc.inertias].index(model.inertias[i].name)
+    J = model.inertias[i].inertia
+    if J < SMALL_INERTIA or e is None:
+        field, value = f"inertias[{n}].J", J
+    else:
+        c = model.couplings[e]
+        m = [x.name for x in doc.couplings].index(c.name)
+        if isinstance(c, ClutchDamperCoupling):
+            field, value = f"couplings[{m}].damper.elastic", c.name
+        elif getattr(c, "stiffness", 0.0) * 1.0 >= getattr(c, "damping", 0.0) * rate:
+            field, value = f"couplings[{m}].stiffness", c.stiffness
+        else:
+            field, value = f"couplings[{m}].damping", c.damping
+    raise InputError(field, value, f"the chain's fastest mode (about {rate / (2 * math.pi):.3g} Hz at inertia "
+                     f"'{model.inertias[i].name}', J = {J:.3g} kg·m²) would need {steps:.3g} steps over the "
+                     f"{doc.simulation.duration:g}-s record, more than {MAX_STEPS:.0e}: an inertia or a stiffness "
+                     f"is out of proportion")
+
+
+@register_model("chain", ChainDocument)
+def build(doc: ChainDocument) -> ChainModel:
+    """Build the :class:`~designcalc.chain.model.ChainModel` of a validated document."""
+    sim = doc.simulation
+    check_time_grid(sim.duration, sim.sample_period, 2_000_000)
+    if not (0 < sim.rtol < 1e-2):
+        raise InputError("simulation.rtol", sim.rtol, "must be in (0, 0.01)")
+    if not sim.atol > 0:
+        raise InputError("simulation.atol", sim.atol, "must be > 0 rad")
+    if not doc.inertias:
+        raise InputError("inertias", [], "at least one inertia is required")
+    inertias = tuple(_inertia(n, i) for n, i in enumerate(doc.inertias))
+    couplings = tuple(_coupling(n, c) for n, c in enumerate(doc.couplings))
+    loads = tuple(_load(n, ld) for n, ld in enumerate(doc.loads))
+    model = ChainModel(inertias=inertias, couplings=couplings, loads=loads,
+                       backlash_side=doc.initial.backlash_side)
+    model = _apply_beta(model, doc)
+    _check_time_scales(model, doc)
+    init = doc.initial
+    names = list(model.names)
+    for table, key in ((init.theta, "theta"), (init.omega, "omega")):
+        for name in table:
+            if name not in names:
+                raise InputError(f"initial.{key}.{name}", table[name], f"must name an inertia ({', '.join(names)})")
+    if init.state == "zero" or init.theta or init.omega:
+        theta = np.zeros(len(names)) if init.state == "zero" else model.static_state(0.0)
+        omega = np.zeros(len(names))
+        for name, v in init.theta.items():
+            theta[names.index(name)] = v
+        for name, v in init.omega.items():
+            omega[names.index(name)] = v
+        model = dataclasses.replace(model, initial_angles=tuple(theta), initial_velocities=tuple(omega))
+    else:
+        model.initial_state()  # check that the static state exists (raises InputError)
+    return model

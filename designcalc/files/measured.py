@@ -1,0 +1,284 @@
+"""Measured step responses: read, check, repair and complete a rig record.
+
+A measured record is a CSV file with a header row. Recognised columns (names are case-insensitive,
+surrounding blanks ignored; every other column is ignored):
+
+========  ==========  ==========================================================
+column    unit        meaning
+========  ==========  ==========================================================
+``t``     [s]         time, strictly increasing, roughly uniform (required)
+``theta`` [rad]       angle of the inertia θ
+``omega`` [rad/s]     angular velocity θ̇
+``alpha`` [rad/s²]    angular acceleration θ̈
+``torque``[N·m]       applied excitation torque T(t) (optional)
+``u_dot`` [m/s]       raw laser-vibrometer velocity u̇ (needs the rig geometry)
+========  ==========  ==========================================================
+
+At least one of ``theta``, ``omega``, ``alpha`` (or ``u_dot`` with a
+:class:`VibrometerGeometry`) is required. The time origin is the case's: t = 0 is the start of the
+excitation; samples at t < 0 (pre-trigger) are kept.
+
+Checks and repairs (every repair is recorded in :attr:`Measurement.warnings`):
+
+* NaN or empty cells: isolated gaps (at most 3 consecutive samples, at most 1 % of the record) are
+  filled by linear interpolation; leading or trailing gaps are cut off; anything more is refused;
+* unsorted time is sorted; repeated time stamps keep their first sample; a non-uniform time base
+  (spread of the steps above 1 %) is resampled onto a uniform grid of the median step by linear
+  interpolation; a gap longer than 5 median steps is refused;
+* fewer than :data:`MIN_SAMPLES` samples, or a record shorter than one natural period
+  (when the period is given), is refused;
+* a column that looks like degrees instead of radians is converted with a warning. The test is
+  physical: a clutch damper never winds up by more than a quarter turn, so an angle swing above
+  π/2 rad (for ``omega``: the swing of its integral) is read as degrees; with both ``theta`` and
+  ``omega`` (or ``omega`` and ``alpha``) their consistency decides (a ratio near 180/π).
+
+Missing signals are derived (and marked as derived in :attr:`Measurement.derived`): θ by
+trapezoidal integration of ω from θ(0) (this drifts: the integration accumulates the velocity
+noise as a random walk and any velocity offset as a ramp; a constant offset is removed when the
+final tenth of the record is at rest, Krak 2016, Section 4: "the latter 2 s provides corrections
+for numerical integration"), ω by central differences of θ or by integrating α from rest, α by
+central differences of ω (noisy: Krak 2016, Table 1).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..signals.measurement import (Measurement, VibrometerGeometry, cumulative_trapezoid, difference_noise,
+                                   vibrometer_to_motion)
+
+MIN_SAMPLES = 64
+SIGNALS = ("theta", "omega", "alpha")
+KNOWN = ("t", "theta", "omega", "alpha", "torque", "u_dot")
+QUARTER_TURN = 0.5 * math.pi  # [rad] larger swings cannot be a damper twist: the column is in degrees
+
+
+def _fill_gaps(name: str, y: np.ndarray, source: str, warnings: list[str]) -> np.ndarray:
+    bad = ~np.isfinite(y)
+    if not np.any(bad):
+        return y
+    n = len(y)
+    idx = np.nonzero(bad)[0]
+    runs = np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1)
+    longest = max(len(r) for r in runs)
+    if longest > 3 or len(idx) > 0.01 * n:
+        raise InputError(f"{name}[{int(idx[0])}]", float("nan"),
+                         f"has {len(idx)} missing or non-numeric values (longest gap {longest} samples); "
+                         "at most 3 consecutive and 1 % in total can be repaired", source)
+    good = ~bad
+    x = np.arange(n)
+    y = y.copy()
+    y[bad] = np.interp(x[bad], x[good], y[good])
+    warnings.append(f"{name}: {len(idx)} missing values filled by linear interpolation "
+                    f"(first at row {int(idx[0]) + 2} of the file)")
+    return y
+
+
+def read_measured(path: str | Path, *, natural_period: float | None = None,
+                  initial_angle: float | None = None,
+                  geometry: VibrometerGeometry | None = None) -> Measurement:
+    """Read, check and complete one measured run (see the module docstring).
+
+    Parameters
+    ----------
+    path : path
+        CSV file with a header row.
+    natural_period : float, optional
+        τ_n of the case [s]; a record shorter than this is refused.
+    initial_angle : float, optional
+        θ(0) [rad] used when θ must be derived (no ``theta`` column): the integration constant.
+        Without it θ starts at 0 (with a warning).
+    geometry : VibrometerGeometry, optional
+        Needed to convert a ``u_dot`` column (Krak 2016, Eqs. 11–12).
+
+    Raises
+    ------
+    InputError
+        Naming the column (and the row, where one is at fault) and what is allowed.
+    """
+    import pandas as pd
+
+    source = str(path)
+    try:
+        frame = pd.read_csv(path, skipinitialspace=True)
+    except FileNotFoundError:
+        raise InputError("--measured", source, "file not found") from None
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InputError("--measured", source, f"cannot be read as CSV ({exc})") from None
+    frame.columns = [str(c).strip().lower() for c in frame.columns]
+    cols = [c for c in frame.columns if c in KNOWN]
+    dup = sorted({c for c in cols if cols.count(c) > 1})
+    if dup:
+        raise InputError(dup[0], source, "column appears twice", source)
+    if "t" not in frame.columns:
+        raise InputError("t", list(frame.columns), "a time column 't' [s] is required", source)
+    present = [c for c in SIGNALS if c in frame.columns]
+    if "u_dot" in frame.columns and geometry is None and not present:
+        raise InputError("u_dot", source, "a raw vibrometer column needs the rig geometry "
+                                          "(--vibrometer L_uo,phi_o,phi_f,theta_f)", source)
+    if not present and "u_dot" not in frame.columns:
+        raise InputError("(columns)", list(frame.columns),
+                         "at least one of theta [rad], omega [rad/s], alpha [rad/s^2] is required", source)
+    warnings: list[str] = []
+    use = ["t"] + present + [c for c in ("torque", "u_dot") if c in frame.columns]
+    if "u_dot" in use and geometry is None:
+        use.remove("u_dot")
+        warnings.append("u_dot ignored: no vibrometer geometry was given")
+    data = {}
+    for c in use:
+        values = pd.to_numeric(frame[c], errors="coerce").to_numpy(dtype=float)
+        data[c] = values
+    n0 = len(data["t"])
+    if n0 < MIN_SAMPLES:
+        raise InputError("t", n0, f"too few samples: at least {MIN_SAMPLES} are needed", source)
+
+    # --- NaN: time first (a row without a time cannot be placed), then the signals
+    t = data["t"]
+    bad_t = ~np.isfinite(t)
+    if np.any(bad_t):
+        if np.count_nonzero(bad_t) > 0.01 * n0:
+            i = int(np.nonzero(bad_t)[0][0])
+            raise InputError(f"t[{i}]", float("nan"), f"{np.count_nonzero(bad_t)} missing time values; "
+                                                      "at most 1 % of the rows can be dropped", source)
+        warnings.append(f"t: {np.count_nonzero(bad_t)} rows without a time value dropped")
+        data = {c: v[~bad_t] for c, v in data.items()}
+    # leading / trailing NaN in any used column: cut
+    finite_all = np.all([np.isfinite(v) for v in data.values()], axis=0)
+    first = int(np.argmax(finite_all)) if np.any(finite_all) else len(finite_all)
+    last = len(finite_all) - int(np.argmax(finite_all[::-1])) if np.any(finite_all) else 0
+    if last - first < MIN_SAMPLES:
+        raise InputError("t", source, f"fewer than {MIN_SAMPLES} complete rows", source)
+    if first > 0 or last < len(finite_all):
+        warnings.append(f"{first} leading and {len(finite_all) - last} trailing incomplete rows cut off")
+        data = {c: v[first:last] for c, v in data.items()}
+    for c in use[1:]:
+        data[c] = _fill_gaps(c, data[c], source, warnings)
+
+    # --- time base: sorted, unique, uniform
+    t = data["t"]
+    dt = np.diff(t)
+    if np.any(dt < 0):
+        order = np.argsort(t, kind="stable")
+        data = {c: v[order] for c, v in data.items()}
+        warnings.append(f"t: time was not increasing ({int(np.count_nonzero(dt < 0))} steps back); "
+                        "rows sorted by time")
+        t = data["t"]
+        dt = np.diff(t)
+    if np.any(dt == 0):
+        keep = np.concatenate([[True], dt > 0])
+        warnings.append(f"t: {int(np.count_nonzero(~keep))} repeated time stamps; the first sample of each kept")
+        data = {c: v[keep] for c, v in data.items()}
+        t = data["t"]
+        dt = np.diff(t)
+    if len(t) < MIN_SAMPLES:
+        raise InputError("t", len(t), f"too few distinct samples: at least {MIN_SAMPLES} are needed", source)
+    step = float(np.median(dt))
+    if np.max(dt) > 5 * step:
+        i = int(np.argmax(dt))
+        raise InputError(f"t[{i + 1}]", float(t[i + 1]),
+                         f"gap of {dt[i]:.6g} s in the time base ({dt[i] / step:.1f} sample periods); "
+                         "at most 5 sample periods can be resampled", source)
+    if np.max(np.abs(dt - step)) > 0.01 * step:
+        n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+        grid = t[0] + step * np.arange(n)
+        data = {c: (grid if c == "t" else np.interp(grid, t, v)) for c, v in data.items()}
+        warnings.append(f"t: non-uniform time steps ({np.min(dt):.6g} to {np.max(dt):.6g} s); "
+                        f"resampled by linear interpolation onto a uniform grid of {step:.6g} s")
+        t = data["t"]
+    if natural_period is not None and t[-1] - t[0] < natural_period:
+        raise InputError("t", float(t[-1] - t[0]),
+                         f"the record ({t[-1] - t[0]:.6g} s) is shorter than one natural period "
+                         f"({natural_period:.6g} s)", source)
+
+    # --- raw vibrometer signal
+    measured = list(present)
+    derived: list[str] = []
+    if "u_dot" in data and geometry is not None:
+        th, om = vibrometer_to_motion(t, data["u_dot"], geometry)
+        if "theta" not in data:
+            data["theta"] = th
+            measured.append("theta")
+        if "omega" not in data:
+            data["omega"] = om
+            measured.append("omega")
+        warnings.append("theta and omega converted from the raw vibrometer velocity u_dot with the rig "
+                        "geometry (Krak 2016, Eqs. 11-12)")
+
+    # --- degrees instead of radians
+    _check_degrees(data, t, source, warnings)
+
+    # --- derive the missing signals
+    if "omega" not in data:
+        if "theta" in data:
+            data["omega"] = np.gradient(data["theta"], t)
+        else:
+            data["omega"] = cumulative_trapezoid(data["alpha"], t)
+            warnings.append("omega integrated from alpha starting at rest (drifts)")
+        derived.append("omega")
+    if "theta" not in data:
+        omega = data["omega"]
+        if "omega" in measured:
+            omega = _remove_velocity_offset(omega, warnings)
+        theta0 = initial_angle
+        if theta0 is None:
+            theta0 = 0.0
+            warnings.append("theta integrated from omega starting at 0 rad (no initial angle known)")
+        data["theta"] = theta0 + cumulative_trapezoid(omega, t)
+        derived.append("theta")
+    if "alpha" not in data:
+        data["alpha"] = np.gradient(data["omega"], t)
+        derived.append("alpha")
+    return Measurement(t=t, theta=data["theta"], omega=data["omega"], alpha=data["alpha"],
+                       torque=data.get("torque"), measured=tuple(m for m in SIGNALS if m in measured),
+                       derived=tuple(derived), source=source, warnings=tuple(warnings))
+
+
+def _remove_velocity_offset(omega: np.ndarray, warnings: list[str]) -> np.ndarray:
+    """Remove a constant velocity offset when the final tenth of the record is at rest."""
+    tail = omega[-max(len(omega) // 10, 8):]
+    noise = difference_noise(tail)
+    spread = float(np.std(tail))
+    mean = float(np.mean(tail))
+    if noise > 0 and spread < 1.5 * noise and abs(mean) > 3.0 * noise / math.sqrt(len(tail)):
+        warnings.append(f"omega: offset of {mean:.4g} rad/s in the quiet final tenth removed before "
+                        "integrating theta")
+        return omega - mean
+    return omega
+
+
+def _swing(y: np.ndarray) -> float:
+    return float(np.max(y) - np.min(y))
+
+
+def _check_degrees(data: dict, t: np.ndarray, source: str, warnings: list[str]) -> None:
+    """Convert columns that look like degrees (see the module docstring); in place."""
+    factor = math.pi / 180.0
+    theta_deg = "theta" in data and _swing(data["theta"]) > QUARTER_TURN
+    omega_deg = "omega" in data and _swing(cumulative_trapezoid(data["omega"], t)) > QUARTER_TURN
+    if "theta" in data and "omega" in data and not (theta_deg and omega_deg):
+        # consistency: rms(dθ/dt) / rms(ω) ≈ 1 when both are in radians
+        d = np.gradient(data["theta"], t)
+        ratio = float(np.sqrt(np.mean(d ** 2)) / max(np.sqrt(np.mean(data["omega"] ** 2)), 1e-300))
+        if 20.0 < ratio < 200.0:
+            theta_deg = True
+        elif 1 / 200.0 < ratio < 1 / 20.0:
+            omega_deg = True
+    alpha_deg = False
+    if "alpha" in data and "omega" in data:
+        d = np.gradient(data["omega"] * (factor if omega_deg else 1.0), t)
+        ratio = float(np.sqrt(np.mean(data["alpha"] ** 2)) / max(np.sqrt(np.mean(d ** 2)), 1e-300))
+        alpha_deg = 20.0 < ratio < 200.0
+    for name, flag, unit in (("theta", theta_deg, "deg"), ("omega", omega_deg, "deg/s"),
+                             ("alpha", alpha_deg, "deg/s^2")):
+        if flag:
+            data[name] = data[name] * factor
+            if name in ("theta", "omega") and _swing(
+                    data[name] if name == "theta" else cumulative_trapezoid(data[name], t)) > QUARTER_TURN:
+                raise InputError(name, source, "the angle swing exceeds a quarter turn even when read in "
+                                               "degrees; give the column in radians", source)
+            warnings.append(f"{name}: values look like {unit} (swing or consistency with the other "
+                            f"columns); converted to SI by pi/180")

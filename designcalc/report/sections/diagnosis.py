@@ -1,0 +1,204 @@
+"""Report section "Model-discrepancy diagnosis" and the figures and tables it shares with the
+``diagnosis.html`` page (:mod:`designcalc.report.diagnosis_page`) of ``designcalc diagnose``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..blocks import Column, Paragraph, Section, Table
+from ..equations import equation
+from ..figures import figure_block, literal, pyplot
+from ..render import fmt_number
+
+#: bibliography keys (:data:`designcalc.report.references.BIBLIOGRAPHY`) of the diagnosis
+REFERENCES = ("krak2016", "saleh2015", "equations", "kass1995")
+
+
+def figures(result) -> list[tuple]:
+    """(title, matplotlib figure) of the overlay/residual plot and the P-P acceleration bars of
+    each run."""
+    plt = pyplot()
+    p = result.problem
+    sig = p.signal
+    unit = {"omega": "rad/s", "theta": "rad", "alpha": "rad/s²"}[sig]
+    out = []
+    for i, run in enumerate(p.runs):
+        m = run.measurement
+        name = Path(m.source).name
+        b, e = result.baseline.sims[i], result.extended.sims[i]
+        end = p.active_end[i]
+        sel_m = (m.t >= run.t_start) & (m.t <= end + 0.1 * (end - run.t_start))
+        sel_s = b.t <= end + 0.1 * (end - run.t_start)
+        fig, ax = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
+        ax[0].plot(m.t[sel_m], m.theta[sel_m], color="0.55", lw=1.0, label="measured")
+        ax[0].plot(b.t[sel_s], b.theta[sel_s], color="tab:red", lw=1.0, label="baseline")
+        if result.cause != "none":
+            ax[0].plot(e.t[sel_s], e.theta[sel_s], color="tab:blue", lw=1.0, ls="--", label=f"extended ({result.cause})")
+        ax[0].set_ylabel("θ [rad]")
+        ax[0].legend(loc="upper right", fontsize=8)
+        ym = m.signal(sig)
+        ax[1].plot(m.t[sel_m], ym[sel_m], color="0.55", lw=0.8, label="measured")
+        ax[1].plot(b.t[sel_s], b.signal(sig)[sel_s], color="tab:red", lw=0.9, label="baseline")
+        if result.cause != "none":
+            ax[1].plot(e.t[sel_s], e.signal(sig)[sel_s], color="tab:blue", lw=0.9, ls="--", label="extended")
+        ax[1].set_ylabel(f"{sig} [{unit}]")
+        meas_on_sim = ym[run.index[: len(b.t)]]
+        ax[2].plot(b.t[sel_s], (b.signal(sig) - meas_on_sim)[sel_s], color="tab:red", lw=0.8, label="baseline − measured")
+        if result.cause != "none":
+            ax[2].plot(e.t[sel_s], (e.signal(sig) - meas_on_sim)[sel_s], color="tab:blue", lw=0.8,
+                       label="extended − measured")
+        ax[2].axhspan(-p.noise[i], p.noise[i], color="0.85", label="±1 noise level")
+        ax[2].set_ylabel(f"residual [{unit}]")
+        ax[2].set_xlabel("t [s]")
+        ax[2].legend(loc="upper right", fontsize=8)
+        for w in p.holdout:
+            if w.run == i:
+                for a in ax:
+                    a.axvspan(w.lo, w.hi, color="tab:green", alpha=0.07)
+        ax[0].set_title(f"{literal(name)}: measured, baseline and extended (green band: held-out data)", fontsize=10)
+        out.append((f"Overlay and residuals, {name}", fig))
+        # P-P acceleration per period
+        pm = result.measured[i].metrics.p2p_alpha_norm[:6]
+        pb = result.baseline.signatures[i].metrics.p2p_alpha_norm[:6]
+        pe = result.extended.signatures[i].metrics.p2p_alpha_norm[:6]
+        n = min(len(pm), len(pb), len(pe))
+        if n:
+            fig, ax = plt.subplots(figsize=(7, 3.2))
+            x = np.arange(1, n + 1)
+            ax.bar(x - 0.27, pm[:n], 0.27, color="0.55", label="measured")
+            ax.bar(x, pb[:n], 0.27, color="tab:red", label="baseline")
+            if result.cause != "none":
+                ax.bar(x + 0.27, pe[:n], 0.27, color="tab:blue", label="extended")
+            ax.set_xlabel("period")
+            ax.set_ylabel("P-P normalised θ̈ [-]")
+            ax.legend(fontsize=8)
+            out.append((f"Peak-to-peak normalised acceleration per period, {name}", fig))
+    return out
+
+
+def metric_rows(result) -> list[dict]:
+    rows = []
+    for i, run in enumerate(result.problem.runs):
+        name = Path(run.measurement.source).name
+        views = [("measured", result.measured[i].metrics), ("baseline", result.baseline.signatures[i].metrics)]
+        if result.cause != "none":
+            views.append(("extended", result.extended.signatures[i].metrics))
+        for label, m in views:
+            pp = list(m.p2p_alpha_norm[:6]) + [None] * (6 - min(len(m.p2p_alpha_norm), 6))
+            rows.append({"run": name, "model": label, "p2p": pp, "t_ds_ss": m.t_ds_ss, "t_ss_ni": m.t_ss_ni,
+                         "lam": m.impact_interval_norm})
+    return rows
+
+
+#: the equation of each mechanism as the extended model uses it: (LaTeX, description, citation,
+#: status of equations.md)
+MECHANISM_EQUATIONS = {
+    "stage_damping": (r"T_{v} = c_{s}\,K_{D}(\theta)\,\dot{\theta},\quad c_{s} = \beta/\omega_{1}",
+                      "viscous damping in the damper springs, proportional to the local stage stiffness K_D; "
+                      "c_s [s] is the fitted parameter (beta is dimensionless on the normalised time omega_1 t)",
+                      "Saleh 2015, Eqs. 11–12", "DERIVED"),
+    "viscous_damping": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) = T(t)",
+                        "uniform viscous damping: the fitted C [N·m·s/rad] replaces the case's C",
+                        "Krak 2016, Eq. 15", "SEED"),
+    "coulomb_friction": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) "
+                         r"+ T_{c}\,\mathrm{sgn}(\dot{\theta}) = T(t)",
+                         "a constant dry-friction torque T_c [N·m] independent of the stage (bearings, seals) "
+                         "added to the single-inertia model (chain case: added to the clutch damper's H, the "
+                         "same law between its two ends)", "Krak 2016, Eq. 15 with an added term", "DERIVED"),
+    "hysteresis_level": (r"T_{D} = T_{K}(\theta) + k\,H(\theta)\,\Psi(\dot{\theta})",
+                         "the damper hysteresis scaled by the fitted factor k [-]", "Krak 2016, Eq. 16", "DERIVED"),
+    "stiffness_error": (r"K_{D}(\theta) \to f\,K_{D}(\theta)\ \text{in one stage}",
+                        "one stage's stiffness scaled by the fitted factor f [-] about its end nearest theta = 0, "
+                        "the curve beyond shifted to stay continuous", "Krak 2016, Eq. 17", "DERIVED"),
+    "spline_compliance": (r"T_{23} = K_{23}\,f(\theta_{2}-\theta_{3};\,b/2) + C_{23}\,(\dot{\theta}_{2}-\dot{\theta}_{3})"
+                          r"\ \text{in contact},\ 0\ \text{in the free play}",
+                          "compliant spline contact with total free play b: the fitted contact stiffness K_23 "
+                          "[N·m/rad] and free play b [rad] replace the case's (f is the dead-zone function)",
+                          "Saleh 2015, Eq. 6", "RECON"),
+}
+
+
+def _paragraphs(lines, prefix: str = "• "):
+    return [Paragraph(prefix + s) for s in lines]
+
+
+def _parameter_table(params: dict, caption: str):
+    rows = [[name, p.get("stage", "—"), p["value"], p["stderr"], p["unit"]] for name, p in params.items()]
+    return Table(columns=[Column("Parameter"), Column("Stage"), Column("Value (SI)"), Column("Standard error"),
+                          Column("Unit")], rows=rows, caption=caption)
+
+
+def _ranking_table(ranking: list[dict]):
+    rows = []
+    for r in ranking:
+        par = ", ".join(f"{k} = {fmt_number(v['value'])}" + (f" ({v['stage']})" if "stage" in v else "")
+                        for k, v in r["parameters"].items()) or "—"
+        rows.append([r["cause"], par, r["score"], r["delta_score"], r["delta_chi2_holdout"], r["error"]])
+    return Table(columns=[Column("Cause"), Column("Parameters (SI)"), Column("BIC"), Column("ΔBIC vs baseline"),
+                          Column("Held-out Δχ²"), Column("Held-out error")],
+                 rows=rows, caption="Ranking of the candidate mechanisms (lower BIC is better; a cause is named "
+                                    "when ΔBIC > 10 and held-out Δχ² > 4)")
+
+
+def _metric_table(result, doc: dict):
+    errors = {"measured": None, "baseline": doc["baseline"]["error"], "extended": doc["extended"]["error"]}
+    rows = []
+    for r in metric_rows(result):
+        pp = r["p2p"][:3]
+        rows.append([Path(r["run"]).name, r["model"], r["t_ds_ss"], r["t_ss_ni"], r["lam"], *pp,
+                     errors[r["model"]]])
+    cols = [Column("Run"), Column("Model"), Column("t̄ DS→SS"), Column("t̄ SS→NI"), Column("λ̄"),
+            Column("P-P θ̄'' 1"), Column("P-P θ̄'' 2"), Column("P-P θ̄'' 3"), Column("Held-out error")]
+    return Table(columns=cols, rows=rows,
+                 caption="Metrics measured vs baseline vs extended (normalised time t̄ = t/τ_n and acceleration "
+                         "θ̄'' of Krak 2016, Eq. 14; λ̄ the impact interval of Saleh 2015, Eq. 10; error on the fit "
+                         "signal over the held-out data)")
+
+
+def diagnosis_section(d, case):
+    """The report section (:class:`designcalc.report.Section`) of a
+    :class:`designcalc.app.diagnose.CaseDiagnosis`."""
+    result, doc = d.result, d.document
+    pyplot()  # the report's matplotlib style (Agg, text as paths)
+    runs = ", ".join(Path(f).name for f in d.files)
+    noise = doc["noise"]
+    verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): cause = {doc['cause']}"
+               + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" else "")
+               + f"; noise level {fmt_number(noise['level'], 3)} {noise['unit']} on the fit signal {noise['signal']}.")
+    blocks = [Paragraph(verdict, emphasis=True), Paragraph("Findings (what the baseline model gets wrong):")]
+    blocks += _paragraphs(doc["discrepancies"])
+    for title, fig in figures(result):
+        note = " (green band: held-out data)" if title.startswith("Overlay") else ""
+        blocks.append(figure_block(fig, f"{title}: measured, baseline and extended{note}"))
+    blocks.append(_metric_table(result, doc))
+    blocks.append(_ranking_table(doc["ranking"]))
+    if doc["cause"] != "none":
+        blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {doc['cause']} (all data; "
+                                                          "standard errors from the Jacobian and the noise level)"))
+        latex, desc, cite, status = MECHANISM_EQUATIONS[doc["cause"]]
+        blocks.append(Paragraph(f"Equation of the winning mechanism ({doc['cause']}):"))
+        blocks.append(equation(latex, desc, cite, status))
+        if doc["remaining_discrepancies"]:
+            blocks.append(Paragraph("Remaining discrepancies of the extended model:"))
+            blocks += _paragraphs(doc["remaining_discrepancies"])
+    else:
+        blocks.append(Paragraph("No candidate mechanism beats the baseline by more than the noise explains: "
+                                "no extended model is proposed."))
+    blocks.append(equation(r"\mathrm{BIC} = \chi^{2} + k\ln n + 2\ln m,\quad \chi^{2} = \sum_i (r_i/\sigma)^{2}",
+                           "evidence score of a candidate (k parameters, n training samples, m variants, "
+                           "residuals normalised by the noise level sigma estimated from the data)",
+                           "Kass & Raftery 1995", "SEED"))
+    for w in doc["warnings"]:
+        blocks.append(Paragraph("Warning: " + w, emphasis=True))
+    refs = list(REFERENCES)
+    return Section(key="diagnosis", title="Model-discrepancy diagnosis", blocks=blocks, references=refs)
+
+
+def section(ctx) -> Section | None:
+    """The diagnosis section of a step-response case (``sdof-step`` or ``chain``) when the report is
+    given measured runs (``designcalc report CASE --measured RUN.csv``)."""
+    if ctx.options.get("measured") is None or ctx.case.info.model not in ("sdof-step", "chain"):
+        return None
+    return diagnosis_section(ctx.diagnosis(), ctx.case)

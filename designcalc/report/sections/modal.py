@@ -1,0 +1,41 @@
+"""Report section "Modal analysis": natural frequencies, damping ratios and dominant elements per
+clutch-damper stage, the equations and the closed forms (from
+:func:`designcalc.chain.modal.modal_report_data`)."""
+
+from __future__ import annotations
+
+from ...chain.modal import modal_report_data
+from ..blocks import Column, Paragraph, Section, Table
+from ..equations import equation, equation_blocks
+
+
+def section(ctx) -> Section | None:
+    """The modal section of a ``chain`` case."""
+    if ctx.case.info.model != "chain":
+        return None
+    return modal_section(modal_report_data(ctx.case.model, states=ctx.result("modal").output))
+
+
+def modal_section(data: dict) -> Section:
+    """Section "Modal analysis" from the data of :func:`designcalc.chain.modal.modal_report_data`."""
+    blocks: list = []
+    for note in data.get("notes") or ():
+        blocks.append(Paragraph(str(note)))
+    table = data.get("table") or []
+    if table:
+        blocks.append(Table(
+            columns=[Column("State"), Column("Mode"), Column("Frequency", "frequency"),
+                     Column("Damping ratio ζ", "dimensionless"), Column("Dominant element"),
+                     Column("Strain-energy share", "dimensionless", digits=3)],
+            rows=[[r.get("state", ""), r.get("mode"), r.get("frequency_hz"), r.get("damping_ratio"),
+                   r.get("dominant_element") or "—", r.get("dominant_share")] for r in table],
+            caption="Natural frequencies and damping ratios of the linearized chain, per clutch-stage state."))
+    if data.get("dof_names"):
+        blocks.append(Paragraph("Degrees of freedom: " + ", ".join(map(str, data["dof_names"])) + "."))
+    blocks += equation_blocks(data.get("equations"), status_key="status")
+    closed = data.get("closed_form")
+    if closed and closed.get("latex"):
+        blocks.append(equation(closed["latex"], f"closed form of the natural frequencies ({closed.get('n_dof')} DOF)",
+                               closed.get("citation", "derived"), "DERIVED"))
+    return Section(key="modal", title=data.get("title") or "Modal analysis", blocks=blocks,
+                   references=["saleh2015", "li2015"])

@@ -1,0 +1,106 @@
+"""Report section "Rig sizing": the design card, the sized rig, its inputs, the feasibility map over
+arm length and cylinder bore, and the equations (from
+:func:`designcalc.sizing.document.sizing_report_data`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ...sizing.document import sizing_report_data
+from ..blocks import Check, Checklist, Column, Paragraph, Section, Table
+from ..equations import equation_blocks
+from ..figures import figure_block, pyplot
+from ..render import friendly
+
+
+def section(ctx) -> Section | None:
+    """The rig-sizing section of a ``rig-sizing`` case."""
+    if not ctx.applies("size"):
+        return None
+    return sizing_section(sizing_report_data(ctx.case.model, design=ctx.result("size").output))
+
+
+_SIZING_RESULTS = (
+    ("arm length L_x", ("arm", "length_x"), "m"), ("arm height L_y", ("arm", "length_y"), "m"),
+    ("arm width L_z", ("arm", "length_z"), "m"), ("effective length L_A", ("arm", "effective_length"), "m"),
+    ("arm mass", ("arm", "mass"), "kg"), ("arm inertia J_A", ("J_A",), "kg·m²"),
+    ("shaft inertia J_B", ("J_B",), "kg·m²"), ("total inertia J", ("J",), "kg·m²"),
+    ("arm weight torque T_A", ("T_A",), "N·m"), ("stage-III stiffness K_III", ("K_III",), "N·m/rad"),
+    ("natural period τ_n", ("natural_period",), "s"), ("first flexural frequency f_1", ("flexural_frequency",), "Hz"),
+    ("cylinder bore d", ("cylinder", "diameter"), "m"), ("cylinder throw l", ("cylinder", "throw"), "m"),
+    ("maximum pressure p_max", ("cylinder", "p_max"), "Pa"), ("minimum pressure p_min", ("cylinder", "p_min"), "Pa"),
+    ("external torque, min", ("external_torque", "min"), "N·m"), ("external torque, max", ("external_torque", "max"), "N·m"),
+)
+
+
+def _dig(doc: Any, path: tuple) -> Any:
+    for p in path:
+        if not isinstance(doc, dict) or p not in doc:
+            return None
+        doc = doc[p]
+    return doc
+
+
+def _check_limit(c: dict) -> str:
+    sign = {"min": "≥", "max": "≤", "target": "≈"}.get(c.get("kind"), "")
+    text = f"{sign} {friendly(c.get('limit'), c.get('unit'))}".strip()
+    if c.get("kind") == "target" and c.get("tolerance") is not None:
+        text += f" (± {100 * c['tolerance']:.3g} %)"
+    return text
+
+
+def sizing_section(data: dict) -> Section:
+    """Section "Rig design card" from the data of :func:`designcalc.sizing.document.sizing_report_data`."""
+    blocks: list = []
+    feasible = data.get("feasible")
+    if feasible is not None:
+        text = "The design meets every requirement." if feasible else \
+            "The design does NOT meet every requirement: " + str(data.get("infeasibility") or "see the failed checks.")
+        blocks.append(Paragraph(text, emphasis=not feasible))
+    checks = data.get("checks") or []
+    if checks:
+        blocks.append(Checklist(
+            checks=[Check(requirement=f"{c.get('description') or c.get('name')}"
+                          + (f" ({c['source']})" if c.get("source") else ""),
+                          value=friendly(c.get("value"), c.get("unit")), limit=_check_limit(c),
+                          passed=bool(c.get("passed"))) for c in checks],
+            caption="Rig design card: requirements (Krak 2016, Section 3) and the designed values."))
+    results = data.get("results") or {}
+    rows = [[label, friendly(_dig(results, path), unit)] for label, path, unit in _SIZING_RESULTS
+            if _dig(results, path) is not None]
+    if rows:
+        blocks.append(Table(columns=[Column("Designed quantity"), Column("Value")], rows=rows,
+                            caption="The sized rig (SI values converted for display)."))
+    inputs = data.get("inputs") or []
+    if inputs:
+        blocks.append(Table(columns=[Column("Input"), Column("Description"), Column("Value"), Column("From")],
+                            rows=[[i.get("name", ""), i.get("description", ""), friendly(i.get("value"), i.get("unit")),
+                                   i.get("source", "")] for i in inputs],
+                            caption="Sizing inputs."))
+    grid = data.get("grid")
+    fig = _sizing_grid_figure(grid, results)
+    if fig is not None:
+        blocks.append(fig)
+    blocks += equation_blocks(data.get("equations"))
+    return Section(key="sizing", title=data.get("title") or "Rig sizing", blocks=blocks,
+                   references=list(data.get("references") or []) + ["equations"])
+
+
+def _sizing_grid_figure(grid, results):
+    try:
+        la, d, ok = grid["L_A [m]"], grid["d [m]"], grid["feasible"]
+    except (TypeError, KeyError, IndexError):
+        return None
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    ok = ok.astype(bool)
+    ax.scatter(la[ok] * 1e3, d[ok] * 1e3, s=14, color="#1e8449", label="all requirements met")
+    ax.scatter(la[~ok] * 1e3, d[~ok] * 1e3, s=14, color="#c0392b", marker="x", label="a requirement fails")
+    L, dd = _dig(results, ("arm", "effective_length")), _dig(results, ("cylinder", "diameter"))
+    if L is not None and dd is not None:
+        ax.plot([L * 1e3], [dd * 1e3], "k*", ms=12, label="design")
+    ax.set_xlabel("effective arm length L_A [mm]")
+    ax.set_ylabel("cylinder bore d [mm]")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    return figure_block(fig, "Sizing grid: feasibility of the rig over arm length and cylinder bore "
+                             "(Krak 2016, Eqs. 1–10).")

@@ -1,0 +1,244 @@
+"""Report sections of a single-inertia step response:
+
+* ``model`` (``sdof-step``): the equations of the model that produced the curves, each cited with
+  its status tag, and the parameters as simulated.
+* ``results`` (``sdof-step``): time histories of θ, θ̄'' (Krak 2016, Eq. 14d) and the torques with
+  the regimes shaded, the metrics, the regimes and the per-period peak-to-peak table.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import sympy as sp
+
+from ...sdof.model import SdofStepModel
+from ..blocks import Column, Paragraph, Section, Table, Value
+from ..equations import equation
+from ..figures import figure_block, pyplot, shade_regimes
+
+DEG = 180.0 / math.pi
+
+_METHODS = {
+    "exact": "exact event-driven solution: closed-form segments between located events "
+             "(stage transitions, velocity reversals, stick and release), exact to rounding",
+    "reference": "reference solution: scipy DOP853 at rtol 1e-12 with every event located",
+    "regularized": "regularized model of Krak 2016, Eq. 19, integrated with a stiff solver "
+                   "(it creeps instead of sticking)",
+}
+
+
+# ---------------------------------------------------------------------------------- model
+def _sym(name: str) -> sp.Symbol:
+    return sp.Symbol(name)
+
+
+def _add(*terms):
+    return sp.Add(*terms, evaluate=False)
+
+
+def model_equations(case) -> list:
+    """Equation blocks of the sdof-step model as this case uses it."""
+    model: SdofStepModel = case.model
+    doc = case.validated
+    th, thd, thdd = _sym(r"\theta"), _sym(r"\dot{\theta}"), _sym(r"\ddot{\theta}")
+    J, C, t = _sym("J"), _sym("C"), _sym("t")
+    TD = sp.Function("T_D")(th, thd)
+    TK = sp.Function("T_K")(th)
+    H = sp.Function("H")(th)
+    psi = sp.Function(r"\Psi")(thd)
+    sgn = sp.Function(r"\operatorname{sgn}")(thd)
+    out = []
+    lhs = [sp.Mul(J, thdd, evaluate=False), sp.Mul(C, thd, evaluate=False), TD]
+    note = ""
+    if model.coulomb_torque > 0:
+        lhs.append(sp.Mul(_sym("T_c"), sgn, evaluate=False))
+        note = ("designcalc adds a constant dry-friction torque T_c of bearings and seals "
+                f"(T_c = {model.coulomb_torque:.4g} N·m here; 0 in Krak's model).")
+    out.append(equation(sp.Eq(_add(*lhs), sp.Function("T")(t), evaluate=False),
+                        "Equation of motion of the single-inertia rig", "Krak 2016, Eq. 15", "SEED", note))
+    td_terms = [TK, sp.Mul(H, psi, evaluate=False)]
+    cite = "Krak 2016, Eq. 16"
+    if model.damper.stage_damping > 0:
+        td_terms.append(sp.Mul(_sym("c_s"), sp.Function("K_D")(th), thd, evaluate=False))
+        cite += "; Saleh 2015, Eq. 11"
+    out.append(equation(sp.Eq(TD, _add(*td_terms), evaluate=False),
+                        "Torque transmitted by the clutch damper, with Ψ(θ̇) = sgn(θ̇)"
+                        + (" and the stage-proportional viscous term c_s K_D(θ) θ̇" if len(td_terms) > 2 else ""),
+                        cite, "SEED"))
+    thj, thj1 = sp.Symbol(r"\theta_{j}"), sp.Symbol(r"\theta_{j-1}")
+    tkj, tkj1 = sp.Symbol(r"T_{K,j}"), sp.Symbol(r"T_{K,j-1}")
+    hj, hj1 = sp.Symbol("H_{j}"), sp.Symbol("H_{j-1}")
+    slope_k = sp.Mul(_add(tkj, -tkj1), sp.Pow(_add(thj, -thj1), -1), evaluate=False)
+    tk_line = sp.Eq(TK, _add(tkj1, sp.Mul(slope_k, _add(th, -thj1), evaluate=False)), evaluate=False)
+    out.append(equation(
+        sp.latex(tk_line, order="none") + r",\quad \theta_{j-1} \le \theta < \theta_{j}",
+        "Elastic torque, piecewise linear through the breakpoints (θ_j, T_K,j) on the drive and "
+        "coast sides; two breakpoints at one angle are a preload", "Krak 2016, Eq. 17", "SEED"))
+    slope_h = sp.Mul(_add(hj, -hj1), sp.Pow(_add(thj, -thj1), -1), evaluate=False)
+    out.append(equation(
+        sp.latex(sp.Eq(H, _add(hj1, sp.Mul(slope_h, _add(th, -thj1), evaluate=False)), evaluate=False),
+                 order="none") + r",\quad \theta_{j-1} \le \theta < \theta_{j}",
+        "Coulomb hysteresis amplitude, piecewise linear, held constant beyond its end breakpoints",
+        "Krak 2016, Eq. 18", "FIX",
+        "The printed slope term lacks its factor (θ − θ_(j−1)); the corrected form is shown."))
+    if doc.damping.zeta is not None:
+        zeta, Ko = sp.Symbol(r"\zeta"), sp.Symbol("K_o")
+        out.append(equation(sp.Eq(C, sp.Mul(2, zeta, sp.sqrt(sp.Mul(J, Ko, evaluate=False)), evaluate=False),
+                                  evaluate=False),
+                            "Viscous damping from the damping ratio ζ and the stiffness K_o of the stage "
+                            "holding the initial angle (K_III+ for the rig)", "Krak 2016, Section 6", "SEED"))
+    To, Tf, te = sp.Symbol("T_o"), sp.Symbol("T_f"), sp.Symbol("t_e")
+    ramp = sp.Piecewise((_add(To, sp.Mul(_add(Tf, -To), t, sp.Pow(te, -1), evaluate=False)), t < te),
+                        (Tf, True), evaluate=False)
+    out.append(equation(sp.Eq(sp.Function("T")(t), ramp, evaluate=False),
+                        "Step-like excitation: a ramp from T_o to T_f over t_e starting at t = 0 "
+                        "(t_e = 0 is an ideal step)", "Krak 2016, Section 2 and Fig. 2c", "SEED"))
+    if model.initial_angle is None:
+        Tc = sp.Symbol("T_c")
+        tho = sp.Symbol(r"\theta_o")
+        out.append(equation(
+            sp.latex(sp.Eq(_add(sp.Function("T_K")(tho), sp.Function("H")(tho), Tc), To, evaluate=False),
+                     order="none") + r",\quad T_o \ge 0",
+            "Initial state: static equilibrium under T_o reached by quasi-static loading away from "
+            "θ = 0 (the smallest such θ_o; mirrored for T_o < 0; a preload jump holds the rig)",
+            "Krak 2016, Section 2, objective 4", "DERIVED"))
+    if doc.simulation.solver == "regularized":
+        out.append(equation(
+            r"\Xi(\theta) \approx \tfrac{1}{2}\left(\tanh(\gamma\theta)+1\right),\quad "
+            r"\Psi(\dot{\theta}) \approx \tanh(\eta\dot{\theta})",
+            "Regularized step and signum functions (empirical factors γ, η)", "Krak 2016, Eq. 19a–b", "SEED"))
+    out.append(equation(
+        r"\bar{t} = t/\tau_n,\quad \bar{\theta} = \theta/\theta_{0+},\quad "
+        r"\ddot{\bar{\theta}} = \ddot{\theta}\,\tau_n^{2}/\theta_{0+},\quad \tau_n = 2\pi\sqrt{J/K_o}",
+        "Normalization of time, angle and acceleration (θ_0+: upper end of the clearance)",
+        "Krak 2016, Eq. 14", "SEED"))
+    out.append(equation(
+        r"\bar{t}(\mathrm{DS}\rightarrow\mathrm{SS}) = \max\{\bar{t} : \theta \le \theta_{c-}\},\quad "
+        r"\bar{t}(\mathrm{SS}\rightarrow\mathrm{NI}) = \max\{\bar{t} : \theta \le \theta_{c+}\}",
+        "Regime transition times: DS double-sided impacts, SS single-sided, NI no impact; θ_c± are "
+        "the drive and coast contact angles of the operating stage", "Krak 2016, Section 5", "FIX",
+        "The printed bounds are garbled and print the acceleration symbol; the thresholds are on "
+        "the displacement."))
+    out.append(equation(r"\lambda = t_{2} - t_{1}",
+                        "Time between the first and the second impact (entries into contact)",
+                        "Saleh 2015, Eq. 10", "SEED"))
+    return out
+
+
+def model_section(ctx) -> Section | None:
+    """The model section of an ``sdof-step`` case."""
+    case = ctx.case
+    if not isinstance(case.model, SdofStepModel):
+        return None
+    model: SdofStepModel = case.model
+    sim = case.validated.simulation
+    theta0, omega0 = model.initial_state()
+    params = Table(
+        columns=[Column("Parameter"), Column("Symbol"), Column("Value")],
+        rows=[["inertia", "J", Value(model.inertia, "inertia")],
+              ["viscous damping", "C", Value(model.damping, "damping")],
+              ["extra dry friction", "T_c", Value(model.coulomb_torque, "torque")],
+              ["stage damping time constant", "c_s", Value(model.damper.stage_damping, "time")],
+              ["initial torque", "T_o", Value(model.excitation.initial_torque, "torque")],
+              ["final torque", "T_f", Value(model.excitation.final_torque, "torque")],
+              ["ramp time", "t_e", Value(float(model.excitation.times[-1]), "time")],
+              ["initial angle", "θ_o", Value(theta0, "angle")],
+              ["initial velocity", "ω_o", Value(omega0, "angular_velocity")],
+              ["simulated duration", "", Value(sim.duration, "time")],
+              ["sample period", "τ_s", Value(sim.sample_period, "time")],
+              ["solver", "", sim.solver]],
+        caption="The model as simulated (after unit conversion, scale factors and the damping ratio).")
+    intro = Paragraph(
+        "Single inertia J coupled to ground through the clutch damper and excited by a step-like "
+        "torque (Krak 2016, Section 6). Solver: " + _METHODS[sim.solver] + ". Tags: [FIX] a corrected "
+        "form of a garbled printed equation, [DERIVED] derived for designcalc, [RECON] a "
+        "reconstruction that is not the authors' form.")
+    return Section(key="model", title="Model and equations", blocks=[intro, *model_equations(case), params],
+                   references=["krak2016", "saleh2015", "equations"])
+
+
+# ---------------------------------------------------------------------------------- results
+def time_history_figure(result):
+    """θ [deg], θ̄'' [-] and torques [N·m] against t̄ = t/τ_n, regimes shaded."""
+    plt = pyplot()
+    m = result.metrics
+    tbar = result.t / m.natural_period
+    alpha_bar = result.alpha * m.natural_period ** 2 / m.clearance_angle  # Krak 2016, Eq. 14d
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.2), sharex=True)
+    ax = axes[0]
+    shade_regimes(ax, m.regimes, label=True)
+    ax.plot(tbar, result.theta * DEG, color="k", lw=0.9, label="θ")
+    ax.axhline(m.contact_angle_drive * DEG, color="#2471a3", lw=0.7, ls="--", label="θ_c+ (drive contact)")
+    ax.axhline(m.contact_angle_coast * DEG, color="#c0392b", lw=0.7, ls="--", label="θ_c− (coast contact)")
+    ax.set_ylabel("θ [deg]")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    ax = axes[1]
+    shade_regimes(ax, m.regimes)
+    ax.plot(tbar, alpha_bar, color="k", lw=0.7)
+    ax.set_ylabel("normalized θ̈ [-] (Eq. 14d)")
+    ax = axes[2]
+    shade_regimes(ax, m.regimes)
+    ax.plot(tbar, result.excitation, color="#7d3c98", lw=1.0, label="excitation T(t)")
+    ax.plot(tbar, result.damper_torque, color="k", lw=0.7, label="damper torque T_D")
+    ax.set_ylabel("torque [N·m]")
+    ax.set_xlabel("normalized time t̄ = t/τ_n [-]")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    ax.set_xlim(tbar[0], tbar[-1])
+    fig.align_ylabels(axes)
+    return fig
+
+
+def _none_if_missing(x):
+    return None if x is None else float(x)
+
+
+def results_section(ctx) -> Section | None:
+    """The step-response section of an ``sdof-step`` case."""
+    case = ctx.case
+    if not isinstance(case.model, SdofStepModel):
+        return None
+    result = ctx.result("simulate").output
+    m = result.metrics
+    tau = m.natural_period
+    fig = figure_block(time_history_figure(result),
+                       "Time histories against normalized time (Krak 2016, Eq. 14): angle θ with the "
+                       "contact angles, normalized acceleration θ̄'', excitation and damper torque. "
+                       "Shading: DS double-sided impacts (red), SS single-sided (yellow), NI no impact "
+                       "(green).")
+    scalars = Table(
+        columns=[Column("Metric"), Column("Symbol"), Column("Value")],
+        rows=[["natural period 2π√(J/K_o)", "τ_n", Value(tau, "time")],
+              ["reference stiffness (stage holding θ_o)", "K_o", Value(m.reference_stiffness, "stiffness")],
+              ["clearance transition", "θ_0+", Value(m.clearance_angle, "angle")],
+              ["drive / coast contact angle", "θ_c+", Value(m.contact_angle_drive, "angle")],
+              ["", "θ_c−", Value(m.contact_angle_coast, "angle")],
+              ["initial / final angle", "θ_o", Value(m.theta_initial, "angle")],
+              ["", "θ_f", Value(m.theta_final, "angle")],
+              ["normalized initial / final angle", "θ̄_o", Value(m.theta_bar_initial, "dimensionless")],
+              ["", "θ̄_f", Value(m.theta_bar_final, "dimensionless")],
+              ["regime transition DS → SS", "t̄(DS→SS)", Value(_none_if_missing(m.t_ds_ss), "dimensionless")],
+              ["regime transition SS → NI", "t̄(SS→NI)", Value(_none_if_missing(m.t_ss_ni), "dimensionless")],
+              ["number of impacts", "", len(m.impact_times)],
+              ["first-to-second impact time (Saleh 2015, Eq. 10)", "λ", Value(_none_if_missing(m.impact_interval), "time")],
+              ["", "λ/τ_n", Value(_none_if_missing(m.impact_interval_norm), "dimensionless")],
+              ["complete periods", "", len(m.p2p_alpha_norm)],
+              ["located events", "", len(result.events)]],
+        caption="Step-response metrics ('—': not observed in the simulated record).")
+    regimes = Table(
+        columns=[Column("Regime"), Column("t̄ start", digits=4), Column("t̄ end", digits=4)],
+        rows=[[r["regime"], float(r["t_start"]), float(r["t_end"])] for r in m.regimes],
+        caption="Response regimes in normalized time (Krak 2016, Section 5).")
+    bounds = np.asarray(m.period_bounds) / tau
+    periods = Table(
+        columns=[Column("Period"), Column("t̄ start"), Column("t̄ end"),
+                 Column("P-P normalized θ̈", "dimensionless"), Column("P-P damper torque", "torque")],
+        rows=[[k + 1, float(bounds[k]), float(bounds[k + 1]), a, tq]
+              for k, (a, tq) in enumerate(zip(m.p2p_alpha_norm, m.p2p_torque))],
+        caption="Peak-to-peak values per period (periods bounded by successive maxima of θ; Krak 2016, "
+                "Tables 2 and 4; Saleh 2015).")
+    blocks = [fig, scalars, regimes, periods]
+    if not m.p2p_alpha_norm:
+        blocks.append(Paragraph("No complete oscillation period in the simulated record.", emphasis=True))
+    return Section(key="results", title="Step response", blocks=blocks, references=["krak2016", "saleh2015"])

@@ -1,0 +1,122 @@
+"""Data for the run-up section of the case report (plain data; :mod:`designcalc.report` renders it).
+
+:func:`runup_report_data` returns plain numbers, lists and strings only (JSON-serialisable):
+the numerical and formula results, decimated arrays for the envelope chart and the Emax-vs-ᾱ
+design chart, the equations as LaTeX strings with their citation and status tag ([RECON] for the
+reconstructed model, [DERIVED] for this project's derivations, "this project" for the formula),
+and the references.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .analysis import analyse_runup
+from .formula import formula
+from .model import RunupParams
+
+#: bibliography keys (:data:`designcalc.report.references.BIBLIOGRAPHY`) the run-up data relies on
+REFERENCES = ["li2015", "markert2001", "feldman1994", "equations"]
+
+EQUATIONS = [
+    {"name": "start-up model", "tag": "[RECON]", "citation": "Li 2015, Eqs. 8-14 (reconstructed)",
+     "latex": r"\theta'' + 2\zeta\theta' + T_1(\theta) + T_2(\theta) + T_3(\theta,\theta') = "
+              r"\gamma_m + \gamma_a\cos\psi,\quad \psi = \bar\Omega_0 t \pm \tfrac12\bar\alpha t^2"},
+    {"name": "two-stage stiffness", "tag": "[RECON]", "citation": "Li 2015, Eq. 12 (reconstructed)",
+     "latex": r"T_1 = \begin{cases}\eta\theta & |\theta|\le\phi\\ \theta-(1-\eta)\phi\,"
+              r"\mathrm{sgn}\,\theta & |\theta|>\phi\end{cases}"},
+    {"name": "preload and hysteresis", "tag": "[RECON]", "citation": "Li 2015, Eqs. 13-14 (reconstructed)",
+     "latex": r"T_2 = T_p\,\mathrm{sgn}\,\theta\,[|\theta|>\phi],\quad "
+              r"T_3 = T_h\,\mathrm{sgn}\,\theta'\,[|\theta|>\phi]"},
+    {"name": "flywheel-driven SDOF", "tag": "[RECON]", "citation": "Li 2015, Eq. 7 (reconstructed)",
+     "latex": r"I\ddot\delta + C\dot\delta + T_{CD}(\delta,\dot\delta) = I\ddot\theta_f + T_d,"
+              r"\quad \delta = \theta_f - \theta"},
+    {"name": "Hilbert envelope", "tag": "[SEED]", "citation": "Li 2015; notes 5",
+     "latex": r"E(t) = \left|\tilde\theta + i\,\mathcal{H}[\tilde\theta]\right|,\ "
+              r"E_{max} = \max_t E,\ \Omega_p = \Omega(t_{E_{max}})"},
+    {"name": "slow flow", "tag": "[DERIVED]", "citation": "notes 5; Markert & Seidler 2001",
+     "latex": r"\frac{dB}{du} = -xB - \frac{i}{2}e^{iu^2/2},\quad x = \zeta/\sqrt{\bar\alpha},"
+              r"\quad E\sqrt{\bar\alpha}/\gamma_a = |B|"},
+    {"name": "slow flow, closed form", "tag": "[DERIVED]", "citation": "this project (Faddeeva function w)",
+     "latex": r"|B(u)| = \tfrac12\sqrt{\pi/2}\,\left|w\!\left(e^{-3i\pi/4}(u-ix)/\sqrt2\right)\right|,"
+              r"\ G(x)=\max_u|B|,\ D(x)=\arg\max_u|B|"},
+    {"name": "Emax/Omega_p formula", "tag": "this project (not Li 2015 Eq. 15)",
+     "citation": "designcalc.runup.formula; built on Markert & Seidler 2001",
+     "latex": r"E_{max} = k_{dir}\,G(x)\,\frac{\gamma_a - F_h(E_{max})}{\omega_e(E_{max})\sqrt{\bar\alpha}},"
+              r"\quad \Omega_p = \omega_e\sqrt{1-2\zeta^2/\omega_e^2} \pm D(x)\sqrt{\bar\alpha}"},
+    {"name": "nonlinear slow flow", "tag": "this project [DERIVED]",
+     "citation": "designcalc.runup.averaged (first-order averaging of the [RECON] model)",
+     "latex": r"b' = -\zeta b - \frac{F_h(|b|)}{2\omega_e}\frac{b}{|b|} - \frac{i\gamma_a}{2\omega_e}"
+              r"e^{i(\psi-\varphi)},\quad \varphi' = \omega_e(|b|)"},
+]
+
+
+def _decimate(n: int, max_points: int) -> slice:
+    return slice(None, None, max(1, int(np.ceil(n / max_points))))
+
+
+def runup_report_data(params: RunupParams, analysis=None, max_points: int = 4000, design_chart: bool = True,
+                      chart_sweep_rates=(1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2)) -> dict:
+    """Everything the report needs for a run-up case, as plain data.
+
+    Parameters
+    ----------
+    params : RunupParams
+        The dimensionless start-up model of a ``runup-sdof`` case.
+    analysis : RunupAnalysis, optional
+        Its analysis when already computed (:func:`designcalc.runup.analysis.analyse_runup`).
+    max_points : int
+        Maximum number of points of each chart array (decimated).
+    design_chart : bool
+        Also compute the Emax-vs-ᾱ chart (numerical and formula at ``chart_sweep_rates``, same
+        direction and parameters as the case; a few seconds).
+
+    Returns
+    -------
+    dict
+        ``numbers`` (Emax, Omega_p, formula values and errors, warnings), ``envelope_chart``
+        (t, Omega, theta, envelope, Emax marker), ``design_chart`` (sweep_rate, Emax_numerical,
+        Emax_formula), ``equations`` (LaTeX with citation and tag), ``references``, ``labels``.
+    """
+    p = params
+    an = analyse_runup(p) if analysis is None else analysis
+    r = an.result
+    sl = _decimate(r.t.size, max_points)
+    out = {
+        "title": "Run-up transient (dimensionless start-up model, [RECON])",
+        "parameters": an.to_dict()["parameters"],
+        "numbers": {k: v for k, v in an.to_dict().items() if k not in ("parameters",)},
+        "envelope_chart": {
+            "t": r.t[sl].tolist(), "Omega": r.excitation_frequency[sl].tolist(),
+            "theta": r.theta[sl].tolist(), "envelope": r.envelope[sl].tolist(),
+            "Emax": r.Emax, "t_p": r.peak.time, "Omega_p": r.Omega_p,
+            "Emax_formula": an.estimate.Emax, "Omega_p_formula": an.estimate.Omega_p,
+            "Emax_slowflow": an.slowflow.Emax, "Omega_p_slowflow": an.slowflow.Omega_p,
+            "x_label": "excitation frequency Omega [-]", "y_label": "theta, E(t) [-]",
+        },
+        "equations": [dict(e) for e in EQUATIONS],
+        "references": list(REFERENCES),
+        "labels": {"model": "[RECON] reconstruction of Li 2015 Eqs. 8-14 (notes 4), not the "
+                   "authors' published form",
+                   "formula": "this project's formula built on the linear passage-through-"
+                   "resonance theory; NOT the paper's lost Eq. 15"},
+    }
+    if design_chart:
+        from .simulate import run_runup
+
+        from .averaged import averaged_estimate
+
+        rates, num, frm, sfl = [], [], [], []
+        for a in chart_sweep_rates:
+            q = dataclasses.replace(p, sweep_rate=float(a))
+            rates.append(float(a))
+            num.append(run_runup(q, record_events=False).Emax)
+            frm.append(formula(q).Emax)
+            sfl.append(averaged_estimate(q).Emax)
+        out["design_chart"] = {"sweep_rate": rates, "Emax_numerical": num, "Emax_formula": frm,
+                               "Emax_slowflow": sfl,
+                               "x_label": "sweep rate alpha-bar [-]", "y_label": "Emax [-]",
+                               "x_scale": "log"}
+    return out

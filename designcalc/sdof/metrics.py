@@ -1,0 +1,243 @@
+"""Step-response metrics (Krak 2016, Eq. 14 and Tables 2–4; Saleh 2015, λ and P-P torque).
+
+The functions take sampled time series, so that the same code measures a simulation and a
+measurement.
+
+Definitions implemented here (``equations.md`` §2; the paper's bounds are garbled, so these are
+written out precisely):
+
+* Normalization (Krak 2016, Eq. 14): t̄ = t/τ_n, θ̄ = θ/θ_0+, θ̄'' = θ̈ τ_n²/θ_0+, with
+  τ_n = 2π√(J/K_o) and K_o the stiffness of the drive-side stage that holds the initial angle θ_o
+  (stage III for the rig: Krak 2016, Section 2, objective 2), and θ_0+ the drive-side clearance
+  transition (upper end of the zero-stiffness stage around θ = 0).
+* Contact angles: the response is "in contact on the drive side" while θ ≥ θ_c+, the lower end of
+  the drive-side stage holding the final equilibrium (the operating stage, stage I+ for the
+  shipped cases, so θ_c+ = θ_0+), and "in contact on the coast side" while θ ≤ θ_c−, the coast-side
+  end of the coast stage with the same number (θ_0− for the shipped cases).
+* Regimes: DS (double-sided impacts, the inertia reaches coast contact), SS (single-sided: it
+  leaves drive contact but returns without reaching coast contact), NI (stays in drive contact).
+  t̄(DS→SS) is the last normalized time at which θ ≤ θ_c− and t̄(SS→NI) the last at which θ ≤ θ_c+
+  (linear interpolation between samples). Each is None when that transition is not observed:
+  never below the threshold, or still below it at the end of the record.
+* Periods: oscillation cycles bounded by successive maxima of θ, starting at t = 0 (the response
+  starts at its maximum θ_o). A maximum counts when its prominence exceeds 2 % of the total swing
+  (so preload chatter and noise do not split a cycle). Period k is [b_(k−1), b_k].
+* Peak-to-peak normalized acceleration and P-P transmitted torque per period: max − min of θ̄''
+  and of the damper torque inside each complete period (Krak 2016, Tables 2 and 4; Saleh 2015).
+* Impacts: entries into contact (free → drive contact across θ_c+, free → coast contact across
+  θ_c−). λ is the time between the first and the second impact (Saleh 2015, Eq. 10).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from ..elements.damper import ClutchDamper
+
+
+@dataclass(frozen=True)
+class Normalization:
+    """Reference scales of Krak 2016, Eq. 14.
+
+    Attributes
+    ----------
+    natural_period : float
+        τ_n = 2π√(J/K_o) [s].
+    clearance_angle : float
+        θ_0+ [rad].
+    reference_stiffness : float
+        K_o [N·m/rad].
+    """
+
+    natural_period: float
+    clearance_angle: float
+    reference_stiffness: float
+
+
+def normalization(damper: ClutchDamper, inertia: float, theta_initial: float) -> Normalization:
+    """Normalization of Krak 2016, Eq. 14 for a rig of inertia J [kg·m²] starting at θ_o [rad].
+
+    The stiffness is that of the stage holding θ_o (the stage above θ_o when θ_o is a breakpoint).
+    θ_0+ is the upper end of the clearance; without a clearance, the first breakpoint above 0.
+    """
+    stage = damper.stage_at(theta_initial, above=True)
+    k = stage.stiffness
+    if k > 0 and math.isfinite(k):
+        tau_n = 2.0 * math.pi * math.sqrt(inertia / k)  # Krak 2016, Section 2, objective 2
+    else:
+        tau_n = float("nan")
+    clearance = damper.clearance
+    if clearance is not None:
+        theta0 = clearance[1]
+    else:
+        positive = damper.elastic_angles[damper.elastic_angles > 0]
+        theta0 = float(positive[0]) if len(positive) else float("nan")
+    return Normalization(natural_period=tau_n, clearance_angle=float(theta0), reference_stiffness=float(k))
+
+
+def contact_angles(damper: ClutchDamper, theta_final: float) -> tuple[float, float]:
+    """(θ_c−, θ_c+) [rad]: coast and drive contact angles for the regime definitions."""
+    clearance = damper.clearance
+    stage = damper.stage_at(theta_final, above=True)
+    stages = [s for s in damper.stages if not s.preload]
+    if stage.number == 0 or stage.side == "±":
+        if clearance is None:
+            return float(stage.lower), float(stage.upper)
+        return clearance
+    if stage.side == "+":
+        drive = stage.lower
+        coast_match = [s for s in stages if s.side == "-" and s.number == stage.number]
+        coast = coast_match[0].upper if coast_match else (clearance[0] if clearance else -drive)
+    else:
+        coast = stage.upper
+        drive_match = [s for s in stages if s.side == "+" and s.number == stage.number]
+        drive = drive_match[0].lower if drive_match else (clearance[1] if clearance else -coast)
+    return float(coast), float(drive)
+
+
+def crossings(t: np.ndarray, y: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Times where y crosses ``level`` (linear interpolation) and the direction (+1 up, −1 down)."""
+    d = y - level
+    above = d >= 0
+    idx = np.nonzero(above[1:] != above[:-1])[0]
+    d0, d1 = d[idx], d[idx + 1]
+    frac = np.where(d1 != d0, d0 / (d0 - d1), 0.0)
+    times = t[idx] + frac * (t[idx + 1] - t[idx])
+    direction = np.where(above[idx + 1], 1, -1)
+    return times, direction
+
+
+def last_time_below(t: np.ndarray, y: np.ndarray, level: float) -> float | None:
+    """Last time at which y ≤ level, or None if never, or if y is still ≤ level at the end."""
+    below = y <= level
+    if not np.any(below) or below[-1]:
+        return None
+    i = int(np.nonzero(below)[0][-1])
+    d0, d1 = y[i] - level, y[i + 1] - level
+    frac = d0 / (d0 - d1) if d1 != d0 else 0.0
+    return float(t[i] + frac * (t[i + 1] - t[i]))
+
+
+def period_boundaries(t: np.ndarray, theta: np.ndarray, min_prominence: float = 0.02,
+                      min_distance: float | None = None) -> np.ndarray:
+    """Times bounding the oscillation cycles: t[0] and every prominent maximum of θ [s]."""
+    swing = float(np.max(theta) - np.min(theta))
+    if swing <= 0:
+        return np.array([t[0]])
+    dt = float(np.median(np.diff(t)))
+    distance = max(1, int(min_distance / dt)) if min_distance else 1
+    peaks, _ = find_peaks(theta, prominence=min_prominence * swing, distance=distance)
+    times = []
+    for p in peaks:  # refine each maximum with a parabola through three samples
+        if 0 < p < len(t) - 1:
+            y0, y1, y2 = theta[p - 1], theta[p], theta[p + 1]
+            den = y0 - 2 * y1 + y2
+            shift = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+            times.append(t[p] + float(np.clip(shift, -1, 1)) * dt)
+        else:
+            times.append(t[p])
+    return np.concatenate([[t[0]], np.asarray(times, dtype=float)])
+
+
+def per_period_peak_to_peak(t: np.ndarray, y: np.ndarray, bounds: np.ndarray) -> list[float]:
+    """max − min of y inside each complete period [b_(k−1), b_k]."""
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        sel = (t >= a) & (t <= b)
+        if np.count_nonzero(sel) >= 2:
+            out.append(float(np.max(y[sel]) - np.min(y[sel])))
+    return out
+
+
+def impacts(t: np.ndarray, theta: np.ndarray, coast: float, drive: float) -> list[tuple[float, str]]:
+    """Entries into contact: list of (time [s], side 'drive' | 'coast')."""
+    up_t, up_d = crossings(t, theta, drive)
+    dn_t, dn_d = crossings(t, theta, coast)
+    marks = [(tt, "drive") for tt, dd in zip(up_t, up_d) if dd > 0]
+    marks += [(tt, "coast") for tt, dd in zip(dn_t, dn_d) if dd < 0]
+    return sorted(marks)
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Metrics of one step response (see the module docstring for definitions).
+
+    Times marked "normalized" are t/τ_n [-]; others are in SI.
+    """
+
+    natural_period: float
+    clearance_angle: float
+    reference_stiffness: float
+    contact_angle_drive: float
+    contact_angle_coast: float
+    theta_initial: float
+    theta_final: float
+    theta_bar_initial: float
+    theta_bar_final: float
+    period_bounds: list[float]
+    p2p_alpha_norm: list[float]
+    p2p_torque: list[float]
+    t_ds_ss: float | None
+    t_ss_ni: float | None
+    impact_times: list[float]
+    impact_sides: list[str]
+    impact_interval: float | None
+    impact_interval_norm: float | None
+    regimes: list[dict] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """Plain-Python dict (the ``metrics.json`` content)."""
+        return asdict(self)
+
+
+def step_metrics(t, theta, alpha, torque, norm: Normalization, contacts: tuple[float, float]) -> StepMetrics:
+    """Compute :class:`StepMetrics` from sampled t [s], θ [rad], θ̈ [rad/s²], damper torque [N·m]."""
+    t = np.asarray(t, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    alpha = np.asarray(alpha, dtype=float)
+    torque = np.asarray(torque, dtype=float)
+    tau_n, th0 = norm.natural_period, norm.clearance_angle
+    coast, drive = contacts
+    bounds = period_boundaries(t, theta, min_distance=0.25 * tau_n if math.isfinite(tau_n) else None)
+    alpha_bar = alpha * tau_n ** 2 / th0  # Krak 2016, Eq. 14d
+    t_ds = last_time_below(t, theta, coast)
+    t_ss = last_time_below(t, theta, drive)
+    hits = impacts(t, theta, coast, drive)
+    lam = hits[1][0] - hits[0][0] if len(hits) >= 2 else None
+    t_end = float(t[-1])
+    ever_coast = bool(np.any(theta <= coast))
+    ever_free = bool(np.any(theta < drive))
+    spans = []
+    ds_end = (t_ds if t_ds is not None else t_end) if ever_coast else 0.0
+    if ever_coast:
+        spans.append(("DS", 0.0, ds_end))
+    if ever_free:
+        spans.append(("SS", ds_end, t_ss if t_ss is not None else t_end))
+    if t_ss is not None or not ever_free:
+        spans.append(("NI", t_ss if t_ss is not None else 0.0, t_end))
+    regimes = [{"regime": r, "t_start": a / tau_n, "t_end": b / tau_n} for r, a, b in spans if b > a]
+    return StepMetrics(
+        natural_period=tau_n,
+        clearance_angle=th0,
+        reference_stiffness=norm.reference_stiffness,
+        contact_angle_drive=drive,
+        contact_angle_coast=coast,
+        theta_initial=float(theta[0]),
+        theta_final=float(theta[-1]),
+        theta_bar_initial=float(theta[0] / th0),
+        theta_bar_final=float(theta[-1] / th0),
+        period_bounds=[float(b) for b in bounds],
+        p2p_alpha_norm=per_period_peak_to_peak(t, alpha_bar, bounds),
+        p2p_torque=per_period_peak_to_peak(t, torque, bounds),
+        t_ds_ss=None if t_ds is None else t_ds / tau_n,
+        t_ss_ni=None if t_ss is None else t_ss / tau_n,
+        impact_times=[h[0] for h in hits],
+        impact_sides=[h[1] for h in hits],
+        impact_interval=lam,
+        impact_interval_norm=None if lam is None else lam / tau_n,
+        regimes=regimes,
+    )

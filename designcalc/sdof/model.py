@@ -1,0 +1,249 @@
+"""Single-inertia step-response rig model (Krak 2016, Section 6, Eq. 15).
+
+    J θ̈ + C θ̇ + T_D(θ, θ̇) + T_c sgn(θ̇) = T(t),   T_D = T_K(θ) + H(θ) sgn(θ̇) + c_s K_D(θ) θ̇
+
+J is the torsion arm plus shaft inertia, C a viscous damping to ground, T_D the clutch-damper torque
+(Krak 2016, Eq. 16; the stage-proportional term c_s K_D θ̇ is Saleh 2015, Eq. 11), T_c an optional
+constant dry-friction torque of bearings and seals (0 in Krak's model) and T(t) the step-like
+excitation (a ramp from T_o to T_f over t_e).
+
+Initial state: unless given, the rig rests in static equilibrium under T_o reached by quasi-static
+loading away from θ = 0: for T_o ≥ 0 the smallest θ ≥ 0 with T_K(θ) + H(θ) + T_c ≥ T_o (loading from
+below, as the rig is preloaded by the pneumatic cylinders), for T_o < 0 the largest θ ≤ 0 with
+T_K(θ) − H(θ) − T_c ≤ T_o; a preload jump holds the rig at its angle when T_o falls inside the jump.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..elements.damper import ClutchDamper
+from ..errors import InputError
+from ..elements.excitation import TorqueTable
+
+
+@dataclass(frozen=True)
+class SdofStepModel:
+    """Parameters of the single-inertia rig (all SI).
+
+    Parameters
+    ----------
+    inertia : float
+        J [kg·m²], > 0.
+    damping : float
+        C [N·m·s/rad], ≥ 0 (Krak 2016 uses C = 2ζ√(J K_III+), ζ = 0.015).
+    damper : ClutchDamper
+        The clutch damper between the inertia and ground.
+    excitation : TorqueTable
+        T(t) [N·m].
+    coulomb_torque : float
+        Extra constant dry-friction torque T_c [N·m] ≥ 0, independent of the stage.
+    initial_angle : float or None
+        θ(0) [rad]; None = static equilibrium under T(0⁻) (see module docstring).
+    initial_velocity : float
+        θ̇(0) [rad/s].
+    """
+
+    inertia: float
+    damping: float
+    damper: ClutchDamper
+    excitation: TorqueTable
+    coulomb_torque: float = 0.0
+    initial_angle: float | None = None
+    initial_velocity: float = 0.0
+
+    def __post_init__(self):
+        for name, value, ok, allowed in (
+            ("inertia.J", self.inertia, self.inertia > 0, "must be > 0 kg·m²"),
+            ("damping.C", self.damping, self.damping >= 0, "must be >= 0 N·m·s/rad"),
+            ("friction.coulomb_torque", self.coulomb_torque, self.coulomb_torque >= 0, "must be >= 0 N·m"),
+            ("initial.omega", self.initial_velocity, True, "must be finite"),
+        ):
+            if not (math.isfinite(value) and ok):
+                raise InputError(name, value, allowed)
+        if self.initial_angle is not None and not math.isfinite(self.initial_angle):
+            raise InputError("initial.theta", self.initial_angle, "must be finite")
+        check_time_scales(self.inertia, self.damper, self.damping, self.initial_angle,
+                          self.excitation.initial_torque, self.coulomb_torque)
+
+    def initial_state(self) -> tuple[float, float]:
+        """(θ(0) [rad], θ̇(0) [rad/s])."""
+        if self.initial_angle is not None:
+            return float(self.initial_angle), float(self.initial_velocity)
+        return static_equilibrium(self.damper, self.excitation.initial_torque, self.coulomb_torque), \
+            float(self.initial_velocity)
+
+
+#: natural periods [s] outside [MIN_PERIOD, MAX_PERIOD] are refused: below, a record of seconds
+#: would need more than ~1e7 events per second; above, the rig does not move in any record
+MIN_PERIOD = 1e-7
+MAX_PERIOD = 1e4
+#: an inertia [kg·m²] below SMALL_INERTIA (smaller than any rig, hub or gear) is taken as the
+#: cause of a too-short period, one above LARGE_INERTIA as the cause of a too-long one; otherwise
+#: the damper's stiffness is
+SMALL_INERTIA = 1e-6
+LARGE_INERTIA = 1e6
+
+
+def check_time_scales(inertia: float, damper: ClutchDamper, damping: float = 0.0,
+                      initial_angle: float | None = None, initial_torque: float = 0.0,
+                      extra_friction: float = 0.0) -> None:
+    """Refuse a rig whose time scales are absurd, naming the field that makes them so.
+
+    Parameters
+    ----------
+    inertia : float
+        J [kg·m²].
+    damper : ClutchDamper
+        The damper (its field prefix names the damper's fields).
+    damping : float
+        C [N·m·s/rad].
+    initial_angle, initial_torque, extra_friction : float
+        θ_o [rad] (None: the static equilibrium under T_o [N·m] with the extra friction T_c [N·m]),
+        for the reference stage.
+
+    Raises
+    ------
+    InputError
+        When the natural period of the stiffest stage, 2π√(J/K_max) (Krak 2016, Section 2,
+        objective 2), is below :data:`MIN_PERIOD`; when that of the stage holding θ_o is above
+        :data:`MAX_PERIOD`; when the viscous or the stage-proportional time constant, J/C or
+        J/(c_s K_max), is below :data:`MIN_PERIOD`.
+    """
+    seg = damper.segments
+    pre = damper.field_prefix
+    k_max = float(np.max(np.abs(seg.tk_k) + np.abs(seg.h_k)))
+    if k_max > 0:
+        period = 2.0 * math.pi * math.sqrt(inertia / k_max)
+        if period < MIN_PERIOD:
+            field, value = ("inertia.J", inertia) if inertia < SMALL_INERTIA else _stiffest_point(damper)
+            raise InputError(field, value, f"with J = {inertia:.3g} kg·m² and the stiffest damper stage "
+                             f"K = {k_max:.3g} N·m/rad the natural period 2π√(J/K) is {period:.3g} s, "
+                             f"below {MIN_PERIOD:g} s: inertia and stiffness are out of proportion")
+        if damping > 0 and inertia / damping < MIN_PERIOD:
+            raise InputError("damping.C", damping, f"the viscous time constant J/C = {inertia / damping:.3g} s "
+                             f"is below {MIN_PERIOD:g} s (J = {inertia:.3g} kg·m²)")
+        if damper.stage_damping * k_max > 0 and inertia / (damper.stage_damping * k_max) < MIN_PERIOD:
+            raise InputError(f"{pre}.stage_damping", damper.stage_damping,
+                             f"the stage-damping time constant J/(c_s K) = {inertia / (damper.stage_damping * k_max):.3g} s "
+                             f"is below {MIN_PERIOD:g} s")
+    theta0 = initial_angle
+    if theta0 is None:
+        try:
+            theta0 = static_equilibrium(damper, initial_torque, extra_friction)
+        except InputError:
+            return  # refused with its own message where the initial state is computed
+    k0 = float(damper.stiffness(theta0))
+    if k0 > 0:
+        period = 2.0 * math.pi * math.sqrt(inertia / k0)
+        if period > MAX_PERIOD:
+            field, value = ("inertia.J", inertia) if inertia > LARGE_INERTIA else (f"{pre}.elastic", k0)
+            raise InputError(field, value, f"the natural period 2π√(J/K_o) of the stage holding the initial "
+                             f"angle is {period:.3g} s (J = {inertia:.3g} kg·m², K_o = {k0:.3g} N·m/rad), "
+                             f"above {MAX_PERIOD:g} s: the rig would not move in any record")
+
+
+def _stiffest_point(damper: ClutchDamper) -> tuple[str, float]:
+    """(field, value) of the torque breakpoint that makes the damper's stiffest interval of T_K:
+    of its two ends, the one with the larger torque."""
+    x, y = damper.elastic_angles, damper.elastic_torques
+    dx = np.diff(x)
+    slopes = np.where(dx > 0, np.diff(y) / np.where(dx > 0, dx, 1.0), 0.0)
+    i = int(np.argmax(np.abs(slopes)))
+    i = i if abs(y[i]) > abs(y[i + 1]) else i + 1
+    return f"{damper.field_prefix}.elastic[{i}][1]", float(y[i])
+
+
+def equation_of_motion(theta, theta_dot, torque, segment, slip, inertia, damping, stage_damping, table):
+    """Angular acceleration θ̈ [rad/s²] of the single-inertia rig on one segment of its damper.
+
+    Parameters
+    ----------
+    theta, theta_dot : float or ndarray
+        Angle θ [rad] and velocity θ̇ [rad/s].
+    torque : float or ndarray
+        Excitation T(t) [N·m].
+    segment : int
+        Segment j of the damper's segment table that holds θ.
+    slip : int
+        Slip direction s ∈ {−1, +1} (the sign of θ̇ that the friction opposes).
+    inertia, damping, stage_damping : float
+        J [kg·m²], C [N·m·s/rad], c_s [s].
+    table : tuple of ndarray
+        (edges, tk_a, tk_k, h_a, h_k) of :class:`designcalc.elements.damper.SegmentTable`, ``h_a``
+        including any extra constant friction T_c.
+
+    Notes
+    -----
+    Krak 2016, Eq. 15 with the damper torque of Eq. 16 (Ψ = sgn) and the stage-proportional
+    damping of Saleh 2015, Eq. 11, on segment j where T_K = a_j + K_j θ and H + T_c = h_a,j + h_k,j θ::
+
+        J θ̈ = T(t) − C θ̇ − T_K(θ) − s (H(θ) + T_c) − c_s K_D(θ) θ̇,   K_D = K_j
+
+    Valid while slipping (s ≠ 0) inside segment j; at rest the friction is set-valued and the rest
+    decision of :mod:`designcalc.sdof.events` applies instead.
+    """
+    _, tk_a, tk_k, h_a, h_k = table
+    j = segment
+    return (torque - (damping + stage_damping * tk_k[j]) * theta_dot - (tk_a[j] + tk_k[j] * theta)
+            - slip * (h_a[j] + h_k[j] * theta)) / inertia  # Eq. (15), Krak 2016
+
+
+def static_equilibrium(damper: ClutchDamper, torque: float, extra_friction: float = 0.0) -> float:
+    """Rest angle under ``torque`` [N·m] after quasi-static loading away from θ = 0 [rad].
+
+    Solves T_K(θ_o) + H(θ_o) + T_c = T_o for T_o ≥ 0 (loading from below) or T_K − H − T_c = T_o for
+    T_o < 0, exactly on the piecewise-linear curves (Krak 2016, Section 2, objective 4: the rig
+    starts at the operating point (θ_o, T_o)). A preload jump holds the rig at its angle.
+
+    Raises
+    ------
+    InputError
+        When the curve never reaches the torque (zero stiffness at the end of the curve).
+    """
+    s = damper.segments
+    sign = 1.0 if torque >= 0 else -1.0
+    edges = s.edges
+    # walk segments away from zero in the loading direction
+    # g(θ) = T_K + sign·(H + T_c) on a segment = a + k θ
+    if sign > 0:
+        j = int(np.searchsorted(edges, 0.0, side="right"))
+        x = 0.0
+        while True:
+            a = s.tk_a[j] + s.h_a[j] + extra_friction
+            k = s.tk_k[j] + s.h_k[j]
+            g = a + k * x
+            if g >= torque:
+                return x
+            hi = edges[j] if j < len(edges) else math.inf
+            if k > 0:
+                xs = (torque - a) / k
+                if xs < hi:
+                    return float(xs)
+            if j >= len(edges):
+                raise InputError("excitation.initial_torque", torque,
+                                 "the elastic curve never reaches this torque (zero end stiffness)")
+            x = hi
+            j += 1
+    else:
+        j = int(np.searchsorted(edges, 0.0, side="left"))
+        x = 0.0
+        while True:
+            a = s.tk_a[j] - s.h_a[j] - extra_friction
+            k = s.tk_k[j] - s.h_k[j]
+            g = a + k * x
+            if g <= torque:
+                return x
+            lo = edges[j - 1] if j > 0 else -math.inf
+            if k > 0:
+                xs = (torque - a) / k
+                if xs > lo:
+                    return float(xs)
+            if j == 0:
+                raise InputError("excitation.initial_torque", torque,
+                                 "the elastic curve never reaches this torque (zero end stiffness)")
+            x = lo
+            j -= 1

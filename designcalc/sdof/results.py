@@ -1,0 +1,84 @@
+"""Result objects. Plots and reports take these; they know how to become DataFrames."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .metrics import StepMetrics
+from .model import SdofStepModel
+
+TIMESERIES_COLUMNS = ("t", "theta", "omega", "alpha", "excitation", "damper_torque")
+
+
+@dataclass(frozen=True)
+class Event:
+    """A located event: time [s], kind ('stage', 'reversal', 'stick', 'release'), angle [rad]
+    and the stage the inertia is in afterwards (e.g. 'III+')."""
+
+    time: float
+    kind: str
+    theta: float
+    stage: str
+
+
+@dataclass(frozen=True)
+class StepResponse:
+    """Step response of the single-inertia rig.
+
+    Attributes
+    ----------
+    model : SdofStepModel
+        The model that produced it.
+    method : str
+        'exact' (closed-form events), 'reference' (tight-tolerance event-located RK) or
+        'regularized' (Krak 2016, Eq. 19).
+    t, theta, omega, alpha : ndarray
+        Time [s], angle [rad], velocity [rad/s], acceleration [rad/s²].
+    excitation : ndarray
+        T(t) [N·m].
+    damper_torque : ndarray
+        Torque transmitted by the clutch damper T_D [N·m] (in stick, the static friction share).
+    slip : ndarray
+        Slip state −1, 0 (stuck), +1 (exact and reference methods; NaN for regularized).
+    events : tuple of Event
+        Stage transitions, reversals, sticks and releases (empty for 'regularized').
+    metrics : StepMetrics
+        Metrics of :mod:`designcalc.sdof.metrics`.
+    """
+
+    model: SdofStepModel
+    method: str
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    excitation: np.ndarray
+    damper_torque: np.ndarray
+    slip: np.ndarray
+    events: tuple[Event, ...]
+    metrics: StepMetrics
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """Time series with the columns of ``timeseries.csv`` (SI)."""
+        return pd.DataFrame({name: getattr(self, name) for name in TIMESERIES_COLUMNS})
+
+    def events_dataframe(self) -> pd.DataFrame:
+        """Events as a DataFrame: time [s], kind, theta [rad], stage."""
+        return pd.DataFrame([e.__dict__ for e in self.events], columns=["time", "kind", "theta", "stage"])
+
+    @property
+    def stick_intervals(self) -> list[tuple[float, float]]:
+        """(start, end) [s] of each interval at rest (end = final time if it never releases)."""
+        out, start = [], None
+        for e in self.events:
+            if e.kind == "stick" and start is None:
+                start = e.time
+            elif e.kind == "release" and start is not None:
+                out.append((start, e.time))
+                start = None
+        if start is not None:
+            out.append((start, float(self.t[-1])))
+        return out

@@ -1,1 +1,0 @@
-"""Signal processing of measured or simulated records (envelopes, damping identification)."""

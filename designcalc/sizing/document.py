@@ -1,0 +1,167 @@
+"""The sizing results as documents: ``sizing.json`` and the report's design card.
+
+:func:`sizing_document` builds the ``sizing.json`` contract (SI throughout);
+:func:`sizing_report_data` builds the data of the case report's rig-sizing section (inputs,
+equations as LaTeX with citations and [FIX] marks, derivation and dimensional checks, results,
+checks, the sizing grid). Neither formats units nor writes files.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import sympy as sp
+
+from .derive import (arm_inertia, cantilever_characteristic, cantilever_roots, flexural_period,
+                     weight_moment, x_)
+from .design import RigDesign, design_rig
+from .dimensions import check_relation
+from .equations import PRINTED, RELATIONS, SYMBOLS, latex
+from .grid import sizing_grid
+from .problem import RigProblem
+
+_CONTRACT_NOTE = ("SI units throughout (m, kg, s, N·m, rad, Pa, Hz). K_III is the stage-III stiffness acting "
+                  "on J, i.e. the total of the parallel dampers; see damper_curve.")
+
+
+def _nan_to_none(x):
+    return None if x is None or x != x or x in (float("inf"), float("-inf")) else x
+
+
+def equation_entries(keys) -> list[dict]:
+    """Relations as report entries: key, citation, tag, mark, LaTeX, note, printed LaTeX for fixes."""
+    out = []
+    for key in keys:
+        rel = RELATIONS[key]
+        entry = dict(key=key, citation=rel.citation, tag=rel.tag, mark=f"[{rel.tag}]", latex=rel.latex,
+                     note=rel.note)
+        if key in PRINTED:
+            entry["printed_latex"] = PRINTED[key].latex
+            entry["printed_dimension_check"] = check_relation(PRINTED[key]).reason
+        out.append(entry)
+    return out
+
+
+@lru_cache(maxsize=None)
+def derivation_checks() -> tuple[dict, ...]:
+    """Derived vs transcribed relations (symbolic difference simplifies to 0)."""
+    _, det = cantilever_characteristic()
+    checks = [
+        ("eq3", "J_A = ∫ρ(s² + y²) dV over the bar", arm_inertia(), RELATIONS["eq3"].rhs),
+        ("eq5", "T_A = ∫ρ g s dV, no tail", weight_moment(False), RELATIONS["eq5"].rhs),
+        ("eq5_tail", "T_A = ∫ρ g s dV with a tail", weight_moment(True), RELATIONS["eq5_tail"].rhs),
+        ("eq6", "Euler-Bernoulli cantilever, bending in the plane of rotation", flexural_period(),
+         RELATIONS["eq6"].rhs),
+    ]
+    out = [dict(key=k, derivation=text, derived_latex=latex(a), equal=bool(sp.simplify(a - b) == 0))
+           for k, text, a, b in checks]
+    out.append(dict(key="eq6_characteristic", derivation="det of the clamped-free boundary conditions",
+                    derived_latex=latex(det),
+                    equal=bool(sp.simplify(det - 2 * (1 + sp.cos(x_) * sp.cosh(x_))) == 0)))
+    return tuple(out)
+
+
+def sizing_document(design: RigDesign) -> dict:
+    """The numbers of the ``sizing.json`` document (SI; the application layer adds the case
+    header, :mod:`designcalc.app`)."""
+    p: RigProblem = design.problem
+    st = p.stages
+    doc: dict = {}
+    doc.update({
+        "feasible": design.feasible,
+        "arm": {
+            "length_x": design.length_x, "length_y": design.length_y, "length_z": design.length_z,
+            "effective_length": design.effective_length, "density": p.material.density,
+            "youngs_modulus": p.material.youngs_modulus, "material": p.material.name,
+            "tail_length": design.length_x - design.effective_length, "mass": design.arm_mass,
+            "height_ratio": design.length_y / design.effective_length,
+        },
+        "J_A": design.J_A, "J_B": design.J_B, "J": design.J, "T_A": design.T_A,
+        "K_III": design.K_III, "K_III_per_damper": st.K_III_per_damper,
+        "parallel_dampers": st.parallel_dampers, "damper_curve": st.damper_curve,
+        "natural_period": design.natural_period,
+        "flexural_frequency": design.flexural_frequency,
+        "flexural_frequencies": list(design.flexural_frequencies),
+        "cantilever_roots": list(cantilever_roots(len(design.flexural_frequencies))),
+        "cylinder": {"count": 2, "diameter": design.diameter, "throw": design.throw,
+                     "throw_min": design.throw_min, "p_max": design.p_max, "p_min": design.p_min},
+        "external_torque": {"min": design.T_e_min, "max": design.T_e_max},
+        "operating_points": {
+            "theta_o_range": [st.Theta_II, st.Theta_III], "T_o_range": [st.T_KII, st.T_KIII],
+            "theta_f": design.theta_f, "T_f": design.T_A,
+            "theta_f_range": [st.Theta_0, st.Theta_II], "T_f_range": [0.0, st.T_KII],
+        },
+        "stages": st.to_dict(),
+        "checks": [c.to_dict() for c in design.checks],
+        "infeasibility": design.infeasibility,
+        "choices": design.choices,
+        "arm_length_bounds": [dict(requirement=b.requirement, field=b.field, lower=_nan_to_none(b.lower),
+                                   upper=_nan_to_none(b.upper), description=b.description)
+                              for b in design.bounds],
+        "equations": [dict(key=e["key"], citation=e["citation"], tag=e["tag"], latex=e["latex"])
+                      for e in equation_entries(design.equations_used)],
+        "units": _CONTRACT_NOTE,
+    })
+    return doc
+
+
+def _inputs(p: RigProblem) -> list[dict]:
+    st, req = p.stages, p.requirements
+    rows = [
+        ("Theta_0", st.Theta_0, "[damper] clearance end"), ("Theta_II", st.Theta_II, "[damper] preload angle"),
+        ("Theta_III", st.Theta_III, "[damper] end of stage III"),
+        ("T_KII", st.T_KII, f"[damper] top of the preload × {st.torque_factor:g}"),
+        ("T_KIII", st.T_KIII, f"[damper] end of stage III × {st.torque_factor:g}"),
+        ("K_III", st.K_III, f"{st.parallel_dampers} dampers, curve {st.damper_curve}"),
+        ("J_B", p.shaft_inertia, "[rig] shaft_inertia"),
+        ("rho", p.material.density, "[rig.material] density"),
+        ("E", p.material.youngs_modulus, "[rig.material] youngs_modulus"),
+        ("g", p.gravity, "[rig] gravity"),
+        ("tau_n", req.natural_period, "[rig.requirements] natural_period (target)"),
+        ("f_r", req.min_flexural_frequency, "[rig.requirements] min_flexural_frequency (lower limit of f_1)"),
+        ("p_max", req.max_pressure, "[rig.requirements] max_pressure (upper limit)"),
+    ]
+    return [dict(name=n, symbol_latex=latex(SYMBOLS[n].symbol), description=SYMBOLS[n].description,
+                 value=v, unit=SYMBOLS[n].unit, source=src) for n, v, src in rows]
+
+
+def sizing_report_data(problem: RigProblem, design: RigDesign | None = None) -> dict:
+    """Data of the report's rig-sizing section.
+
+    Parameters
+    ----------
+    problem : RigProblem
+        The sizing problem of a ``rig-sizing`` case.
+    design : RigDesign, optional
+        A design already computed for it.
+
+    Returns
+    -------
+    dict
+        ``title``, ``references``, ``inputs`` (list of {name, symbol_latex, description, value, unit,
+        source}), ``equations`` (list of {key, citation, tag, mark, latex, note, printed_latex?,
+        printed_dimension_check?}; corrected relations carry mark ``[FIX]``), ``corrections``
+        (the [FIX] entries only), ``derivations`` (derived == transcribed), ``dimension_checks``
+        (every relation plus the printed Eqs. 4 and 6), ``results`` (the ``sizing.json`` document),
+        ``checks``, ``feasible``, ``infeasibility`` and ``grid`` (the :func:`sizing_grid`
+        DataFrame, for figures). Values are SI floats; formatting is the report's job.
+    """
+    design = design or design_rig(problem)
+    keys = list(RELATIONS)
+    equations = equation_entries(keys)
+    dims = [check_relation(r).to_dict() for r in RELATIONS.values()]
+    dims += [check_relation(r).to_dict() for r in PRINTED.values()]
+    return {
+        "title": "Step-response rig sizing",
+        "references": ["krak2016"],  # keys of designcalc.report.references.BIBLIOGRAPHY
+        "inputs": _inputs(problem),
+        "equations": equations,
+        "corrections": [e for e in equations if e["tag"] == "FIX"],
+        "derivations": list(derivation_checks()),
+        "dimension_checks": dims,
+        "results": sizing_document(design),
+        "checks": [c.to_dict() for c in design.checks],
+        "feasible": design.feasible,
+        "infeasibility": design.infeasibility,
+        "grid": sizing_grid(problem, design=design),
+    }
