@@ -217,3 +217,11 @@ def test_a_sweep_larger_than_the_default_limit_needs_max_points(tmp_path, capsys
     code = main(["sweep", str(case), "--vary", "inertia.J=2:3:400", "--vary", "damping.zeta=0.01:0.02:300",
                  "--out", str(tmp_path / "s")])
     assert "--max-points" in _refused(code, capsys.readouterr().err, "--vary")
+
+
+def test_a_runup_without_viscous_damping_runs(tmp_path, capsys):
+    """zeta = 0 is allowed (friction alone limits the passage); the formula's steady-state cap was a
+    division by zero (found by the fuzz test)."""
+    text = re.sub(r"^zeta = .*$", "zeta = 0", _text("li2015-fig7-th005"), flags=re.M)
+    code, err = _run(tmp_path, text, verb="runup", capsys=capsys)
+    assert code == 0, err

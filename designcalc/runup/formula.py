@@ -283,7 +283,9 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
         Fh = friction_efficiency(x_eff) * friction_force(params, bb)
         A_new = kdir * float(G_of_x(x_eff)) * max(ga - Fh, 0.0) / (bb.frequency * sq_eff)
         ze = za / bb.frequency
-        A_ss = max(ga - Fh, 0.0) / (2.0 * za * bb.frequency * math.sqrt(max(1.0 - ze * ze, 1e-12)))
+        # without viscous damping the steady-state peak is unbounded (friction alone limits it)
+        A_ss = (max(ga - Fh, 0.0) / (2.0 * za * bb.frequency * math.sqrt(max(1.0 - ze * ze, 1e-12)))
+                if za > 0 else math.inf)
         A_new = min(A_new, A_ss)  # never above the steady-state peak on the backbone
         if A_new <= 0:
             A_new = 1e-3 * A
