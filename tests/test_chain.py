@@ -42,7 +42,19 @@ def test_zero_backlash_single_stage_equals_modal_superposition(method):
     """A linear chain (zero backlash, one clutch stage, no hysteresis, proportional damping
     C = b K) driven by a step torque from rest: the event-segmented nonlinear solver must equal
     the classical modal superposition q = Σ φ_i φ_iᵀ F / ω_i² (1 − e^{−ζω t}(cos ω_d t +
-    ζ/√(1−ζ²) sin ω_d t)). Tolerance 1e-7 of the peak: DOP853 at rtol 1e-10 over ~20 periods."""
+    ζ/√(1−ζ²) sin ω_d t)).
+
+    The third mode (951 Hz, ζ = 0.6) has died out after ~1 ms, and from then on DOP853's step
+    is limited by stability (h·ω₃ ≈ 6), not by accuracy. At the step nodes its remnant is
+    ~5e-12 rad, but the dense output at the sample times amplifies it 100-1000x, and where the
+    samples fall relative to the steps depends on the rounding (CPU, BLAS, numpy SIMD). At the
+    default rtol 1e-10 / atol 1e-12 the error against the modal solution is 2.7e-8 of the peak
+    here (1.9e-7 on the issue's Xeon). Over 320 runs with the inertias and stiffnesses perturbed
+    by a few ulps (emulating another CPU's rounding) the median is 2e-8 and the worst 1.6e-6.
+    A tighter rtol does not help (rtol 1e-11 … 1e-13 at atol 1e-12 have the same spread): the
+    remnant follows atol. So the check of the full state runs the reference at rtol 1e-13 /
+    atol 1e-16, which is not slower (the step is stability-limited). At the default tolerances
+    the two modes DOP853 resolves are checked on their own."""
     b = 2e-4  # C = b K [s]
     k_clutch = 1.0e4
     damper = ClutchDamper.from_breakpoints([(-1.0, -k_clutch), (1.0, k_clutch)], [(0.0, 0.0)], stage_damping=b)
@@ -56,7 +68,8 @@ def test_zero_backlash_single_stage_equals_modal_superposition(method):
                    ClutchDamperCoupling("clutch", "hub", "ground", damper)),
         loads=(AppliedTorque("step", "arm", TorqueTable(np.array([0.0, 0.0]), np.array([0.0, T]))),),
         initial_angles=(0.0, 0.0, 0.0, 0.0), initial_velocities=(0.0, 0.0, 0.0, 0.0))
-    r = simulate_chain(model, 0.25, 5e-4, method=method)
+    # rtol/atol are used by DOP853 only (expm propagates each segment exactly)
+    r = simulate_chain(model, 0.25, 5e-4, method=method, rtol=1e-13, atol=1e-16)
     M = np.diag(J)
     K = np.array([[k12, -k12, 0], [-k12, k12 + k23, -k23], [0, -k23, k23 + k_clutch]])
     w2, phi = eigh(K, M)
@@ -70,7 +83,20 @@ def test_zero_backlash_single_stage_equals_modal_superposition(method):
         resp = 1 - np.exp(-z * w[i] * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
         q += np.outer(phi[:, i], phi[:, i] @ F / w2[i] * resp)
     err = np.max(np.abs(r.theta[:3] - q))
-    assert err < 1e-7 * np.max(np.abs(q))
+    # err / peak over 280 ulp-perturbed runs (see the docstring): DOP853 at rtol 1e-13 / atol
+    # 1e-16: median 1.4e-10, worst 6.1e-9 (the tail is heavy: the worst is 40x the median), so
+    # 1e-7 leaves a factor 16. expm: exact up to rounding, worst 8.2e-14 of 20 runs; 1e-12 leaves
+    # a factor 12.
+    bound = {"DOP853": 1e-7, "expm": 1e-12}[method]
+    assert err < bound * np.max(np.abs(q))
+    if method == "DOP853":
+        # The default tolerances, projected on the two modes DOP853 resolves (8.97 Hz, 160 Hz):
+        # P = Φ₁₂Φ₁₂ᵀM. The 951 Hz dense-output noise is left out (it reaches 1.6e-6 of the peak,
+        # see the docstring). Resolved-mode error / peak over 320 ulp-perturbed runs: median
+        # 6e-11, worst 3.9e-9 (5.7e-10 unperturbed); bound ×10.
+        rd = simulate_chain(model, 0.25, 5e-4, method=method)
+        P = phi[:, :2] @ phi[:, :2].T @ M
+        assert np.max(np.abs(P @ (rd.theta[:3] - q))) < 4e-8 * np.max(np.abs(q))
 
 
 def test_energy_balance_with_backlash_hysteresis_and_stick():
@@ -140,12 +166,22 @@ def test_rigid_spline_limit_reproduces_sdof_step_response(method):
     exact = run_step_response(sdof, 0.6, 2e-4, "exact")
     r = simulate_chain(sdof_chain, 0.6, 2e-4, method=method)
     hub = r.inertia_index("hub")
+    # measured: DOP853 5.7e-11 rad and 6.0e-9 rad/s, expm 2.2e-12 and 1.2e-10, with no spread
+    # over 16 ulp-perturbed runs (the step is accuracy-limited here): factors ≥ 170
     assert np.max(np.abs(r.theta[hub] - exact.theta)) < 1e-8
     assert np.max(np.abs(r.omega[hub] - exact.omega)) < 1e-6
     stick_exact = [e.time for e in exact.events if e.kind == "stick"]
     stick_chain = [e.time for e in r.events if e.kind == "stick" and e.time > 0]
     assert len(stick_chain) == len(stick_exact)
     assert np.allclose(stick_chain, stick_exact, atol=1e-8)
+    # In these 0.6 s there is no stick after t = 0, so the two lists above are empty. The check
+    # that has teeth is the whole sequence: release, stage and reversal events (the chain also
+    # records the initial stick at t = 0). Times differ by 1.0e-11 s (DOP853) and 7e-13 s (expm),
+    # with no spread over 16 ulp-perturbed runs: 1e-8 leaves a factor 1000.
+    ev_exact = [(e.kind, e.time) for e in exact.events]
+    ev_chain = [(e.kind, e.time) for e in r.events if e.time > 0]
+    assert [k for k, _ in ev_chain] == [k for k, _ in ev_exact]
+    assert np.allclose([t for _, t in ev_chain], [t for _, t in ev_exact], rtol=0, atol=1e-8)
 
 
 @pytest.mark.slow
@@ -197,13 +233,18 @@ def test_sdof_reduction_of_the_4dof_powertrain():
 
 def test_speed_profile_derivatives_are_consistent():
     """ω and α of the run-up profile with a varying firing amplitude are the derivatives of θ
-    (central differences, h = 1e-6 s: error O(h²) ~ 1e-8 relative; across a knot the speed is
-    continuous, α may jump, so α is checked only off the knots)."""
+    (central differences; across a knot the speed is continuous, α may jump, so α is checked only
+    off the knots)."""
     from designcalc.chain import SpeedProfile
 
     p = SpeedProfile([0, 0.2, 0.4, 1.0], [0, 20.9, 41.9, 167.6], 2, 0.0,
                      amplitude_times=[0, 0.2, 0.4, 0.7, 1.0], amplitudes=np.radians([0, 2.5, 1.5, 0.35, 0.1]))
-    h = 1e-6
+    # Off the knots the central difference is O(h²). At a knot α jumps (by 103 rad/s² at 0.4 s),
+    # so there the difference is first order: error Δα·h/4, 2.6e-5 rad/s at h = 1e-6, which is
+    # 0.63 of the 4.1e-5 tolerance. At h = 1e-7 it is 2.6e-6 (worst ratio 0.063, a factor 16).
+    # Rounding, ε·|θ|/h ≤ 2e-7 rad/s for ω and ε·|ω|/h ≤ 4e-7 rad/s² for α (worst α ratio 1.1e-3),
+    # stays far below both tolerances.
+    h = 1e-7
     for t in (0.1, 0.2, 0.3, 0.4, 0.55, 0.7, 0.9, 1.0, 1.1):  # knots included: ω must be continuous
         th, w, a = p(t)
         assert w == pytest.approx((p(t + h)[0] - p(t - h)[0]) / (2 * h), rel=1e-6, abs=1e-6)
@@ -283,13 +324,17 @@ def test_two_clutch_dampers_in_series_stick_together():
 
 def test_fast_path_equals_reference_solver():
     """The exact matrix-exponential fast path and the DOP853 reference give the same event
-    sequence (to 1e-8 s) and trajectories (1e-8 rad: the reference's integration error) on the
+    sequence (to 2e-8 s) and trajectories (1e-8 rad: the reference's integration error) on the
     3DOF rig with spline rattle, stage changes, stick and release."""
     m = three_dof()
     a = simulate_chain(m, 0.3, 2e-4)
     b = simulate_chain(m, 0.3, 2e-4, method="expm")
     assert [(e.kind, e.element) for e in a.events] == [(e.kind, e.element) for e in b.events]
-    assert np.allclose([e.time for e in a.events], [e.time for e in b.events], atol=1e-8)
+    # rtol=0: allclose's default rtol 1e-5 would allow 1.9e-6 s at t = 0.19 s. The event times of
+    # DOP853 at rtol 1e-10 differ from the exact expm ones by at most 1.9e-9 s (a stick at 0.189 s;
+    # 5.0e-10 s at rtol 1e-12). The spread over 16 ulp-perturbed runs is nil; bound ×10.
+    assert np.allclose([e.time for e in a.events], [e.time for e in b.events], rtol=0, atol=2e-8)
+    # measured 1.6e-10 rad (6.7e-11 at rtol 1e-12), no spread over 16 ulp-perturbed runs: factor 60
     assert np.max(np.abs(a.theta - b.theta)) < 1e-8
     assert np.all(np.isnan(b.dissipated))  # no energy bookkeeping on the fast path
 

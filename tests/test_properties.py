@@ -69,7 +69,17 @@ def test_no_nan_and_no_energy_created_after_the_ramp(model):
     # exchanged: nearly-zero segment stiffnesses (a hysteresis slope in a clearance) leave a
     # closed-form rounding of ~1e-8 relative; a wrong event rule creates energy at 1e-3 or more.
     scale = np.max(kinetic) + np.max(np.abs(potential)) + 1e-12
-    assert np.all(np.diff(energy) <= 1e-7 * scale)
+    # Plus the rounding floor of V itself. potential_energy accumulates the exact segment
+    # integrals from the leftmost knot and shifts them so that V(0) = 0, so its absolute error
+    # is ~ε·max|V(knot)| over the whole table. Hypothesis seed 5 (--hypothesis-seed=5, no example
+    # database) found two such examples, both with T0 = 2e-39 N·m (motion energy ~1e-81 J), where
+    # the 1e-7·scale tolerance is only 1e-19 J: an "increase" of 2⁻⁵⁶ J = 0.18·ε·max|V| (table
+    # ±2°, max|V| = 0.35 J) and one of 3·2⁻⁵¹ J = 0.07·ε·max|V| (table −11.5°…10°, max|V| = 91 J).
+    # Allowance 10·ε·max|V|, a factor ≥ 55 over both. It is < 1e-11 J for any damper of the
+    # strategy, so for non-degenerate examples 1e-7·scale is the bound.
+    knots = np.unique(np.concatenate([[0.0], model.damper.segments.edges]))
+    v_round = np.finfo(float).eps * np.max(np.abs(model.damper.potential_energy(knots)))
+    assert np.all(np.diff(energy) <= 1e-7 * scale + 10 * v_round)
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -45,13 +45,20 @@ def test_coulomb_decay_is_4H_over_K_per_cycle_and_stops_in_band():
     drops = np.diff(maxima)
     # exact: every full cycle loses 4H/K of amplitude (linear envelope)
     assert np.allclose(drops, -4 * H / K, rtol=1e-9)
+    # rounding allowance: |θ_end| − H/K lies within ±9e-17 over 13 ulp-perturbed runs (J, θ0);
+    # 1e-15 leaves a factor 10
     assert abs(r.theta[-1]) <= H / K + 1e-15
     assert r.events[-1].kind == "stick"
     assert r.stick_intervals[-1][1] == pytest.approx(2.0)
 
 
 def _energy_terms(model, r):
-    """Work in, kinetic, elastic, viscous and friction energies on the sampled solution."""
+    """Work in, kinetic, elastic, viscous and friction energies on the sampled solution.
+
+    The friction work is ∫ (H(θ) + T_c) |dθ| with H integrated exactly in θ between samples (H is
+    piecewise linear: its antiderivative is a continuous piecewise quadratic). A trapezoid rule in
+    time on H(θ)|θ̇| would be first order where H jumps (H·|θ̇| jumps there), with an error up to
+    ½·dt·Σ ΔH·|θ̇| that depends on where the samples fall."""
     from scipy.integrate import cumulative_trapezoid
 
     d = model.damper
@@ -59,7 +66,14 @@ def _energy_terms(model, r):
     kinetic = 0.5 * model.inertia * r.omega ** 2
     elastic = d.potential_energy(r.theta) - d.potential_energy(r.theta[0])
     viscous = cumulative_trapezoid((model.damping + d.stage_damping * d.stiffness(r.theta)) * r.omega ** 2, r.t, initial=0.0)
-    friction = cumulative_trapezoid((d.hysteresis(r.theta) + model.coulomb_torque) * np.abs(r.omega), r.t, initial=0.0)
+    s = d.segments  # H = h_a + h_k θ on segment j; F_j = h_a θ + ½ h_k θ² + c_j, continuous at the edges
+    c = np.zeros(len(s.h_a))
+    for i, e in enumerate(s.edges):
+        c[i + 1] = c[i] + (s.h_a[i] - s.h_a[i + 1]) * e + 0.5 * (s.h_k[i] - s.h_k[i + 1]) * e * e
+    j = s.index(r.theta)
+    F = s.h_a[j] * r.theta + 0.5 * s.h_k[j] * r.theta ** 2 + c[j]
+    step = np.abs(np.diff(F)) + model.coulomb_torque * np.abs(np.diff(r.theta))
+    friction = np.concatenate([[0.0], np.cumsum(step)])
     return w_in, kinetic, elastic, viscous, friction
 
 
@@ -68,9 +82,12 @@ def test_energy_balance_on_the_example_damper(example_model):
     w_in, kinetic, elastic, viscous, friction = _energy_terms(example_model, r)
     residual = w_in - (kinetic + elastic + viscous + friction)
     scale = np.max(np.abs(elastic))
-    # The solution is exact; the residual is the trapezoid error of the three integrals, O(dt²)
-    # with kinks at the ~25 events: with dt = 2 µs it is below 1e-5 of the stored energy.
-    assert np.max(np.abs(residual)) < 1e-5 * scale
+    # The solution is exact, so the residual is quadrature error only. With the friction work
+    # integrated exactly in θ it is O(dt²): residual / scale = 1.1e-7, 2.7e-8, 4.5e-9, 1.1e-9 at
+    # dt = 20, 10, 4, 2 µs. Bound ×10 at dt = 2 µs. (The old trapezoid-in-time friction gave
+    # 4.5e-6, 5.6e-6, 1.8e-6 at dt = 4, 2, 1 µs: first order at the 8° jump of H, with a worst
+    # case of 1.06e-5 against the old bound of 1e-5.)
+    assert np.max(np.abs(residual)) < 1e-8 * scale
 
 
 def test_regularized_converges_to_exact():
