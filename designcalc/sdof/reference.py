@@ -202,7 +202,8 @@ def integrate_events(rig, table, forcing, start, samples, *, rtol: float = 1e-12
             fired = [(float(sol.t_events[i][0]), tag) for i, tag in enumerate(tags) if len(sol.t_events[i])]
             # the earliest; at equal times a stage change before a velocity zero
             hit = min(fired, key=lambda e: (e[0], e[1][0] != "stage"))[1]
-        missed = _missed_edge(sol, t, t1, [(tag[1], fn.edge) for tag, fn in zip(tags, ev_funcs) if tag[0] == "stage"])
+        missed = _missed_edge(sol, t, t1, [(tag[1], fn.edge) for tag, fn in zip(tags, ev_funcs) if tag[0] == "stage"],
+                              include_end=hit is None or hit[0] != "stage")
         if missed is not None:  # an excursion beyond an edge that began and ended inside one step
             t1, hit = missed
             sol_y = sol.sol(t1)
@@ -263,16 +264,18 @@ class _Truncated:
 _INTERIOR = np.array([0.25, 0.5, 0.75])
 
 
-def _missed_edge(sol, t0: float, t1: float, edges: list):
-    """(time, ("stage", d)) of the first crossing of a watched edge before t1 that scipy's endpoint
+def _missed_edge(sol, t0: float, t1: float, edges: list, include_end: bool = True):
+    """(time, ("stage", d)) of the first crossing of a watched edge up to t1 that scipy's endpoint
     sign test missed: an excursion beyond the edge that begins and ends inside one step (a grazing
-    double crossing); found on the dense output at three interior points of every step and polished
-    with Brent's method. None when there is none. ``edges`` are (direction, angle) pairs."""
+    double crossing), or that is still under way at t1 when a velocity zero cut the step there (the
+    top of the excursion); found on the dense output at three interior points of every step and at
+    t1 (``include_end``; not when the event at t1 is the edge crossing itself), polished with
+    Brent's method. None when there is none. ``edges`` are (direction, angle) pairs."""
     if not edges or len(sol.t) < 2:
         return None
     ts = np.asarray(sol.t, dtype=float)
     pts = np.concatenate([ts, (ts[:-1, None] + np.diff(ts)[:, None] * _INTERIOR[None, :]).ravel()])
-    pts = np.unique(pts[(pts >= t0) & (pts < t1)])
+    pts = np.unique(pts[(pts >= t0) & ((pts <= t1) if include_end else (pts < t1))])
     if len(pts) < 2:
         return None
     x = sol.sol(pts)[0]
