@@ -225,3 +225,36 @@ def test_a_runup_without_viscous_damping_runs(tmp_path, capsys):
     text = re.sub(r"^zeta = .*$", "zeta = 0", _text("li2015-fig7-th005"), flags=re.M)
     code, err = _run(tmp_path, text, verb="runup", capsys=capsys)
     assert code == 0, err
+
+
+def test_a_runup_with_a_vanishing_alternating_torque_runs_and_says_so(tmp_path, capsys):
+    """gamma_a = 1e-18: the backbone of a vanishing amplitude and a zero numerical Emax were
+    divisions by zero (found by the fuzz test); now the small-amplitude limit and undefined
+    (null) formula errors with a warning."""
+    import json
+
+    text = re.sub(r"^alternating_torque = .*$", "alternating_torque = 1e-18", _text("li2015-fig7-th005"), flags=re.M)
+    code, err = _run(tmp_path, text, verb="runup", capsys=capsys)
+    assert code == 0 and "no measurable oscillation" in err
+    doc = json.loads((tmp_path / "out" / "runup.json").read_text())
+    assert doc["formula_error"] is None and doc["Emax_formula"] > 0
+
+
+def test_a_diagnosis_of_a_rig_that_starts_in_the_clearance_runs(tmp_path, capsys):
+    """T_o = 0: the rig starts at rest in the clearance, whose stiffness (and natural period) is
+    zero; the record's time scales and the candidates' bounds come from the stage it settles in
+    (before: NaN to int, then a division by zero)."""
+    import pandas as pd
+
+    text = _text("krak2016-single").replace('initial_torque = "957.5 N*m"', "initial_torque = 0")
+    case = tmp_path / "t0.toml"
+    case.write_text(text, encoding="utf-8")
+    assert main(["simulate", str(case), "--out", str(tmp_path / "sim")]) == 0
+    frame = pd.read_csv(tmp_path / "sim" / "timeseries.csv")
+    rng = np.random.default_rng(3)
+    measured = pd.DataFrame({"t": frame.t, "omega": frame.omega + rng.normal(0, 0.01 * frame.omega.abs().max(), len(frame)),
+                             "torque": frame.excitation})
+    measured.to_csv(tmp_path / "m.csv", index=False)
+    capsys.readouterr()
+    code = main(["diagnose", str(case), "--measured", str(tmp_path / "m.csv"), "--out", str(tmp_path / "d")])
+    assert code == 0, capsys.readouterr().err

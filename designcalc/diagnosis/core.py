@@ -209,6 +209,11 @@ def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale
     m0 = measured[0].metrics
     k = m0.reference_stiffness
     model = problem.runs[0].model
+    if not (math.isfinite(k) and k > 0):  # the rig starts in a stage without stiffness (a clearance):
+        # the stage it settles in, else the stiffest one, sets the scales of the candidates' bounds
+        k = float(model.damper.stiffness(m0.theta_final))
+        if not (math.isfinite(k) and k > 0):
+            k = float(np.max(model.damper.segments.tk_k))
     steps = [abs(r.model.excitation.initial_torque - r.model.excitation.final_torque) for r in problem.runs]
     visited = tuple(dict.fromkeys(s for sig in measured for s in sig.visited))
     return mech.Context(reference_stiffness=k, reference_frequency=math.sqrt(k / model.inertia),

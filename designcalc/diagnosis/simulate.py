@@ -190,7 +190,11 @@ def natural_period(model: SdofStepModel, theta_initial: float) -> float:
     from ..sdof.metrics import normalization
 
     try:
-        return normalization(model.damper, model.inertia, theta_initial).natural_period
+        tau = normalization(model.damper, model.inertia, theta_initial).natural_period
     except ValueError:
-        k = float(np.max(model.damper.segments.tk_k))
-        return 2.0 * math.pi * math.sqrt(model.inertia / k)
+        tau = math.nan
+    if math.isfinite(tau) and tau > 0:
+        return tau
+    # the initial angle lies in a stage without stiffness (a clearance): the stiffest stage
+    k = float(np.max(model.damper.segments.tk_k))
+    return 2.0 * math.pi * math.sqrt(model.inertia / k)

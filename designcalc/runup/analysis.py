@@ -3,6 +3,7 @@ report data)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .averaged import AveragedEstimate, averaged_estimate
@@ -22,17 +23,22 @@ class RunupAnalysis:
 
     @property
     def formula_error(self) -> float:
-        """Relative error of the formula's Emax against the numerical Emax [-]."""
-        return self.estimate.Emax / self.result.Emax - 1.0
+        """Relative error of the formula's Emax against the numerical Emax [-] (NaN when the
+        numerical response has no envelope, Emax = 0)."""
+        return _relative(self.estimate.Emax, self.result.Emax)
 
     @property
     def omega_p_error(self) -> float:
         """Relative error of the formula's Ωp [-]."""
-        return self.estimate.Omega_p / self.result.Omega_p - 1.0
+        return _relative(self.estimate.Omega_p, self.result.Omega_p)
 
     @property
     def warnings(self) -> list[str]:
-        return list(self.result.peak.warnings) + list(self.estimate.warnings)
+        out = list(self.result.peak.warnings) + list(self.estimate.warnings)
+        if not self.result.Emax > 0:
+            out.append("the response has no measurable oscillation about its mean (Emax = 0): the "
+                       "alternating torque is too small for this record; the formula errors are undefined")
+        return out
 
     def to_dict(self) -> dict:
         """The ``runup.json`` numbers (without case metadata)."""
@@ -42,7 +48,7 @@ class RunupAnalysis:
             "Emax_formula": f.Emax, "Omega_p_formula": f.Omega_p,
             "formula_error": self.formula_error, "Omega_p_formula_error": self.omega_p_error,
             "Emax_slowflow": self.slowflow.Emax, "Omega_p_slowflow": self.slowflow.Omega_p,
-            "slowflow_error": self.slowflow.Emax / r.Emax - 1.0,
+            "slowflow_error": _relative(self.slowflow.Emax, r.Emax),
             "warnings": self.warnings,
             "peak_in_edge_region": r.peak.in_edge,
             "method": r.method, "n_events": r.n_events, "n_samples": int(r.t.size),
@@ -56,6 +62,11 @@ class RunupAnalysis:
                            "start_frequency": p.start_frequency,
                            "end_frequency": p.end_frequency},
         }
+
+
+def _relative(estimate: float, reference: float) -> float:
+    """estimate/reference − 1, NaN when the reference is not positive and finite."""
+    return estimate / reference - 1.0 if reference > 0 and math.isfinite(reference) else math.nan
 
 
 def analyse_runup(params: RunupParams, method: str = "fast", steps_per_period: int = 64,

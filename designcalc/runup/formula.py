@@ -190,6 +190,9 @@ def backbone(params: RunupParams, amplitude: float) -> Backbone:
         s0 = min(max((p - e[j]) / R, -1.0), 1.0)
         T += (math.asin(s1) - math.asin(s0)) / math.sqrt(kj)
     T *= 2.0
+    if not T > 0:  # an amplitude below the resolution of the potential: the small-amplitude limit
+        k0 = float(seg.tk_k[int(np.searchsorted(seg.edges, x_eq, side="right"))])
+        return Backbone(amplitude=A, theta_min=lo, theta_max=hi, frequency=math.sqrt(k0))
     return Backbone(amplitude=A, theta_min=lo, theta_max=hi, frequency=2 * math.pi / T)
 
 
