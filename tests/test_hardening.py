@@ -60,7 +60,7 @@ def test_step_case_with_absurd_time_scales_is_refused(tmp_path, capsys, old, new
     assert text.count(old) == 1
     code, err = _run(tmp_path, text.replace(old, new), capsys=capsys)
     line = _refused(code, err, field)
-    assert re.search(r"period|time constant", line)
+    assert re.search(r"period|time constant|beyond", line)  # (1e300 and 1e308 are beyond any SI magnitude)
 
 
 @pytest.mark.parametrize("old, new, field", [
@@ -73,7 +73,7 @@ def test_chain_case_with_absurd_time_scales_is_refused(tmp_path, capsys, old, ne
     assert old in text
     code, err = _run(tmp_path, text.replace(old, new, 1), capsys=capsys)
     line = _refused(code, err, field)
-    assert "steps" in line
+    assert re.search(r"steps|beyond", line)
 
 
 def test_shipped_chains_are_far_inside_the_step_budget():
@@ -258,3 +258,46 @@ def test_a_diagnosis_of_a_rig_that_starts_in_the_clearance_runs(tmp_path, capsys
     capsys.readouterr()
     code = main(["diagnose", str(case), "--measured", str(tmp_path / "m.csv"), "--out", str(tmp_path / "d")])
     assert code == 0, capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ magnitudes out of all proportion
+@pytest.mark.parametrize("value, kind", [("1e300", "torque"), ("1e308 N*m", "torque"), ("2e15 Pa", "pressure"),
+                                         ("1e30 rpm", "angular_velocity"), ("-1e16", "dimensionless")])
+def test_magnitudes_beyond_any_physical_value_are_refused(value, kind):
+    with pytest.raises(InputError) as exc:
+        parse_quantity(float(value) if " " not in value else value, kind, "f")
+    assert "beyond" in exc.value.allowed
+
+
+@pytest.mark.parametrize("case, pattern, new, field", [
+    ("krak2016-single", r'"16 deg", "1500 N\*m"', '"400 deg", "1500 N*m"', "damper.elastic[6][0]"),  # half a turn
+    ("krak2016-single", r'initial_torque = "957.5 N\*m"', 'initial_torque = "1e12 N*m"', "excitation.initial_torque"),
+    ("saleh2015-a1-3dof", r'stiffness = "5e5 N\*m/rad"', "stiffness = 1e-9", "couplings[1].stiffness"),  # deflection
+    ("li2015-fig7-th005", r"^preload = .*$", "preload = 1e30", "runup.preload"),  # order-1 model
+    ("li2015-fig7-th005", r"^start_frequency = .*$", "start_frequency = 2e-10", "runup.start_frequency"),
+    ("li2015-fig7-th005", r"^stiffness_ratio = .*$", "stiffness_ratio = 1e-300", "runup.stiffness_ratio"),
+])
+def test_values_out_of_proportion_are_refused(tmp_path, capsys, case, pattern, new, field):
+    """Found by the fuzz test: overflowing intermediates (ZeroDivisionError, NaN in brentq, an
+    eigenvalue failure, an allocation of the envelope's padding) became refusals up front."""
+    text = _text(case)
+    mutated = re.sub(pattern, new, text, count=1, flags=re.M)
+    assert mutated != text
+    verb = "runup" if case.startswith("li2015-fig7") else "simulate"
+    _refused(*_run(tmp_path, mutated, verb=verb, capsys=capsys), field)
+
+
+def test_measured_values_out_of_proportion_are_refused(tmp_path, capsys):
+    import pandas as pd
+
+    path = _measured(tmp_path, "m.csv")
+    frame = pd.read_csv(path)
+    for name, column, value, field in (("big.csv", "torque", 1e300, "torque[0]"), ("tiny.csv", "omega", 1e-300, "omega"),
+                                       ("huge_T.csv", "torque", 1e9, "torque")):
+        f = frame.copy()
+        f[column] = f[column] * value if column == "omega" else value
+        f.to_csv(tmp_path / name, index=False)
+        code = main(["diagnose", str(CASES / "krak2016-single.toml"), "--measured", str(tmp_path / name),
+                     "--out", str(tmp_path / "d")])
+        line = _refused(code, capsys.readouterr().err, field)
+        assert name in line

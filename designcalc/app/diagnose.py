@@ -75,8 +75,14 @@ def read_runs(case, files, geometry=None, inertia: str | None = None) -> list:
         except InputError as exc:
             raise (exc if exc.source else exc.with_source(str(f))) from None
         _check_motion(run)
+        _check_torque(run, model)
         runs.append(run)
     return runs
+
+
+#: a measured signal whose swing is below this [rad, rad/s, rad/s²] does not move (no
+#: instrument resolves 1e-12 rad)
+MOTION_FLOOR = 1e-12
 
 
 def _check_motion(run) -> None:
@@ -86,11 +92,30 @@ def _check_motion(run) -> None:
 
     for name in run.measured:
         y = run.signal(name)
-        if float(np.ptp(y)) > 1e-12 * max(float(np.max(np.abs(y))), 1e-300):
+        if float(np.ptp(y)) > max(1e-12 * float(np.max(np.abs(y))), MOTION_FLOOR):
             return
     names = " and ".join(run.measured)
     raise InputError(run.measured[0], run.source, f"the record shows no motion ({names} constant over the "
-                     "whole record): there is nothing to diagnose", run.source)
+                     f"whole record, or swinging by less than {MOTION_FLOOR:g} SI): there is nothing to diagnose",
+                     run.source)
+
+
+def _check_torque(run, model) -> None:
+    """Refuse a measured torque that would twist the damper by more than half a turn at rest (a
+    column in the wrong unit, or not a torque)."""
+    from ..elements.damper import MAX_ANGLE
+    from ..sdof.model import static_equilibrium
+
+    if run.torque is None:
+        return
+    for torque in (float(min(run.torque)), float(max(run.torque))):
+        try:
+            angle = static_equilibrium(model.damper, torque)
+        except InputError:
+            continue
+        if abs(angle) > MAX_ANGLE:
+            raise InputError("torque", torque, f"would twist the damper to {angle:.3g} rad at rest, beyond "
+                             f"±{MAX_ANGLE:.4g} rad (half a turn): not a torque of this rig in N·m", run.source)
 
 
 def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,

@@ -68,6 +68,11 @@ class SegmentTable:
         return np.searchsorted(self.edges, theta, side="right")
 
 
+#: breakpoint angles [rad] lie within ±MAX_ANGLE: a clutch damper twists by tens of degrees, never
+#: by half a turn
+MAX_ANGLE = math.pi
+
+
 def _as_sorted_curve(angles, values, name: str, allow_jumps: bool) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(angles, dtype=float)
     y = np.asarray(values, dtype=float)
@@ -75,6 +80,11 @@ def _as_sorted_curve(angles, values, name: str, allow_jumps: bool) -> tuple[np.n
         raise InputError(name, list(zip(angles, values)), "a list of [angle, value] pairs")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise InputError(name, list(zip(x, y)), "all angles and values must be finite")
+    far = np.nonzero(np.abs(x) > MAX_ANGLE)[0]
+    if len(far):
+        i = int(far[0])
+        raise InputError(f"{name}[{i}][0]", float(x[i]), f"a breakpoint angle must lie within ±{MAX_ANGLE:.4g} rad "
+                         "(±180°): a clutch damper never twists by half a turn")
     dx = np.diff(x)
     bad = np.nonzero(dx < 0)[0]
     if len(bad):

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .units import MAX_MAGNITUDE
 from ..signals.measurement import (Measurement, VibrometerGeometry, cumulative_trapezoid, difference_noise,
                                    vibrometer_to_motion)
 
@@ -131,6 +132,11 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
     data = {}
     for c in use:
         values = pd.to_numeric(frame[c], errors="coerce").to_numpy(dtype=float)
+        big = np.nonzero(np.isfinite(values) & (np.abs(values) > MAX_MAGNITUDE))[0]
+        if len(big):
+            i = int(big[0])
+            raise InputError(f"{c}[{i}]", float(values[i]), f"is beyond ±{MAX_MAGNITUDE:g} (SI): not a measured "
+                             "value of a rig", source)
         data[c] = values
     n0 = len(data["t"])
     if n0 < MIN_SAMPLES:

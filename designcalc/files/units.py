@@ -91,7 +91,24 @@ def _carries_angle(q: pint.Quantity) -> bool:
     return _angle_power(q) != 0
 
 
+#: the largest magnitude [SI] of any value: beyond it a number is not a physical value of a
+#: driveline or rig model (the largest real ones: a steel modulus 2e11 Pa, a mesh stiffness 1e9 N/m)
+#: and products of such numbers overflow double precision
+MAX_MAGNITUDE = 1e15
+
+
 def parse_quantity(value: Any, kind: str, field: str) -> float:
+    """Convert a case-file value to an SI float (see :func:`_parse_si`), refusing a magnitude
+    above :data:`MAX_MAGNITUDE` in SI."""
+    si = _parse_si(value, kind, field)
+    if abs(si) > MAX_MAGNITUDE:
+        unit = KINDS[kind][0] or "(dimensionless)"
+        raise InputError(field, value, f"is {si:.3g} {unit} in SI, beyond ±{MAX_MAGNITUDE:g}: not a physical value "
+                                       f"here; expected {KINDS[kind][1]}")
+    return si
+
+
+def _parse_si(value: Any, kind: str, field: str) -> float:
     """Convert a case-file value to an SI float.
 
     Parameters

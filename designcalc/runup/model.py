@@ -54,6 +54,8 @@ from ..elements.damper import SegmentTable
 from ..errors import InputError
 
 DIRECTIONS = ("up", "down")
+#: the dimensionless parameters are of order 1 (normalized by stage II): each within [1/R, R]
+DIMENSIONLESS_RANGE = 1e3
 
 
 def _finite(field_name: str, value: float, rule: str, ok: bool) -> None:
@@ -143,21 +145,25 @@ class RunupParams:
 
     def __post_init__(self):
         p = self.prefix
+        big = DIMENSIONLESS_RANGE  # the model is normalized by stage II: its numbers are of order 1
         _finite(f"{p}.zeta", self.zeta, "must be a damping ratio >= 0 (and < 1)", 0 <= self.zeta < 1)
-        _finite(f"{p}.stiffness_ratio", self.stiffness_ratio, "must be in (0, 1] (eta = K_I/K_II)",
-                0 < self.stiffness_ratio <= 1)
-        _finite(f"{p}.transition", self.transition, "must be > 0 (stage bound phi)", self.transition > 0)
-        _finite(f"{p}.preload", self.preload, "must be >= 0", self.preload >= 0)
-        _finite(f"{p}.hysteresis", self.hysteresis, "must be >= 0", self.hysteresis >= 0)
-        _finite(f"{p}.mean_torque", self.mean_torque, "must be a finite number", True)
-        _finite(f"{p}.alternating_torque", self.alternating_torque, "must be > 0",
-                self.alternating_torque > 0)
+        _finite(f"{p}.stiffness_ratio", self.stiffness_ratio, f"must be in [{1 / big:g}, 1] (eta = K_I/K_II)",
+                1 / big <= self.stiffness_ratio <= 1)
+        for name in ("transition", "preload", "hysteresis", "alternating_torque"):
+            value = getattr(self, name)
+            lower_ok = value > 0 if name in ("transition", "alternating_torque") else value >= 0
+            _finite(f"{p}.{name}", value, f"must be {'>' if name in ('transition', 'alternating_torque') else '>='} 0 "
+                    f"and at most {big:g} (dimensionless, normalized by stage II)", lower_ok and value <= big)
+        _finite(f"{p}.mean_torque", self.mean_torque, f"must be a finite number within ±{big:g}",
+                abs(self.mean_torque) <= big)
         _finite(f"{p}.sweep_rate", self.sweep_rate,
                 "must be > 0 (the sweep sign is given by 'direction')", self.sweep_rate > 0)
         if self.direction not in DIRECTIONS:
             raise InputError(f"{p}.direction", self.direction, "must be 'up' or 'down'")
-        _finite(f"{p}.start_frequency", self.start_frequency, "must be > 0", self.start_frequency > 0)
-        _finite(f"{p}.end_frequency", self.end_frequency, "must be > 0", self.end_frequency > 0)
+        for name in ("start_frequency", "end_frequency"):
+            value = getattr(self, name)
+            _finite(f"{p}.{name}", value, f"must be in [{1 / big:g}, {big:g}] (in units of the stage-II natural "
+                    "frequency)", 1 / big <= value <= big)
         if self.end_frequency == self.start_frequency:
             raise InputError(f"{p}.end_frequency", self.end_frequency,
                              "must differ from start_frequency")

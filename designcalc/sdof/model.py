@@ -68,6 +68,7 @@ class SdofStepModel:
             raise InputError("initial.theta", self.initial_angle, "must be finite")
         check_time_scales(self.inertia, self.damper, self.damping, self.initial_angle,
                           self.excitation.initial_torque, self.coulomb_torque)
+        check_twist(self.damper, self.excitation, self.coulomb_torque, self.initial_angle)
 
     def initial_state(self) -> tuple[float, float]:
         """(θ(0) [rad], θ̇(0) [rad/s])."""
@@ -144,6 +145,30 @@ def check_time_scales(inertia: float, damper: ClutchDamper, damping: float = 0.0
             raise InputError(field, value, f"the natural period 2π√(J/K_o) of the stage holding the initial "
                              f"angle is {period:.3g} s (J = {inertia:.3g} kg·m², K_o = {k0:.3g} N·m/rad), "
                              f"above {MAX_PERIOD:g} s: the rig would not move in any record")
+
+
+def check_twist(damper: ClutchDamper, excitation: TorqueTable, extra_friction: float = 0.0,
+                initial_angle: float | None = None) -> None:
+    """Refuse a torque that would twist the damper by more than half a turn at rest.
+
+    The static angles under the initial and the final torque (:func:`static_equilibrium`; the end
+    slopes of the curve are extended) and a given initial angle must lie within
+    ±:data:`designcalc.elements.damper.MAX_ANGLE`: a clutch damper never twists that far, and
+    the numbers of such a record would be meaningless.
+    """
+    from ..elements.damper import MAX_ANGLE
+
+    if initial_angle is not None and abs(initial_angle) > MAX_ANGLE:
+        raise InputError("initial.theta", initial_angle, f"must lie within ±{MAX_ANGLE:.4g} rad (±180°)")
+    for name, torque in (("excitation.initial_torque", excitation.initial_torque),
+                         ("excitation.final_torque", excitation.final_torque)):
+        try:
+            angle = static_equilibrium(damper, torque, extra_friction)
+        except InputError:
+            continue  # refused with its own message where the state is needed
+        if abs(angle) > MAX_ANGLE:
+            raise InputError(name, torque, f"would twist the damper to {angle:.3g} rad at rest, beyond ±{MAX_ANGLE:.4g} rad "
+                             "(half a turn): the torque is out of proportion with the damper curve")
 
 
 def _stiffest_point(damper: ClutchDamper) -> tuple[str, float]:

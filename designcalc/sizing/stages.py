@@ -92,8 +92,8 @@ def stage_points(damper: ClutchDamper, parallel_dampers: int, damper_curve: str,
     """
     if damper_curve not in ("per-damper", "total"):
         raise InputError("rig.damper_curve", damper_curve, "must be 'per-damper' or 'total'")
-    if int(parallel_dampers) != parallel_dampers or parallel_dampers < 1:
-        raise InputError("rig.parallel_dampers", parallel_dampers, "must be an integer >= 1")
+    if int(parallel_dampers) != parallel_dampers or not 1 <= parallel_dampers <= 100:
+        raise InputError("rig.parallel_dampers", parallel_dampers, "must be an integer in 1..100")
     drive = {st.number: st for st in damper.stages if st.side == "+"}
     clearance = damper.clearance
     if 2 not in drive or 3 not in drive or not np.isfinite(drive[3].upper):

@@ -305,10 +305,20 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
     """Refuse a chain whose fastest mode is absurdly fast for its record (see :data:`MAX_STEPS`),
     naming the inertia or the coupling that makes it so."""
     rate, i, e = model.rate_bound()
-    if rate <= 0:
+    for n, inertia in enumerate(model.inertias):  # a firing fluctuation is a forcing at n·ω_max
+        if inertia.kind == "driven" and inertia.motion.order and np.any(inertia.motion.amplitudes):
+            firing = inertia.motion.order * float(np.max(np.abs(inertia.motion.speeds)))
+            if firing > rate:
+                steps = doc.simulation.duration * 12.0 * firing / (2 * math.pi)
+                if steps > MAX_STEPS:
+                    raise InputError(f"inertias[{n}].motion.speed", float(np.max(np.abs(inertia.motion.speeds))),
+                                     f"the firing fluctuation (order {inertia.motion.order:g}, up to "
+                                     f"{firing / (2 * math.pi):.3g} Hz) would need {steps:.3g} steps over the "
+                                     f"{doc.simulation.duration:g}-s record, more than {MAX_STEPS:.0e}")
+    if not rate > 0:
         return
-    period = 2 * math.pi / rate
-    steps = doc.simulation.duration * max(12.0 / period, 1e3)
+    period = 2 * math.pi / rate if math.isfinite(rate) else 0.0
+    steps = doc.simulation.duration * max(12.0 / period, 1e3) if period > 0 else math.inf
     if period >= MIN_PERIOD and steps <= MAX_STEPS:
         return
     n = [x.name for x in doc.inertias].index(model.inertias[i].name)
@@ -330,6 +340,33 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
                      f"is out of proportion")
 
 
+MAX_DEFLECTION = {"angle": math.pi, "length": 1.0}  # [rad] torsional couplings, [m] gear meshes
+
+
+def _check_deflections(model: ChainModel, doc: ChainDocument) -> None:
+    """Refuse loads that would deflect a coupling by more than half a turn (a gear mesh by more
+    than 1 m) at rest under the initial or the final loads: a stiffness or a load is then out of
+    proportion (the static state of a tree-shaped chain; other chains are not checked)."""
+    times = [0.0] + ([float(np.max(model.knots))] if len(model.knots) else [])
+    for t in times:
+        try:
+            theta = model.static_state(t)
+        except InputError:
+            continue
+        delta = model.kinematics @ theta
+        for e, c in enumerate(model.couplings):
+            if isinstance(c, ViscousDamper):
+                continue
+            unit = "length" if isinstance(c, GearMesh) else "angle"
+            if not (np.isfinite(delta[e]) and abs(delta[e]) <= MAX_DEFLECTION[unit]):
+                m = [x.name for x in doc.couplings].index(c.name)
+                field = f"couplings[{m}].damper" if isinstance(c, ClutchDamperCoupling) else f"couplings[{m}].stiffness"
+                raise InputError(field, getattr(c, "stiffness", c.name),
+                                 f"the {'initial' if t == 0 else 'final'} loads deflect coupling '{c.name}' by "
+                                 f"{delta[e]:.3g} {'m' if unit == 'length' else 'rad'} at rest, beyond "
+                                 f"{MAX_DEFLECTION[unit]:.4g}: a stiffness or a load is out of proportion")
+
+
 @register_model("chain", ChainDocument)
 def build(doc: ChainDocument) -> ChainModel:
     """Build the :class:`~designcalc.chain.model.ChainModel` of a validated document."""
@@ -339,6 +376,8 @@ def build(doc: ChainDocument) -> ChainModel:
         raise InputError("simulation.rtol", sim.rtol, "must be in (0, 0.01)")
     if not sim.atol > 0:
         raise InputError("simulation.atol", sim.atol, "must be > 0 rad")
+    if not 1 <= sim.max_events <= 10_000_000:
+        raise InputError("simulation.max_events", sim.max_events, "must be an event budget in 1..10,000,000")
     if not doc.inertias:
         raise InputError("inertias", [], "at least one inertia is required")
     inertias = tuple(_inertia(n, i) for n, i in enumerate(doc.inertias))
@@ -348,6 +387,7 @@ def build(doc: ChainDocument) -> ChainModel:
                        backlash_side=doc.initial.backlash_side)
     model = _apply_beta(model, doc)
     _check_time_scales(model, doc)
+    _check_deflections(model, doc)
     init = doc.initial
     names = list(model.names)
     for table, key in ((init.theta, "theta"), (init.omega, "omega")):
