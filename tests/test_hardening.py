@@ -301,3 +301,38 @@ def test_measured_values_out_of_proportion_are_refused(tmp_path, capsys):
                      "--out", str(tmp_path / "d")])
         line = _refused(code, capsys.readouterr().err, field)
         assert name in line
+
+
+@pytest.mark.parametrize("token, field", [("-5.7378\x0045942460842", "omega[57]"), ("58.|2003", "torque[412]"),
+                                          ("abc", "omega[1600]"), ("0.003124\x03", "t[4]")])
+def test_a_garbled_cell_in_a_measured_file_is_refused_not_filled(tmp_path, capsys, token, field):
+    """A corrupt cell is not a missing sample: it was silently interpolated (found by the fuzz test:
+    a NUL byte, a '|' or a control character inserted in a number, a word in a numeric column)."""
+    import pandas as pd
+
+    frame = pd.read_csv(_measured(tmp_path, "m.csv")).astype(object)
+    column, row = field[:-1].split("[")
+    frame.loc[int(row), column] = token
+    frame.to_csv(tmp_path / "bad.csv", index=False)
+    code = main(["diagnose", str(CASES / "krak2016-single.toml"), "--measured", str(tmp_path / "bad.csv"),
+                 "--out", str(tmp_path / "d")])
+    line = _refused(code, capsys.readouterr().err, field)
+    assert "is not a number" in line and f"row {int(row) + 2} of the file" in line
+    assert not (tmp_path / "d").exists()
+
+
+def test_repairs_of_a_measured_file_are_shown_on_stderr(tmp_path, capsys):
+    """Rows sorted, repeated stamps dropped, gaps filled: each repair is a warning line (they were only
+    in diagnosis.json)."""
+    import pandas as pd
+
+    frame = pd.read_csv(_measured(tmp_path, "m.csv"))
+    frame.loc[1600, "omega"] = float("nan")
+    frame.iloc[::-1].to_csv(tmp_path / "reversed.csv", index=False)
+    code = main(["diagnose", str(CASES / "krak2016-single.toml"), "--measured", str(tmp_path / "reversed.csv"),
+                 "--out", str(tmp_path / "d")])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    lines = err.splitlines()
+    assert any(x.startswith("warning: ") and "reversed.csv: t: time was not increasing" in x for x in lines)
+    assert any(x.startswith("warning: ") and "reversed.csv: omega: 1 missing values filled" in x for x in lines)

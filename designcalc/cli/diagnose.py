@@ -65,5 +65,7 @@ def diagnose(
     write_json(out_dir / "diagnosis.json", d.document)
     atomic_write_text(out_dir / "diagnosis.html", html)
     doc = d.document
+    for w in doc["warnings"]:
+        typer.echo(f"warning: {w}", err=True)
     typer.echo(f"{case.id}: cause = {doc['cause']}, gain = {doc['gain']:.2f}, "
                f"noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")

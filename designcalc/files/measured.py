@@ -20,6 +20,8 @@ excitation; samples at t < 0 (pre-trigger) are kept.
 
 Checks and repairs (every repair is recorded in :attr:`Measurement.warnings`):
 
+* a cell that is neither a number nor a missing-value mark (empty, ``NaN``, ``NA``, ``null``...)
+  is refused: the file is corrupt;
 * NaN or empty cells: isolated gaps (at most 3 consecutive samples, at most 1 % of the record) are
   filled by linear interpolation; leading or trailing gaps are cut off; anything more is refused;
 * unsorted time is sorted; repeated time stamps keep their first sample; a non-uniform time base
@@ -132,6 +134,11 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
     data = {}
     for c in use:
         values = pd.to_numeric(frame[c], errors="coerce").to_numpy(dtype=float)
+        garbled = np.nonzero(np.isnan(values) & frame[c].notna().to_numpy())[0]
+        if len(garbled):  # text that is neither a number nor a missing-value mark: a corrupt file
+            i = int(garbled[0])
+            raise InputError(f"{c}[{i}]", str(frame[c].iloc[i]), f"is not a number (row {i + 2} of the file; "
+                             "a missing value is an empty cell or NaN)", source)
         big = np.nonzero(np.isfinite(values) & (np.abs(values) > MAX_MAGNITUDE))[0]
         if len(big):
             i = int(big[0])
