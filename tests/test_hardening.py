@@ -276,6 +276,8 @@ def test_magnitudes_beyond_any_physical_value_are_refused(value, kind):
     ("li2015-fig7-th005", r"^preload = .*$", "preload = 1e30", "runup.preload"),  # order-1 model
     ("li2015-fig7-th005", r"^start_frequency = .*$", "start_frequency = 2e-10", "runup.start_frequency"),
     ("li2015-fig7-th005", r"^stiffness_ratio = .*$", "stiffness_ratio = 1e-300", "runup.stiffness_ratio"),
+    # a driven speed of 1.6e6 rpm: within the step budget, but minutes of firing fluctuation (fuzz, 60 s bound)
+    ("li2015-truck-4dof", r'\["1.0 s", "1600 rpm"\]', '["1.0 s", "1.6e6 rpm"]', "inertias[0].motion.speed[3][1]"),
 ])
 def test_values_out_of_proportion_are_refused(tmp_path, capsys, case, pattern, new, field):
     """Found by the fuzz test: overflowing intermediates (ZeroDivisionError, NaN in brentq, an

@@ -36,6 +36,11 @@ def _check(field_name: str, value: float, ok: bool, allowed: str) -> None:
 # ---------------------------------------------------------------------------------------------
 # inertias and prescribed motions
 # ---------------------------------------------------------------------------------------------
+#: a driven speed beyond 100,000 rpm [rad/s] is no vehicle driveline's (engines reach ~10,000 rpm);
+#: the firing fluctuation of such a speed would also take minutes to integrate
+MAX_SPEED = 1e5 * math.pi / 30
+
+
 @dataclass(frozen=True)
 class SpeedProfile:
     """Prescribed rotation θ(t) of a driven inertia (flywheel run-up, Li 2015, Fig. 4a).
@@ -117,6 +122,10 @@ class SpeedProfile:
             raise InputError(f"{p}.speed[{i}][0]", float(t[i]), "times must be strictly increasing")
         if t[0] < 0:
             raise InputError(f"{p}.speed[0][0]", float(t[0]), "must be >= 0 s")
+        if np.any(np.abs(w) > MAX_SPEED):
+            i = int(np.argmax(np.abs(w) > MAX_SPEED))
+            raise InputError(f"{p}.speed[{i}][1]", float(w[i]), f"is beyond ±{MAX_SPEED:.5g} rad/s "
+                             f"({MAX_SPEED * 30 / math.pi:,.0f} rpm): no driveline turns that fast")
         _check(f"{p}.order", self.order, self.order >= 0, "must be a firing order >= 0")
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "speeds", w)

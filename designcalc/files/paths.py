@@ -33,6 +33,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from ..errors import InputError
+from .cases.common import lookup as _lookup
 from .fields import annotation_kind, element_kinds, si_unit
 from .units import parse_quantity
 
@@ -76,16 +77,6 @@ class ParameterPath:
     def unit(self) -> str:
         """Pretty SI unit (``"N·m"``), ``"-"`` for dimensionless, ``""`` for a plain number."""
         return si_unit(self.kind)
-
-
-def _lookup(doc: Any, loc: tuple) -> Any:
-    cur = doc
-    for part in loc:
-        try:
-            cur = cur[part]
-        except (KeyError, IndexError, TypeError):
-            return None
-    return cur
 
 
 def _is_number(value: Any) -> bool:
