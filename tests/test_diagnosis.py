@@ -24,7 +24,7 @@ from designcalc.files.cases import parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
 from designcalc.diagnosis.envelope import stage_decay  # noqa: E402
-from designcalc.diagnosis.simulate import simplify_polyline  # noqa: E402
+from designcalc.signals.forcing import simplify_polyline  # noqa: E402
 from designcalc.files.measured import read_measured  # noqa: E402
 
 
@@ -241,8 +241,9 @@ def test_extended_case_expresses_each_mechanism(cause):
 
 def test_pretrigger_samples_and_measured_initial_state(tmp_path):
     """A record with 50 ms of pre-trigger rest (t < 0): the simulation starts at the sample t = 0
-    from the measured angle, and the nominal model then reproduces the noiseless truth exactly
-    (same solver, the measured torque as excitation)."""
+    from the model's own static equilibrium under the measured T(0), the measured angle anchored
+    to it (here they agree: the truth starts there too), and the nominal model then reproduces the
+    noiseless truth exactly (same solver, the measured torque as excitation)."""
     import pandas as pd
 
     from designcalc.diagnosis.simulate import prepare_run, simulate_run
@@ -255,7 +256,9 @@ def test_pretrigger_samples_and_measured_initial_state(tmp_path):
     pd.concat([pre, clean]).to_csv(csv, index=False)
     run = prepare_run(parse_case(text).model, read_measured(csv))
     assert run.t_start == 0.0 and run.index[0] == n_pre
-    assert run.model.initial_angle == clean.theta[0] and run.model.initial_velocity == 0.0
+    assert run.at_rest and run.model.initial_angle is None and run.model.initial_velocity == 0.0
+    assert run.model.initial_state()[0] == pytest.approx(clean.theta[0], rel=1e-12)
+    assert abs(run.theta_shift(run.model)) < 1e-12
     sim = simulate_run(run, with_torque=False)
     # identical arithmetic up to the excitation's knot simplification (flat parts only): 1e-9 rad/s
     assert np.max(np.abs(sim.omega - clean.omega.to_numpy())) < 1e-9

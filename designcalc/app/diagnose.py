@@ -56,9 +56,10 @@ def case_values(case, model) -> tuple[float, float]:
     return float(case.validated.damper.hysteresis_scale), 0.0
 
 
-def read_runs(case, files, geometry=None, inertia: str | None = None) -> list:
+def read_runs(case, files, geometry=None, inertia: str | None = None, channels: dict | None = None) -> list:
     """Read the measured files of ``case``'s rig (:func:`designcalc.files.measured.read_measured`, with
-    the case's natural period and initial angle for the checks). Bad data raises
+    the case's natural period and initial angle for the checks; ``channels`` maps recognised names to
+    the files' channel names, ``{"omega": "ArmVelocity"}``). Bad data raises
     :class:`~designcalc.errors.InputError` naming the file."""
     from ..files.measured import read_measured
     from ..diagnosis.simulate import natural_period
@@ -71,7 +72,8 @@ def read_runs(case, files, geometry=None, inertia: str | None = None) -> list:
     runs = []
     for f in files:
         try:
-            run = read_measured(f, natural_period=tau_n, initial_angle=theta0, geometry=geometry)
+            run = read_measured(f, natural_period=tau_n, initial_angle=theta0, geometry=geometry,
+                                channels=channels)
         except InputError as exc:
             raise (exc if exc.source else exc.with_source(str(f))) from None
         _check_motion(run)
@@ -141,7 +143,8 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
     doc.update(result.to_json())
     text = None
     if result.cause != "none":
-        text = extended_case_text(case, result.case_patch(), result.cause, result.parameters(), list(files))
+        text = extended_case_text(case, result.case_patch(), " + ".join(result.causes), result.parameters(),
+                                  list(files))
     doc["extended_case"] = "extended_case.toml" if text is not None else None
     return CaseDiagnosis(case=case, result=result, document=doc, extended_case=text, files=tuple(files))
 

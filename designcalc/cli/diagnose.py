@@ -1,5 +1,8 @@
 """``designcalc diagnose CASE.toml --measured FILE.csv [FILE2.csv ...] --out DIR``.
 
+The measured files may be CSV, ASAM MDF (``.mf4``) or NI TDMS (``.tdms``); ``--channel
+omega=ArmVelocity`` (repeatable) reads a recognised column from a channel of another name.
+
 Writes ``DIR/diagnosis.json``, ``DIR/diagnosis.html`` and, when a cause is named,
 ``DIR/extended_case.toml`` (see ``docs/diagnosis.md``). Bad input exits 2 with the field named.
 """
@@ -22,7 +25,8 @@ def diagnose(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Nominal case file (TOML, model sdof-step or chain)."),
     more: Optional[List[Path]] = typer.Argument(None, metavar="[FILE2.csv ...]",
                                                 help="Further measured runs of the same rig."),
-    measured: List[Path] = typer.Option(..., "--measured", help="Measured run (CSV); more may follow."),
+    measured: List[Path] = typer.Option(..., "--measured",
+                                        help="Measured run (CSV, MDF .mf4, TDMS .tdms); more may follow."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
     signal: str = typer.Option("auto", "--signal", help="Fit signal: auto | omega | theta | alpha."),
     holdout: str = typer.Option("auto", "--holdout", help="Held-out protocol: auto | window | runs."),
@@ -33,11 +37,16 @@ def diagnose(
     inertia: Optional[str] = typer.Option(None, "--inertia",
                                           help="Chain case: the measured inertia (default: the one carrying the "
                                                "applied torque)."),
+    channel: Optional[List[str]] = typer.Option(None, "--channel", metavar="NAME=CHANNEL",
+                                                help="Read the recognised column NAME (t, theta, omega, alpha, "
+                                                     "torque, u_dot) from the file's CHANNEL, e.g. "
+                                                     "omega=ArmVelocity; repeatable."),
 ) -> None:
     """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it."""
     from ..app import load_case
     from ..app.diagnose import diagnose_case, diagnosis_model, read_runs, vibrometer_geometry
     from ..files.outputs import atomic_write_text, prepare_output_dir, remove_stale, write_json
+    from ..files.measured import parse_channel_options
     from ..report.diagnosis_page import render_html
 
     if signal not in ("auto", "omega", "theta", "alpha"):
@@ -48,11 +57,12 @@ def diagnose(
         raise InputError("--train-fraction", train_fraction, "must be between 0.2 and 0.9")
     if not 1 <= starts <= 10:
         raise InputError("--starts", starts, "must be between 1 and 10")
+    channels = parse_channel_options(channel)
     files = list(measured) + list(more or [])
     case = load_case(case_file)
     model = diagnosis_model(case, inertia)
     geometry = vibrometer_geometry(vibrometer, model)
-    runs = read_runs(case, files, geometry, inertia)  # bad data is refused before the output directory is touched
+    runs = read_runs(case, files, geometry, inertia, channels)  # refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, *files], OUTPUTS)
     d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
                       starts=starts, geometry=geometry, runs=runs, inertia=inertia)

@@ -39,9 +39,10 @@ from . import mechanisms as mech
 from .chainrig import ChainRig
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
 from .fit import FitResult, Problem, error_ratio, fit_baseline, fit_candidate, make_problem, simulate_windows
-from .simulate import Simulated, prepare_run, simulate_run
+from .simulate import Simulated, measured, prepare_run, simulate_run
 
 BIC_THRESHOLD = 10.0
+MAX_MECHANISMS = 3  # forward selection: at most this many mechanisms are named at once
 PENALTY_CHI2 = 0.5e6  # per sample: residuals of unsimulable trial models (fit.PENALTY = 1e3)
 HOLDOUT_THRESHOLD = 4.0
 UNITS = {"omega": "rad/s", "theta": "rad", "alpha": "rad/s^2"}
@@ -75,6 +76,31 @@ class DiagnosisResult:
     remaining: tuple[str, ...]
     gain: float
     warnings: tuple[str, ...] = field(default=())
+    first: FitResult | None = None  # the mechanism named in the first selection step
+    steps: tuple[tuple[FitResult, ...], ...] = ()  # the fits of each forward-selection step
+    residual_baseline: object = None  # designcalc.diagnosis.residuals.ResidualAnalysis
+    residual_extended: object = None
+
+    @property
+    def verdict(self) -> str:
+        """``explained``, ``partially explained`` or ``not explained``: the extended model's
+        residual against the noise, level and whiteness (:func:`designcalc.diagnosis.residuals.verdict`)."""
+        from .residuals import verdict
+
+        return verdict(self.residual_extended, self.residual_baseline if self.final is not None else None)
+
+    @property
+    def unexplained(self) -> list[dict]:
+        """The structure left in the extended model's residual (oscillations, drift, a stage or a
+        regime), each ``{"kind", "description", ...}`` (:func:`designcalc.diagnosis.residuals.analyse`);
+        numbers may be numpy scalars (``designcalc.files.outputs.write_json`` writes plain JSON)."""
+        return [dict(f) for f in self.residual_extended.findings]
+
+    @property
+    def causes(self) -> tuple[str, ...]:
+        """The named mechanisms in the order the forward selection added them (the most important
+        first), ``("none",)`` when nothing is named."""
+        return self.accepted.candidate.causes if self.accepted is not None else (mech.NONE,)
 
     @property
     def gain_excess(self) -> float:
@@ -101,14 +127,44 @@ class DiagnosisResult:
             return {}
         return mech.case_patch(self.final.candidate, self.problem.runs[0].model, self.final.values)
 
+    def nuisance(self) -> dict:
+        """Parameters of the test, not of the rig, estimated with it and never named as a cause:
+        ``velocity_offset`` [rad/s] of a measured ω (the mean over the rest after the motion,
+        :func:`designcalc.diagnosis.fit.velocity_offset`) and ``angle_offset`` [rad] of a measured
+        θ (the mean of measured minus simulated θ over the active record: the sensor's zero). Each is
+        ``{value, stderr, unit}`` (the first run's) with ``per_run`` when there are several runs."""
+        from ..signals.measurement import difference_noise
+
+        out: dict = {}
+        velocity, angle = [], []
+        for i, r in enumerate(self.problem.runs):
+            name = r.measurement.source
+            if r.velocity_offset is not None:
+                velocity.append({"run": name, "value": r.velocity_offset[0], "stderr": r.velocity_offset[1]})
+            if "theta" in r.measurement.measured:
+                # measured minus simulated angle over the active record (the zero of the angle sensor)
+                sim = self.extended.sims[i]
+                sel = (sim.t >= r.t_start) & (sim.t <= self.problem.active_end[i] + 1e-12)
+                raw = r.measurement.theta[r.index[: len(sim.t)]][sel]
+                th = r.measurement.theta
+                n = max(int(np.count_nonzero(sel)), 1)
+                angle.append({"run": name, "value": float(np.mean(raw - sim.theta[sel])),
+                              "stderr": difference_noise(th[-max(len(th) // 10, 8):]) / math.sqrt(n)})
+        for key, rows, unit in (("velocity_offset", velocity, "rad/s"), ("angle_offset", angle, "rad")):
+            if rows:
+                out[key] = {"value": float(rows[0]["value"]), "stderr": float(rows[0]["stderr"]), "unit": unit}
+                if len(self.problem.runs) > 1:
+                    out[key]["per_run"] = [dict(r, value=float(r["value"]), stderr=float(r["stderr"])) for r in rows]
+        return out
+
     def ranking(self) -> list[dict]:
         """Every candidate cause (best variant of each) and the baseline, best score first."""
         best: dict[str, FitResult] = {}
         for f in self.fits:
             if f.cause not in best or f.bic < best[f.cause].bic:
                 best[f.cause] = f
-        if self.accepted is not None:  # the named variant represents its cause
-            best[self.accepted.cause] = self.accepted
+        if self.first is not None:  # the named variant represents its cause
+            best[self.first.cause] = self.first
         rows = list(best.values()) + [self.baseline_fit]
         rows.sort(key=lambda f: f.bic)
         base = self.baseline_fit
@@ -147,6 +203,9 @@ class DiagnosisResult:
         ext_fit = self.accepted if self.accepted is not None else self.baseline_fit
         return {
             "cause": self.cause,
+            "causes": list(self.causes),
+            "verdict": self.verdict,
+            "unexplained": self.unexplained,
             "parameters": self.parameters(),
             "ranking": self.ranking(),
             "baseline": view(self.baseline_fit, self.baseline),
@@ -177,20 +236,60 @@ class DiagnosisResult:
                          "the mean square that the estimated white noise explains removed (the model's own "
                          "error); gain_excess = 1 - extended.error_excess / baseline.error_excess",
             },
+            "nuisance": self.nuisance(),
             "absent": mech.absent(p.runs[0].model),
             "warnings": list(self.warnings),
         }
+
+
+def _residual_analysis(problem: Problem, view: ModelView):
+    """The residual of one model (baseline or extended) over every run's active window, analysed
+    (:func:`designcalc.diagnosis.residuals.analyse`) with the model's impact times, the damper stage
+    and the impact regime of every sample, and the rig's natural frequency as a suspect."""
+    from .residuals import ResidualRun, analyse
+
+    runs = []
+    f_n = None
+    for i, (r, sim, sig) in enumerate(zip(problem.runs, view.sims, view.signatures)):
+        sel = (sim.t >= r.t_start) & (sim.t <= problem.active_end[i] + 1e-12)
+        if np.count_nonzero(sel) < 16:
+            continue
+        res = sim.signal(problem.signal)[sel] - measured(r, sim, problem.signal)[sel]
+        if problem.signal == "theta" and "theta" in r.measurement.measured:
+            res = res - float(np.mean(res))  # the angle offset, profiled out as in the fit
+        model = r.model
+        shift = float(getattr(model, "angle_offset", 0.0))
+        stage = np.array([model.damper.stage_at(float(x)).short for x in sim.theta[sel] - shift], dtype=object)
+        tau_n = sig.metrics.natural_period
+        t_norm = (sim.t[sel] - r.t_start) / tau_n if tau_n > 0 else np.zeros(np.count_nonzero(sel))
+        regime = np.full(len(t_norm), None, dtype=object)
+        for span in sig.metrics.regimes:
+            regime[(t_norm >= span["t_start"]) & (t_norm <= span["t_end"])] = span["regime"]
+        y = measured(r, sim, problem.signal)[sel]
+        ref = float(np.mean(r.measurement.signal(problem.signal)[-max(len(r.measurement.t) // 10, 1):]))
+        if problem.signal == "theta":
+            ref += sim.theta_shift
+        runs.append(ResidualRun(t=sim.t[sel], residual=res, sigma=problem.noise[i], unit=UNITS[problem.signal],
+                                impact_times=np.asarray(sig.metrics.impact_times, dtype=float) + r.t_start,
+                                stage=stage, regime=regime, signal_rms=float(np.sqrt(np.mean((y - ref) ** 2))),
+                                name=r.measurement.source if len(problem.runs) > 1 else ""))
+        if f_n is None and tau_n > 0 and math.isfinite(tau_n):
+            f_n = 1.0 / tau_n
+    return analyse(runs, suspects={"natural_frequency_hz": f_n} if f_n else None)
 
 
 def _params(f: FitResult) -> dict:
     if f.candidate is None:
         return {}
     out = {}
-    for spec, v, s in zip(f.candidate.parameters, f.values, f.stderr):
-        entry = {"value": float(v), "stderr": float(s), "unit": spec.unit}
-        if f.candidate.variant is not None:
-            entry["stage"] = f.candidate.variant
-        out[spec.name] = entry
+    i = 0
+    for part in f.candidate.parts:
+        for spec in part.parameters:
+            entry = {"value": float(f.values[i]), "stderr": float(f.stderr[i]), "unit": spec.unit}
+            if part.variant is not None:
+                entry["stage"] = part.variant
+            out[spec.name] = entry
+            i += 1
     return out
 
 
@@ -272,23 +371,14 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     cands = mech.candidates(model, ctx, causes)
     fits = tuple(_fit_all(problem, cands, n_starts, max_nfev, workers))
 
-    accepted = final = None
+    accepted = final = first = None
     cause = mech.NONE
+    steps: list[tuple[FitResult, ...]] = []
     if fits:
-        # the best score among the candidates that also pass the held-out test
-        best = min(fits, key=lambda f: f.bic)
-        for f in sorted(fits, key=lambda f: f.bic):
-            if (baseline_fit.bic - f.bic > BIC_THRESHOLD
-                    and baseline_fit.chi2_holdout - f.chi2_holdout > HOLDOUT_THRESHOLD):
-                best = accepted = f
-                cause = f.cause
-                break
+        accepted = first = _select(fits, baseline_fit)
+        steps.append(fits)
         if accepted is not None:
-            final = fit_candidate(problem, best.candidate, windows=problem.all_windows, start=best.values,
-                                  max_nfev=max_nfev)
-            if not math.isfinite(final.chi2) or final.chi2 >= PENALTY_CHI2 * max(final.n, 1):
-                final = accepted  # the refit hit unsimulable models: keep the training fit
-        if accepted is not None:
+            cause = accepted.cause
             ordered = sorted(fits, key=lambda f: f.bic)
             for f in ordered:
                 if f.bic < accepted.bic and f is not accepted:
@@ -298,6 +388,26 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
             if second is not None and second.bic - accepted.bic < BIC_THRESHOLD:
                 warnings.append(f"{accepted.cause} and {second.cause} are not clearly separated "
                                 f"(score difference {second.bic - accepted.bic:.1f} < {BIC_THRESHOLD:.0f})")
+        # forward selection: add one more mechanism while one passes the same evidence rules
+        while accepted is not None and len(accepted.candidate.parts) < MAX_MECHANISMS:
+            named = set(accepted.candidate.causes)
+            more = [mech.combine(accepted.candidate, c) for c in cands if c.cause not in named]
+            if not more:
+                break
+            step = tuple(_fit_all(problem, more, n_starts, max_nfev, workers, prefix=accepted.values))
+            steps.append(step)
+            better = _select(step, accepted)
+            if better is None:
+                break
+            accepted = better
+        if accepted is not None and len(accepted.candidate.parts) > 1:
+            accepted = _eliminate(problem, accepted, max_nfev)
+            cause = accepted.candidate.causes[0]
+        if accepted is not None:
+            final = fit_candidate(problem, accepted.candidate, windows=problem.all_windows, start=accepted.values,
+                                  max_nfev=max_nfev)
+            if not math.isfinite(final.chi2) or final.chi2 >= PENALTY_CHI2 * max(final.n, 1):
+                final = accepted  # the refit hit unsimulable models: keep the training fit
     if final is not None:
         ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
         try:
@@ -316,9 +426,15 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         gain = 0.0
         best_txt = ""
         if fits:
+            from . import words
+
             b = min(fits, key=lambda f: f.bic)
-            best_txt = (f" (best candidate {b.label}: score difference {baseline_fit.bic - b.bic:.1f}, "
-                        f"held-out chi2 difference {baseline_fit.chi2_holdout - b.chi2_holdout:.1f})")
+            d = baseline_fit.bic - b.bic
+            dh = baseline_fit.chi2_holdout - b.chi2_holdout
+            best_txt = (f" (the best candidate, {b.label}, {'lowers' if d >= 0 else 'raises'} the score by "
+                        f"{words.score(abs(d))}: {words.evidence(d)} evidence; on the held-out data its chi2 is "
+                        f"{'lower' if dh >= 0 else 'higher'} by {words.score(abs(dh))}, the threshold is "
+                        f"{HOLDOUT_THRESHOLD:.0f} lower)")
         discrepancies.insert(0, "no candidate mechanism explains the data better than the baseline beyond "
                                 f"the noise: cause = none{best_txt}.")
     remaining = []
@@ -328,18 +444,76 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
             name = r.measurement.source if len(problem.runs) > 1 else ""
             remaining += findings(sm, se, res, problem.noise[i], problem.signal, name, what="predicted by the extended model",
                                   p2p_noise=p2p_noise(r, sm))
+    residual_baseline = _residual_analysis(problem, baseline)
+    residual_extended = _residual_analysis(problem, extended) if final is not None else residual_baseline
+    from .residuals import verdict_sentence
+
+    discrepancies.insert(1, "verdict: " + verdict_sentence(residual_extended,
+                                                           residual_baseline if final is not None else None))
     return DiagnosisResult(cause=cause, accepted=accepted, final=final, baseline_fit=baseline_fit, fits=fits,
                            problem=problem, baseline=baseline, extended=extended, measured=measured,
                            discrepancies=tuple(discrepancies), remaining=tuple(remaining), gain=gain,
-                           warnings=tuple(warnings))
+                           warnings=tuple(warnings), first=first, steps=tuple(steps),
+                           residual_baseline=residual_baseline, residual_extended=residual_extended)
 
 
-_JOBS: tuple = ()  # (problem, candidates, n_starts, max_nfev) for forked workers
+def _select(fits, current: FitResult) -> FitResult | None:
+    """The best-scoring fit that beats ``current`` (the baseline, or the mechanisms named so far)
+    by ΔBIC > :data:`BIC_THRESHOLD` on the training data and by Δχ² > :data:`HOLDOUT_THRESHOLD`
+    on the held-out data; None when no fit does."""
+    for f in sorted(fits, key=lambda f: f.bic):
+        if current.bic - f.bic > BIC_THRESHOLD and current.chi2_holdout - f.chi2_holdout > HOLDOUT_THRESHOLD:
+            return f
+    return None
+
+
+def _without(fit: FitResult, drop: int) -> tuple[mech.Candidate, np.ndarray]:
+    """The candidate of ``fit`` without its part ``drop`` and the fitted values of the others."""
+    pieces = [pv for i, pv in enumerate(fit.candidate.split(fit.values)) if i != drop]
+    cand = pieces[0][0] if len(pieces) == 1 else mech.combine(*(p for p, _ in pieces))
+    return cand, np.concatenate([v for _, v in pieces])
+
+
+def _eliminate(problem: Problem, fit: FitResult, max_nfev: int) -> FitResult:
+    """Backward elimination after the forward selection, and the order of importance.
+
+    A mechanism added early can become redundant once later ones are in (uniform viscous
+    damping stands in for stage damping until the Coulomb friction is named). Each named
+    mechanism must still pass the evidence rules against the model without it (ΔBIC >
+    :data:`BIC_THRESHOLD`, held-out Δχ² > :data:`HOLDOUT_THRESHOLD`); the one that fails by the
+    most is dropped and the rest refitted, until all pass. The survivors are then ordered by
+    importance: the rise of the score when each is removed, largest first."""
+    while True:
+        reduced = []
+        for i in range(len(fit.candidate.parts)):
+            cand, start = _without(fit, i)
+            reduced.append(fit_candidate(problem, cand, start=start, max_nfev=max_nfev))
+        worth = [(r.bic - fit.bic, r.chi2_holdout - fit.chi2_holdout) for r in reduced]
+        weak = [i for i, (db, dh) in enumerate(worth) if not (db > BIC_THRESHOLD and dh > HOLDOUT_THRESHOLD)]
+        if not weak:
+            break
+        fit = reduced[min(weak, key=lambda i: worth[i][0])]
+        if len(fit.candidate.parts) == 1:
+            return fit
+    order = sorted(range(len(worth)), key=lambda i: -worth[i][0])
+    if order == list(range(len(order))):
+        return fit
+    pieces = fit.candidate.split(fit.values)
+    cand = mech.combine(*(pieces[i][0] for i in order))
+    values = np.concatenate([pieces[i][1] for i in order])
+    k = [len(p.parameters) for p in fit.candidate.parts]
+    at = np.cumsum([0] + k)
+    idx = np.concatenate([np.arange(at[i], at[i + 1]) for i in order])
+    return dataclasses.replace(fit, candidate=cand, values=values, stderr=fit.stderr[idx],
+                               starts=tuple(np.asarray(fit.starts)[idx]) if len(fit.starts) == len(idx) else fit.starts)
+
+
+_JOBS: tuple = ()  # (problem, candidates, n_starts, max_nfev, prefix) for forked workers
 
 
 def _fit_index(i: int) -> FitResult:
-    problem, cands, n_starts, max_nfev = _JOBS
-    f = fit_candidate(problem, cands[i], n_starts=n_starts, max_nfev=max_nfev)
+    problem, cands, n_starts, max_nfev, prefix = _JOBS
+    f = fit_candidate(problem, cands[i], n_starts=n_starts, max_nfev=max_nfev, prefix=prefix)
     return dataclasses.replace(f, candidate=None)  # closures do not pickle; the parent re-attaches
 
 
@@ -355,7 +529,8 @@ def _workers(requested: int | None, n: int, heavy: bool) -> int:
     return max(1, min(int(requested), n))
 
 
-def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int | None = None):
+def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int | None = None,
+             prefix: np.ndarray | None = None):
     """Fit every candidate, every variant of a cause included (stiffness_error: one per stage the
     motion visits; a grid screening that fitted only the best few variants missed the true stage
     when two stages gave similar grid costs).
@@ -365,10 +540,10 @@ def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int
     global _JOBS
     n = _workers(workers, len(cands), isinstance(problem.runs[0].model, ChainRig))
     if n <= 1:
-        return [fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev) for c in cands]
+        return [fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev, prefix=prefix) for c in cands]
     from concurrent.futures import ProcessPoolExecutor
 
-    _JOBS = (problem, tuple(cands), n_starts, max_nfev)
+    _JOBS = (problem, tuple(cands), n_starts, max_nfev, prefix)
     try:
         # the two-parameter fits first: the longest jobs start early
         order = sorted(range(len(cands)), key=lambda i: -len(cands[i].parameters))
@@ -382,17 +557,28 @@ def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int
 def _residual_rms(problem: Problem, i: int, sim: Simulated) -> float:
     run = problem.runs[i]
     sel = sim.t <= problem.active_end[i] + 1e-12
-    meas = run.measurement.signal(problem.signal)[run.index[: len(sim.t)]]
+    meas = measured(run, sim, problem.signal)
     return float(np.sqrt(np.mean((sim.signal(problem.signal)[sel] - meas[sel]) ** 2)))
 
 
 def _verdict(acc: FitResult, base: FitResult, final: FitResult) -> str:
-    parts = ", ".join(f"{spec.name} = {v:.4g} ± {s:.2g} {spec.unit}"
-                      for spec, v, s in zip(final.candidate.parameters, final.values, final.stderr))
-    where = f" in stage {final.candidate.variant}" if final.candidate.variant else ""
-    return (f"cause: {acc.cause}{where} ({parts}); it lowers the score by {base.bic - acc.bic:.0f} and the "
-            f"held-out error from {base.error_holdout:.3f} to {acc.error_holdout:.3f} "
-            f"(gain {1 - acc.error_holdout / base.error_holdout:.2f}{_excess_txt(acc, base)}).")
+    """The first finding: the named mechanisms, their parameters and the evidence, in words."""
+    from . import words
+
+    named = []
+    for part, values in final.candidate.split(final.values):
+        k0 = list(final.candidate.parts).index(part)
+        offset = sum(len(p.parameters) for p in final.candidate.parts[:k0])
+        pars = ", ".join(f"{spec.name} = {words.quantity(v, final.stderr[offset + j], spec.unit)}"
+                         for j, (spec, v) in enumerate(zip(part.parameters, values)))
+        where = f" in stage {part.variant}" if part.variant else ""
+        named.append(f"{part.cause}{where} ({pars})")
+    delta = base.bic - acc.bic
+    gain = 1 - acc.error_holdout / base.error_holdout
+    return (f"cause{'s' if len(named) > 1 else ''}: {' + '.join(named)}. The evidence is {words.evidence(delta)} "
+            f"(the score falls by {words.score(delta)}, the threshold is {BIC_THRESHOLD:.0f}); the held-out error "
+            f"falls from {words.percent(base.error_holdout)} to {words.percent(acc.error_holdout)} of the signal "
+            f"(gain {gain:.2f}{_excess_txt(acc, base)}).")
 
 
 def _excess_txt(acc: FitResult, base: FitResult) -> str:

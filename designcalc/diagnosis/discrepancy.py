@@ -21,7 +21,7 @@ import numpy as np
 from ..sdof.metrics import StepMetrics, contact_angles, normalization, step_metrics
 from .chainrig import ChainRig
 from .envelope import DecayFit, peak_amplitudes, stage_decay
-from .simulate import PreparedRun, Simulated
+from .simulate import PreparedRun, Simulated, initial_twist
 
 RELEVANT = 0.05  # relative differences below 5 % are not called discrepancies
 
@@ -54,7 +54,7 @@ def signature(run: PreparedRun, t, theta, alpha, torque) -> Signature:
     θ − ``angle_offset`` (:class:`.chainrig.ChainRig`), and the visited stages only after the
     excitation has ended (before, the arm is twisted ahead of the damper by T(t)/K_series)."""
     model = run.model
-    theta0 = float(model.initial_angle)
+    theta0 = initial_twist(model)
     shift = float(getattr(model, "angle_offset", 0.0))
     theta = np.asarray(theta, dtype=float) - shift
     norm = normalization(model.damper, model.inertia, theta0)
@@ -96,7 +96,7 @@ def measured_signature(run: PreparedRun) -> Signature:
     model = run.model
     T = model.excitation(m.t[i] - run.t_start)
     torque = T - model.inertia * m.alpha[i] - model.damping * m.omega[i]  # Eq. (15), Krak 2016
-    return signature(run, m.t[i], m.theta[i], m.alpha[i], torque)
+    return signature(run, m.t[i], m.theta[i] + run.theta_shift(model), m.alpha[i], torque)
 
 
 def simulated_signature(run: PreparedRun, sim: Simulated) -> Signature:
@@ -152,9 +152,12 @@ def findings(meas: Signature, sim: Signature, residual_rms: float, noise: float,
             if first is not None:
                 later = [r for r, k in rel if k >= first[1]]
                 avg = float(np.mean(later))
-                out.append(f"{pre}the decay after period {first[1]} is {_pct(avg)} "
+                span = (f"in period {first[1]}" if first[1] == rel[-1][1]
+                        else f"mean over periods {first[1]} to {rel[-1][1]}")
+                out.append(f"{pre}the decay {'in' if first[1] == rel[-1][1] else 'from'} period {first[1]} "
+                           f"{'is' if first[1] == rel[-1][1] else 'on is'} {_pct(avg)} "
                            f"{'faster' if avg > 0 else 'slower'} than {what} (amplitude decrement per "
-                           f"period, mean over periods {first[1]}-{rel[-1][1]}).")
+                           f"period, {span}).")
             else:
                 out.append(f"{pre}the decay per period agrees with the prediction within {_pct(RELEVANT)} "
                            f"(mean difference {mean * 100:+.0f} %).")
@@ -187,7 +190,8 @@ def findings(meas: Signature, sim: Signature, residual_rms: float, noise: float,
         if big:
             txt = ", ".join(f"period {i}: {pm[i - 1]:.0f} vs {psim[i - 1]:.0f} ({r * 100:+.0f} %)" for i, r in big)
             out.append(f"{pre}the P-P normalised acceleration differs from the prediction by more than "
-                       f"{_pct(2 * RELEVANT)} and more than its noise ({p2p_noise:.0f}) in {txt}.")
+                       f"{_pct(2 * RELEVANT)} and more than its noise spread ({p2p_noise:.3g}, normalised as "
+                       f"Krak 2016, Eq. 14) in {txt}.")
     # per-stage decay law and frequency shift
     sim_stages = {s.stage: s for s in sim.stages}
     for s in meas.stages:

@@ -20,12 +20,17 @@ Each candidate is fitted by bounded least squares (:func:`scipy.optimize.least_s
 region reflective) on parameters normalised to [0, 1] over their bounds (over the logarithm of
 the bounds for a parameter flagged ``log``, the spline stiffness), from several starts: the
 best points of a coarse grid of start values. Standard errors come from the Jacobian at the
-optimum, cov = (JᵀJ)⁻¹ · max(1, χ²/(n − k)) (the factor inflates them when the model does not
-fit to the noise level).
+optimum, cov = (JᵀJ)⁻¹ · max(1, χ²/(n − k)) · n/n_eff: the first factor inflates them when the
+model does not fit to the noise level, the second when the residual is correlated in time (n_eff
+the effective sample size of the residual, Bayley & Hammersley 1946, with Geyer's initial
+monotone sequence estimator, :func:`designcalc.diagnosis.residuals.effective_sample_fraction`):
+a misfit leaves a smooth residual whose samples are not independent, and the plain Jacobian
+errors would claim a precision the data do not carry.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -35,7 +40,7 @@ from scipy.optimize import least_squares
 from ..errors import SimulationError
 from ..signals.measurement import difference_noise
 from .mechanisms import Candidate
-from .simulate import PreparedRun, Simulated, natural_period, simulate_run
+from .simulate import PreparedRun, Simulated, initial_twist, measured, natural_period, simulate_run
 
 PENALTY = 1e3  # normalised residual used when a trial model cannot be simulated
 
@@ -88,6 +93,8 @@ def active_end(run: PreparedRun, sigma_omega: float, tau_n: float) -> float:
     """Record time at which the run's motion has ended (see the module docstring) [s]."""
     m = run.measurement
     t, w = m.t[run.index], m.omega[run.index]
+    if run.velocity_offset is not None:
+        w = w - run.velocity_offset[0]
     dt = m.sample_period
     n = max(int(round(0.25 * tau_n / dt)), 4)
     if len(w) <= n:
@@ -99,15 +106,49 @@ def active_end(run: PreparedRun, sigma_omega: float, tau_n: float) -> float:
     return float(min(max(end, float(t[0]) + 2.0 * tau_n), float(t[-1])))
 
 
+#: samples of rest after the motion needed to estimate a velocity offset
+MIN_REST_SAMPLES = 64
+
+
+def velocity_offset(run: PreparedRun, end: float, tau_n: float) -> tuple[float, float] | None:
+    """(offset, standard error) [rad/s] of a measured ω, from the rest after the motion, or None.
+
+    The rest is where the nominal model of the run is exactly at rest (stick, θ̇ = 0 in the exact
+    solution) for good: from half a natural period after its last motion, and after the active
+    part of the measured run (:func:`active_end`). There the mean of the measured ω is the
+    sensor's offset (a vibrometer's velocity bias), known to σ/√n
+    (:func:`designcalc.signals.measurement.rest_offset`: counted only when that rest is white
+    noise and the mean exceeds three standard errors). None when fewer than
+    :data:`MIN_REST_SAMPLES` samples of rest remain (a record cut before the rig settled: the
+    mean of a decaying motion below the noise is motion, not offset)."""
+    from ..signals.measurement import rest_offset
+
+    m = run.measurement
+    try:
+        sim = simulate_run(run, with_torque=False)
+    except SimulationError:
+        return None
+    moving = np.nonzero(sim.omega != 0.0)[0]
+    still = float(sim.t[moving[-1]]) + 0.5 * tau_n if len(moving) else float(sim.t[0])
+    rest = m.omega[m.t > max(end, still)]
+    if len(rest) < MIN_REST_SAMPLES:
+        return None
+    return rest_offset(rest, tail=1.0)
+
+
 def make_problem(runs, signal: str = "auto", train_fraction: float = 0.6, protocol: str = "auto") -> Problem:
     """Build the fitting problem for prepared runs (see the module docstring)."""
     runs = tuple(runs)
     sig = choose_signal(runs, signal)
     noise = tuple(estimate_noise(r.measurement.signal(sig)) for r in runs)
     ends = []
+    taus = []
     for r in runs:
-        tau = natural_period(r.model, float(r.model.initial_angle))
+        tau = natural_period(r.model, initial_twist(r.model))
+        taus.append(tau)
         ends.append(active_end(r, estimate_noise(r.measurement.omega), tau))
+    runs = tuple(dataclasses.replace(r, velocity_offset=velocity_offset(r, end, tau))
+                 if "omega" in r.measurement.measured else r for r, end, tau in zip(runs, ends, taus))
     if protocol == "auto":
         protocol = "runs" if len(runs) >= 2 else "window"
     if protocol == "runs" and len(runs) < 2:
@@ -140,16 +181,48 @@ def simulate_windows(problem: Problem, models, windows) -> dict[int, Simulated]:
     return {i: simulate_run(problem.runs[i], models[i], until=hi, with_torque=False) for i, hi in need.items()}
 
 
-def residuals(problem: Problem, models, windows) -> np.ndarray:
-    """Normalised residuals (sim − meas)/σ of the fit signal over ``windows``."""
+def residual_series(problem: Problem, models, windows) -> list[np.ndarray]:
+    """Normalised residuals (sim − meas)/σ of the fit signal, one array per window.
+
+    A measured angle has an unknown zero (the angle offset, a nuisance of the test): when θ is the
+    fit signal and was measured, the offset is profiled out per run, the mean residual of the
+    run's windows removed (the least-squares value of a constant, the same for every model)."""
     sims = simulate_windows(problem, models, windows)
     out = []
     for w in windows:
         run, sim = problem.runs[w.run], sims[w.run]
         sel = _mask(run, sim.t, w)
-        meas = run.measurement.signal(problem.signal)[run.index[: len(sim.t)]]
+        meas = measured(run, sim, problem.signal)
         out.append((sim.signal(problem.signal)[sel] - meas[sel]) / problem.noise[w.run])
+    if problem.signal == "theta":
+        for i in {w.run for w in windows}:
+            if "theta" not in problem.runs[i].measurement.measured:
+                continue
+            idx = [k for k, w in enumerate(windows) if w.run == i and len(out[k])]
+            if idx:
+                c = float(np.mean(np.concatenate([out[k] for k in idx])))
+                for k in idx:
+                    out[k] = out[k] - c
+    return out
+
+
+def residuals(problem: Problem, models, windows) -> np.ndarray:
+    """Normalised residuals (sim − meas)/σ of the fit signal over ``windows`` (concatenated)."""
+    out = residual_series(problem, models, windows)
     return np.concatenate(out) if out else np.zeros(0)
+
+
+def effective_fraction(problem: Problem, models, windows) -> float:
+    """n_eff/n of the normalised residuals over ``windows`` (1 for white residuals): a residual
+    correlated in time (a model that does not fit to the noise) carries fewer independent
+    samples than it has (:func:`designcalc.diagnosis.residuals.effective_sample_fraction`)."""
+    from .residuals import autocorrelation, effective_sample_fraction
+
+    series = [r for r in residual_series(problem, models, windows) if len(r) > 2]
+    if not series:
+        return 1.0
+    rho, _ = autocorrelation(series)
+    return effective_sample_fraction(rho, int(sum(len(r) for r in series)))[0]
 
 
 def error_ratio(problem: Problem, sims: dict[int, Simulated], windows, signal: str,
@@ -164,8 +237,8 @@ def error_ratio(problem: Problem, sims: dict[int, Simulated], windows, signal: s
         run, sim = problem.runs[w.run], sims[w.run]
         sel = _mask(run, sim.t, w)
         y = run.measurement.signal(signal)
-        ref = float(np.mean(y[-max(len(y) // 10, 1):]))
-        meas = y[run.index[: len(sim.t)]][sel]
+        ref = float(np.mean(y[-max(len(y) // 10, 1):])) + (sim.theta_shift if signal == "theta" else 0.0)
+        meas = measured(run, sim, signal)[sel]
         num += float(np.sum((sim.signal(signal)[sel] - meas) ** 2))
         if noise_corrected:
             num -= int(np.count_nonzero(sel)) * problem.noise[w.run] ** 2
@@ -216,15 +289,9 @@ def models_for(problem: Problem, candidate: Candidate | None, values) -> list:
 
 def _evaluate_holdout(problem: Problem, models) -> tuple[float, float, float, int]:
     sims = simulate_windows(problem, models, problem.holdout)
-    chi2 = 0.0
-    n = 0
-    for w in problem.holdout:
-        run, sim = problem.runs[w.run], sims[w.run]
-        sel = _mask(run, sim.t, w)
-        meas = run.measurement.signal(problem.signal)[run.index[: len(sim.t)]][sel]
-        r = (sim.signal(problem.signal)[sel] - meas) / problem.noise[w.run]
-        chi2 += float(np.sum(r ** 2))
-        n += int(np.count_nonzero(sel))
+    r = residual_series(problem, models, problem.holdout)
+    chi2 = float(sum(np.sum(x ** 2) for x in r))
+    n = int(sum(len(x) for x in r))
     return (chi2, error_ratio(problem, sims, problem.holdout, problem.signal),
             error_ratio(problem, sims, problem.holdout, "theta"), n,
             error_ratio(problem, sims, problem.holdout, problem.signal, noise_corrected=True))
@@ -245,7 +312,7 @@ def _least_squares(fun, u0, max_nfev):
 
 
 def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max_nfev: int = 40,
-                  windows=None, start: np.ndarray | None = None) -> FitResult:
+                  windows=None, start: np.ndarray | None = None, prefix: np.ndarray | None = None) -> FitResult:
     """Fit one candidate on the training windows (or ``windows``) and score it.
 
     Parameters
@@ -256,6 +323,9 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
         Function evaluations per start (each is one simulation of every training run).
     start : ndarray, optional
         A single start (SI values) instead of the grid (used for the final refit).
+    prefix : ndarray, optional
+        Start values of the first parameters (the mechanisms already named, in a forward
+        selection step): the start grid spans only the others.
     """
     specs = candidate.parameters
     log = np.array([p.log for p in specs], dtype=bool)
@@ -287,7 +357,10 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
     if start is not None:
         starts = [to_u(start)]
     else:
-        grid = np.array(np.meshgrid(*[np.array(p.grid) for p in specs], indexing="ij")).reshape(len(specs), -1).T
+        fixed = np.zeros(0) if prefix is None else np.asarray(prefix, dtype=float)
+        free = specs[len(fixed):]
+        grid = np.array(np.meshgrid(*[np.array(p.grid) for p in free], indexing="ij")).reshape(len(free), -1).T
+        grid = np.hstack([np.tile(fixed, (len(grid), 1)), grid])
         costs = []
         for g in grid:
             r = fun(to_u(g))
@@ -308,13 +381,17 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
     k = len(specs)
     dxdu = np.where(log, x, 1.0) * span  # dx/du (x = exp(w) on a log scale)
     jac = np.asarray(best.jac)  # d r / d u (normalised: well conditioned, unlike d r / d x)
+    models = models_for(problem, candidate, x)
     try:
-        cov_u = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1))
+        fraction = effective_fraction(problem, models, windows)
+    except SimulationError:
+        fraction = 1.0
+    try:
+        cov_u = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1)) / fraction
         stderr = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * dxdu
     except np.linalg.LinAlgError:  # pragma: no cover
         stderr = np.full(k, np.nan)
-    bic = chi2 + k * math.log(max(n, 1)) + 2.0 * math.log(max(candidate.n_variants, 1))
-    models = models_for(problem, candidate, x)
+    bic = chi2 + k * math.log(max(n, 1)) + candidate.choice_penalty
     try:
         ch, e, et, nh, ex = _evaluate_holdout(problem, models)
     except SimulationError:  # cannot be scored on held-out data: it cannot be named

@@ -115,10 +115,63 @@ class Candidate:
     case_patch: Callable[[np.ndarray], dict]
     variant: str | None = None
     n_variants: int = 1
+    members: tuple = ()
+
+    @property
+    def parts(self) -> tuple["Candidate", ...]:
+        """The single mechanisms of this candidate (itself, or those of a :func:`combine`)."""
+        return self.members or (self,)
+
+    @property
+    def causes(self) -> tuple[str, ...]:
+        return tuple(p.cause for p in self.parts)
 
     @property
     def label(self) -> str:
-        return self.cause if self.variant is None else f"{self.cause}[{self.variant}]"
+        return "+".join(p.cause if p.variant is None else f"{p.cause}[{p.variant}]" for p in self.parts)
+
+    @property
+    def choice_penalty(self) -> float:
+        """2 ln m summed over the parts (m variants of a discrete choice, e.g. the stage of a
+        ``stiffness_error``): the information criterion's price of the choice."""
+        return float(sum(2.0 * math.log(max(p.n_variants, 1)) for p in self.parts))
+
+    def split(self, values) -> list[tuple["Candidate", np.ndarray]]:
+        """(part, its values) for each part of the candidate."""
+        out, i = [], 0
+        values = np.asarray(values, dtype=float)
+        for p in self.parts:
+            k = len(p.parameters)
+            out.append((p, values[i:i + k]))
+            i += k
+        return out
+
+
+def combine(*candidates: Candidate) -> Candidate:
+    """Several mechanisms at once (the forward selection of the diagnosis adds one at a time):
+    the parameters are concatenated, the extended model is built by each part in turn and the
+    case patches are merged. The mechanisms of the vocabulary act on different keys of the model
+    (damper stage damping, damping C, Coulomb torque, hysteresis scale, one stage's stiffness,
+    a spline contact), so the order of the parts does not change the model."""
+    parts = tuple(p for c in candidates for p in c.parts)
+    causes = [p.cause for p in parts]
+    if len(set(causes)) != len(causes):
+        raise ValueError(f"a mechanism appears twice in {causes}")
+    probe = Candidate(parts[-1].cause, (), lambda m, v: m, lambda v: {}, members=parts)
+
+    def build(m, v):
+        for part, pv in probe.split(v):
+            m = part.build(m, pv)
+        return m
+
+    def patch(v):
+        out: dict = {}
+        for part, pv in probe.split(v):
+            out.update(part.case_patch(pv))
+        return out
+
+    return Candidate(parts[-1].cause, tuple(x for p in parts for x in p.parameters), build, patch,
+                     variant=parts[-1].variant, n_variants=parts[-1].n_variants, members=parts)
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..elements.excitation import TorqueTable
+from ..signals.forcing import fit_forcing
 from ..signals.measurement import Measurement, difference_noise
 from ..sdof.model import SdofStepModel
 from ..sdof import exact as sdof_exact
@@ -50,32 +51,6 @@ def solve(model: SdofStepModel, samples: np.ndarray, t_end: float) -> np.ndarray
     return out
 
 
-def simplify_polyline(t: np.ndarray, y: np.ndarray, tolerance: float) -> np.ndarray:
-    """Indices of the knots of a piecewise-linear simplification of (t, y) (Douglas–Peucker).
-
-    Every dropped sample lies within ``tolerance`` (vertical distance, unit of y) of the kept
-    polyline. The first and last samples are always kept.
-    """
-    n = len(t)
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        a, b = stack.pop()
-        if b - a < 2:
-            continue
-        seg_t = t[a + 1:b]
-        line = y[a] + (y[b] - y[a]) * (seg_t - t[a]) / (t[b] - t[a])
-        dev = np.abs(y[a + 1:b] - line)
-        i = int(np.argmax(dev))
-        if dev[i] > tolerance:
-            m = a + 1 + i
-            keep[m] = True
-            stack.append((a, m))
-            stack.append((m, b))
-    return np.nonzero(keep)[0]
-
-
 @dataclass(frozen=True)
 class PreparedRun:
     """A measured run and the nominal model set up to reproduce it.
@@ -97,6 +72,20 @@ class PreparedRun:
     model: SdofStepModel
     t_start: float
     index: np.ndarray
+    at_rest: bool = False
+    velocity_offset: tuple[float, float] | None = None  # (value, stderr) [rad/s] of a measured ω
+
+    def theta_shift(self, model) -> float:
+        """What to add to the measured θ to compare it with ``model`` [rad].
+
+        A run released from rest starts at the model's own static equilibrium under the measured
+        T(0) (:func:`designcalc.sdof.model.static_equilibrium`: it depends on the friction and
+        the stiffness being fitted); the measured θ, integrated from the velocity from an assumed
+        start or measured with an unknown zero, is anchored to that state: shifted by
+        θ_model(0) − θ_measured(t_start). A run that starts in motion keeps its measured θ."""
+        if not self.at_rest:
+            return 0.0
+        return float(model.initial_state()[0]) - float(self.measurement.theta[self.index[0]])
 
     @property
     def times(self) -> np.ndarray:
@@ -110,13 +99,21 @@ class PreparedRun:
 def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> PreparedRun:
     """Set the nominal model up for one measured run (excitation and initial state).
 
-    The excitation is the measured torque when the record has one (knots simplified within three
-    times its sample-to-sample noise, or 1e-6 of its range for a clean signal, Douglas–Peucker:
-    a sampled ramp becomes its corner knots), otherwise the case's excitation shifted to the
-    record's time origin. The initial angle is the measured θ at
-    ``t_start``; the initial velocity is the measured θ̇ there, or 0 when that is within three
-    noise levels of rest (a rig released from rest). A chain rig (:mod:`.chainrig`) starts in
-    static equilibrium under the measured torque at t = 0.
+    The excitation is the measured torque when the record has one, fitted by a continuous
+    piecewise-linear function whose knots the data pay for against the torque noise
+    (:func:`designcalc.signals.forcing.fit_forcing`: a noisy ramp becomes its corner knots and the
+    noise is dropped; a clean record is simplified within 1e-6 of its range), otherwise the
+    case's excitation shifted to the record's time origin.
+
+    Initial state: a rig released from rest (the measured θ̇ at ``t_start`` within three noise
+    levels of 0) starts in its own static equilibrium under the forcing's T(0) after quasi-static
+    loading (``initial_angle = None``: every candidate model recomputes it with its own friction
+    and stiffness, Krak 2016, Section 2, objective 4), and the measured θ is anchored to it
+    (:meth:`PreparedRun.theta_shift`). A run that starts in motion starts at its measured θ and
+    θ̇. A chain rig (:mod:`.chainrig`) starts in static equilibrium under the measured torque.
+
+    The velocity offset of the sensor is estimated later, from the rest after the motion
+    (:func:`designcalc.diagnosis.fit.make_problem`).
     """
     t = measurement.t
     first = int(np.searchsorted(t, 0.0, side="left"))
@@ -125,20 +122,19 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     t_start = float(t[first])
     index = np.arange(first, len(t))
     if measurement.torque is not None:
-        T = measurement.torque
-        tol = max(3.0 * difference_noise(T[-max(len(T) // 10, 8):]), 1e-6 * float(np.ptp(T)), 1e-9)
-        knots = simplify_polyline(t, T, tol)
-        excitation = TorqueTable(t[knots] - t_start, T[knots])
+        forcing = fit_forcing(t, measurement.torque)
+        excitation = TorqueTable(forcing.times - t_start, forcing.torques)
     else:
         excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
     if isinstance(nominal, ChainRig):  # released from rest: static state under the measured T(0)
         return PreparedRun(measurement=measurement, model=nominal.with_excitation(excitation), t_start=t_start,
-                           index=index)
+                           index=index, at_rest=True)
     omega = measurement.omega
     noise = difference_noise(omega[-max(len(omega) // 10, 8):])
     v0 = float(omega[first])
     if abs(v0) <= 3.0 * noise:
-        v0 = 0.0
+        model = dataclasses.replace(nominal, excitation=excitation, initial_angle=None, initial_velocity=0.0)
+        return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index, at_rest=True)
     model = dataclasses.replace(nominal, excitation=excitation, initial_angle=float(measurement.theta[first]),
                                 initial_velocity=v0)
     return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index)
@@ -155,9 +151,29 @@ class Simulated:
     alpha: np.ndarray
     slip: np.ndarray
     damper_torque: np.ndarray
+    theta_shift: float = 0.0  # added to the measured θ to compare it with this simulation [rad]
 
     def signal(self, name: str) -> np.ndarray:
         return getattr(self, name)
+
+
+def measured(run: PreparedRun, sim: Simulated, name: str) -> np.ndarray:
+    """The measured signal ``name`` on the samples of ``sim``: θ anchored to the simulated model's
+    initial state (:meth:`PreparedRun.theta_shift`), a measured ω without the sensor's offset
+    (:attr:`PreparedRun.velocity_offset`)."""
+    y = run.measurement.signal(name)[run.index[: len(sim.t)]]
+    if name == "theta":
+        return y + sim.theta_shift
+    if name == "omega" and run.velocity_offset is not None:
+        return y - run.velocity_offset[0]
+    return y
+
+
+def initial_twist(model) -> float:
+    """Damper twist in the model's initial state [rad] (for a chain rig: of its clutch damper)."""
+    if isinstance(model, ChainRig):
+        return float(model.initial_angle)
+    return float(model.initial_state()[0])
 
 
 def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: float | None = None,
@@ -176,12 +192,12 @@ def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: fl
         if not with_torque:
             torque = np.full_like(theta, np.nan)
         return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha,
-                         slip=np.full_like(theta, np.nan), damper_torque=torque)
+                         slip=np.full_like(theta, np.nan), damper_torque=torque, theta_shift=run.theta_shift(model))
     out = solve(model, tau, max(t_end, 1e-12))
     theta, omega, alpha, slip = out.T
     torque = damper_torque(model, tau, theta, omega, slip) if with_torque else np.full_like(theta, np.nan)
     return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha, slip=slip,
-                     damper_torque=torque)
+                     damper_torque=torque, theta_shift=run.theta_shift(model))
 
 
 def natural_period(model: SdofStepModel, theta_initial: float) -> float:

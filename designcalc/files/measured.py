@@ -1,24 +1,38 @@
 """Measured step responses: read, check, repair and complete a rig record.
 
-A measured record is a CSV file with a header row. Recognised columns (names are case-insensitive,
-surrounding blanks ignored; every other column is ignored):
+A measured record is a CSV file with a header row, an ASAM MDF file (``.mf4``, ``.mdf``) or an
+NI TDMS file (``.tdms``), read by :func:`designcalc.files.records.read_record` (the binary formats
+need the optional extra ``designcalc[records]``: asammdf, npTDMS). Recognised columns (names are
+case-insensitive, surrounding blanks ignored; every other column is ignored):
 
-========  ==========  ==========================================================
-column    unit        meaning
-========  ==========  ==========================================================
-``t``     [s]         time, strictly increasing, roughly uniform (required)
-``theta`` [rad]       angle of the inertia θ
-``omega`` [rad/s]     angular velocity θ̇
-``alpha`` [rad/s²]    angular acceleration θ̈
-``torque``[N·m]       applied excitation torque T(t) (optional)
-``u_dot`` [m/s]       raw laser-vibrometer velocity u̇ (needs the rig geometry)
-========  ==========  ==========================================================
+============  ==========  ==========================================================
+column        SI unit     meaning
+============  ==========  ==========================================================
+``t``         [s]         time, strictly increasing, roughly uniform (required)
+``theta``     [rad]       angle of the inertia θ
+``omega``     [rad/s]     angular velocity θ̇
+``alpha``     [rad/s²]    angular acceleration θ̈
+``torque``    [N·m]       applied excitation torque T(t) (optional; ``excitation``, the column
+                          ``designcalc simulate`` writes, is read as the torque when there is no
+                          ``torque`` column; both present is refused as ambiguous)
+``u_dot``     [m/s]       raw laser-vibrometer velocity u̇ (needs the rig geometry)
+============  ==========  ==========================================================
+
+``channels`` maps a recognised name to a channel of another name (``{"omega": "ArmVelocity"}``).
+
+Units: a column without a unit is SI. A CSV header may carry the unit, ``omega [deg/s]``,
+``t [ms]``, ``torque [kN*m]``, ``omega (rpm)``; MDF and TDMS channels carry theirs in the metadata.
+Each is converted to SI once, here, by the project's unit parser
+(:func:`designcalc.files.units.parse_quantity`, with its angle rules: a torque per degree, ``Hz`` or
+``1/min`` for a speed are refused); a unit of the wrong kind for its column is refused naming the
+file, the column, the unit and the expected SI unit.
 
 At least one of ``theta``, ``omega``, ``alpha`` (or ``u_dot`` with a
 :class:`VibrometerGeometry`) is required. The time origin is the case's: t = 0 is the start of the
 excitation; samples at t < 0 (pre-trigger) are kept.
 
-Checks and repairs (every repair is recorded in :attr:`Measurement.warnings`):
+Checks and repairs, the same for every format (every repair is recorded in
+:attr:`Measurement.warnings`):
 
 * a cell that is neither a number nor a missing-value mark (empty, ``NaN``, ``NA``, ``null``...)
   is refused: the file is corrupt;
@@ -29,10 +43,15 @@ Checks and repairs (every repair is recorded in :attr:`Measurement.warnings`):
   interpolation; a gap longer than 5 median steps is refused;
 * fewer than :data:`MIN_SAMPLES` samples, or a record shorter than one natural period
   (when the period is given), is refused;
-* a column that looks like degrees instead of radians is converted with a warning. The test is
-  physical: a clutch damper never winds up by more than a quarter turn, so an angle swing above
-  π/2 rad (for ``omega``: the swing of its integral) is read as degrees; with both ``theta`` and
-  ``omega`` (or ``omega`` and ``alpha``) their consistency decides (a ratio near 180/π).
+* a column without a unit that looks like degrees instead of radians is converted with a warning.
+  The test is physical: a clutch damper never winds up by more than a quarter turn, so an angle
+  swing above π/2 rad (for ``omega``: the swing of its integral) is read as degrees; with both
+  ``theta`` and ``omega`` (or ``omega`` and ``alpha``) their consistency decides (a ratio near
+  180/π). A column with a unit in the file is never guessed.
+
+Channels on different time bases (MDF channel groups, TDMS waveforms of different rates) are
+resampled onto the time base of the angular velocity (else θ, else α) by linear interpolation,
+with a warning (:mod:`designcalc.files.records`).
 
 Missing signals are derived (and marked as derived in :attr:`Measurement.derived`): θ by
 trapezoidal integration of ω from θ(0) (this drifts: the integration accumulates the velocity
@@ -46,21 +65,32 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Callable, Iterable, Mapping
 
 import numpy as np
 
 from ..errors import InputError
+from .records import check_mapping, read_record, unit_factor
 from .units import MAX_MAGNITUDE
-from ..signals.measurement import (Measurement, VibrometerGeometry, cumulative_trapezoid, difference_noise,
+from ..signals.measurement import (Measurement, VibrometerGeometry, cumulative_trapezoid, rest_offset,
                                    vibrometer_to_motion)
 
 MIN_SAMPLES = 64
 SIGNALS = ("theta", "omega", "alpha")
 KNOWN = ("t", "theta", "omega", "alpha", "torque", "u_dot")
+#: recognised name -> its kind of :data:`designcalc.files.units.KINDS` (the unit it is converted from)
+COLUMN_KINDS = {"t": "time", "theta": "angle", "omega": "angular_velocity", "alpha": "angular_acceleration",
+                "torque": "torque", "u_dot": "velocity"}
+#: recognised name -> the names that mean it when it is absent (``excitation``: what ``designcalc
+#: simulate`` writes to timeseries.csv)
+ALIASES = {"torque": ("excitation",)}
+#: the channel whose time base the others are put on, in order of preference (the velocity first)
+REFERENCE = ("omega", "u_dot", "theta", "alpha", "torque")
 QUARTER_TURN = 0.5 * math.pi  # [rad] larger swings cannot be a damper twist: the column is in degrees
 
 
-def _fill_gaps(name: str, y: np.ndarray, source: str, warnings: list[str]) -> np.ndarray:
+def _fill_gaps(name: str, y: np.ndarray, source: str, warnings: list[str],
+               where: Callable[[int], str]) -> np.ndarray:
     bad = ~np.isfinite(y)
     if not np.any(bad):
         return y
@@ -77,19 +107,22 @@ def _fill_gaps(name: str, y: np.ndarray, source: str, warnings: list[str]) -> np
     y = y.copy()
     y[bad] = np.interp(x[bad], x[good], y[good])
     warnings.append(f"{name}: {len(idx)} missing values filled by linear interpolation "
-                    f"(first at row {int(idx[0]) + 2} of the file)")
+                    f"(first at {where(int(idx[0]))})")
     return y
 
 
 def read_measured(path: str | Path, *, natural_period: float | None = None,
                   initial_angle: float | None = None,
-                  geometry: VibrometerGeometry | None = None) -> Measurement:
+                  geometry: VibrometerGeometry | None = None,
+                  channels: Mapping[str, str] | None = None) -> Measurement:
     """Read, check and complete one measured run (see the module docstring).
 
     Parameters
     ----------
     path : path
-        CSV file with a header row.
+        CSV file with a header row (``.csv``, ``.txt``, or any name that is not MDF or TDMS), ASAM
+        MDF (``.mf4``, ``.mdf``) or NI TDMS (``.tdms``) file (:mod:`designcalc.files.records`);
+        never modified.
     natural_period : float, optional
         τ_n of the case [s]; a record shorter than this is refused.
     initial_angle : float, optional
@@ -97,48 +130,42 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
         Without it θ starts at 0 (with a warning).
     geometry : VibrometerGeometry, optional
         Needed to convert a ``u_dot`` column (Krak 2016, Eqs. 11–12).
+    channels : mapping, optional
+        Recognised name (:data:`KNOWN`) -> the channel's name in the file, e.g.
+        ``{"omega": "ArmVelocity"}`` (``designcalc diagnose --channel omega=ArmVelocity``).
 
     Raises
     ------
     InputError
-        Naming the column (and the row, where one is at fault) and what is allowed.
+        Naming the file, the column (and the row, where one is at fault) and what is allowed.
     """
-    import pandas as pd
-
     source = str(path)
-    try:
-        frame = pd.read_csv(path, skipinitialspace=True)
-    except FileNotFoundError:
-        raise InputError("--measured", source, "file not found") from None
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InputError("--measured", source, f"cannot be read as CSV ({exc})") from None
-    frame.columns = [str(c).strip().lower() for c in frame.columns]
-    cols = [c for c in frame.columns if c in KNOWN]
-    dup = sorted({c for c in cols if cols.count(c) > 1})
-    if dup:
-        raise InputError(dup[0], source, "column appears twice", source)
-    if "t" not in frame.columns:
-        raise InputError("t", list(frame.columns), "a time column 't' [s] is required", source)
-    present = [c for c in SIGNALS if c in frame.columns]
-    if "u_dot" in frame.columns and geometry is None and not present:
+    record = read_record(path, KNOWN[1:], time="t", channels=channels, aliases=ALIASES, reference=REFERENCE)
+    found = record.columns
+    present = [c for c in SIGNALS if c in found]
+    if "u_dot" in found and geometry is None and not present:
         raise InputError("u_dot", source, "a raw vibrometer column needs the rig geometry "
                                           "(--vibrometer L_uo,phi_o,phi_f,theta_f)", source)
-    if not present and "u_dot" not in frame.columns:
-        raise InputError("(columns)", list(frame.columns),
+    if not present and "u_dot" not in found:
+        raise InputError("(columns)", list(record.channels),
                          "at least one of theta [rad], omega [rad/s], alpha [rad/s^2] is required", source)
-    warnings: list[str] = []
-    use = ["t"] + present + [c for c in ("torque", "u_dot") if c in frame.columns]
+    warnings: list[str] = list(record.notes)
+    use = ["t"] + present + [c for c in ("torque", "u_dot") if c in found]
     if "u_dot" in use and geometry is None:
         use.remove("u_dot")
         warnings.append("u_dot ignored: no vibrometer geometry was given")
     data = {}
+    explicit = set()  # columns with a unit in the file: converted, never guessed
     for c in use:
-        values = pd.to_numeric(frame[c], errors="coerce").to_numpy(dtype=float)
-        garbled = np.nonzero(np.isnan(values) & frame[c].notna().to_numpy())[0]
-        if len(garbled):  # text that is neither a number nor a missing-value mark: a corrupt file
-            i = int(garbled[0])
-            raise InputError(f"{c}[{i}]", str(frame[c].iloc[i]), f"is not a number (row {i + 2} of the file; "
+        column = record.time if c == "t" else found[c]
+        if column.garbled is not None:  # text that is neither a number nor a missing-value mark: a corrupt file
+            i, text = column.garbled
+            raise InputError(f"{c}[{i}]", text, f"is not a number ({record.where(i)}; "
                              "a missing value is an empty cell or NaN)", source)
+        factor = unit_factor(column.unit, COLUMN_KINDS[c], c, source, column.channel)
+        values = column.values * factor if factor != 1.0 else column.values
+        if column.unit is not None:
+            explicit.add(c)
         big = np.nonzero(np.isfinite(values) & (np.abs(values) > MAX_MAGNITUDE))[0]
         if len(big):
             i = int(big[0])
@@ -169,7 +196,7 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
         warnings.append(f"{first} leading and {len(finite_all) - last} trailing incomplete rows cut off")
         data = {c: v[first:last] for c, v in data.items()}
     for c in use[1:]:
-        data[c] = _fill_gaps(c, data[c], source, warnings)
+        data[c] = _fill_gaps(c, data[c], source, warnings, record.where)
 
     # --- time base: sorted, unique, uniform
     t = data["t"]
@@ -222,7 +249,7 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
                         "geometry (Krak 2016, Eqs. 11-12)")
 
     # --- degrees instead of radians
-    _check_degrees(data, t, source, warnings)
+    _check_degrees(data, t, source, warnings, explicit)
 
     # --- derive the missing signals
     if "omega" not in data:
@@ -250,16 +277,31 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
                        derived=tuple(derived), source=source, warnings=tuple(warnings))
 
 
+def parse_channel_options(items: Iterable[str] | None) -> dict[str, str]:
+    """``["omega=ArmVelocity", "torque=Torque"]`` (the ``--channel`` options) -> ``{"omega":
+    "ArmVelocity", "torque": "Torque"}``; refuses an item without ``=``, a name that is not one of
+    :data:`KNOWN` (listing them) and a name given twice."""
+    pairs: dict[str, str] = {}
+    for item in items or ():
+        key, sep, name = str(item).partition("=")
+        key = key.strip().lower()
+        if not sep or not key or not name.strip():
+            raise InputError("--channel", item, f"expected NAME=CHANNEL with NAME one of {', '.join(KNOWN)}, "
+                                                "e.g. omega=ArmVelocity")
+        if key in pairs:
+            raise InputError("--channel", item, f"{key} is mapped twice")
+        pairs[key] = name.strip()
+    return check_mapping(pairs, KNOWN)
+
+
 def _remove_velocity_offset(omega: np.ndarray, warnings: list[str]) -> np.ndarray:
-    """Remove a constant velocity offset when the final tenth of the record is at rest."""
-    tail = omega[-max(len(omega) // 10, 8):]
-    noise = difference_noise(tail)
-    spread = float(np.std(tail))
-    mean = float(np.mean(tail))
-    if noise > 0 and spread < 1.5 * noise and abs(mean) > 3.0 * noise / math.sqrt(len(tail)):
-        warnings.append(f"omega: offset of {mean:.4g} rad/s in the quiet final tenth removed before "
+    """Remove a constant velocity offset when the final tenth of the record is at rest
+    (:func:`designcalc.signals.measurement.rest_offset`)."""
+    found = rest_offset(omega)
+    if found is not None and found[0] != 0.0:
+        warnings.append(f"omega: offset of {found[0]:.4g} rad/s in the quiet final tenth removed before "
                         "integrating theta")
-        return omega - mean
+        return omega - found[0]
     return omega
 
 
@@ -267,8 +309,10 @@ def _swing(y: np.ndarray) -> float:
     return float(np.max(y) - np.min(y))
 
 
-def _check_degrees(data: dict, t: np.ndarray, source: str, warnings: list[str]) -> None:
-    """Convert columns that look like degrees (see the module docstring); in place."""
+def _check_degrees(data: dict, t: np.ndarray, source: str, warnings: list[str], explicit=frozenset()) -> None:
+    """Convert columns that look like degrees (see the module docstring); in place. A column in
+    ``explicit`` had its unit in the file: it is never converted here (and serves as the reference
+    for the consistency test)."""
     factor = math.pi / 180.0
     theta_deg = "theta" in data and _swing(data["theta"]) > QUARTER_TURN
     omega_deg = "omega" in data and _swing(cumulative_trapezoid(data["omega"], t)) > QUARTER_TURN
@@ -280,8 +324,10 @@ def _check_degrees(data: dict, t: np.ndarray, source: str, warnings: list[str]) 
             theta_deg = True
         elif 1 / 200.0 < ratio < 1 / 20.0:
             omega_deg = True
+    theta_deg = theta_deg and "theta" not in explicit
+    omega_deg = omega_deg and "omega" not in explicit
     alpha_deg = False
-    if "alpha" in data and "omega" in data:
+    if "alpha" in data and "omega" in data and "alpha" not in explicit:
         d = np.gradient(data["omega"] * (factor if omega_deg else 1.0), t)
         ratio = float(np.sqrt(np.mean(data["alpha"] ** 2)) / max(np.sqrt(np.mean(d ** 2)), 1e-300))
         alpha_deg = 20.0 < ratio < 200.0

@@ -168,7 +168,9 @@ def _parse_si(value: Any, kind: str, field: str) -> float:
             raise InputError(field, value, f"wrong unit; expected {allowed}") from None
     expected = ANGLE_POWER.get(kind, 0)
     if power != expected and (names or expected == 0):
-        if kind == "angular_velocity" and power == 0:
+        if q.dimensionality != Q_(1.0, si_unit).dimensionality:  # not even the angle-free dimension fits
+            why = f"{q.units:~}"
+        elif kind == "angular_velocity" and power == 0:
             why = "a speed without an angle unit is ambiguous (1/min: revolutions or radians?); give rpm or rad/s"
         elif expected == 0:
             why = f"{q.units:~} carries an angle, which does not belong here"
@@ -179,6 +181,16 @@ def _parse_si(value: Any, kind: str, field: str) -> float:
         return float(q.to(si_unit).magnitude)
     except pint.DimensionalityError:
         raise InputError(field, value, f"wrong unit ({q.units:~}); expected {allowed}") from None
+
+
+def is_unit(text: str) -> bool:
+    """True when ``text`` reads as a unit (``"deg/s"``, ``"kN*m"``, ``"ms"``), false for a word that is
+    not one (``"filtered"``) or a bare number; the kind is not checked (see :func:`parse_quantity`)."""
+    try:
+        q = _parse_string(f"1 {text.strip()}")
+    except Exception:  # pint raises many exception types for bad syntax
+        return False
+    return isinstance(q, pint.Quantity) and bool(_unit_names(q))
 
 
 def to_unit(value_si: float, unit: str) -> float:

@@ -101,6 +101,25 @@ def difference_noise(y: np.ndarray) -> float:
     return float(np.std(np.diff(y, 2)) / math.sqrt(6.0))
 
 
+def rest_offset(y: np.ndarray, tail: float = 0.1) -> tuple[float, float] | None:
+    """(offset, standard error) of a signal whose final ``tail`` share is at rest, else None
+    [unit of y].
+
+    The end of a step-response record is at rest when its spread is white noise (standard
+    deviation below 1.5 times the second-difference noise level, :func:`difference_noise`); its
+    mean is then the sensor's offset (a vibrometer velocity bias; Krak 2016, Section 4: "the
+    latter 2 s provides corrections for numerical integration"), known to σ/√n. An offset below
+    three standard errors is not significant and counts as 0."""
+    y = np.asarray(y, dtype=float)
+    tail = y[-max(int(len(y) * tail), 8):]
+    noise = difference_noise(tail)
+    if not noise > 0 or float(np.std(tail)) >= 1.5 * noise:
+        return None
+    mean = float(np.mean(tail))
+    stderr = noise / math.sqrt(len(tail))
+    return (mean if abs(mean) > 3.0 * stderr else 0.0), stderr
+
+
 @dataclass(frozen=True)
 class Measurement:
     """One measured run on a uniform time base (all SI).

@@ -164,22 +164,34 @@ def diagnosis_section(d, case):
     pyplot()  # the report's matplotlib style (Agg, text as paths)
     runs = ", ".join(Path(f).name for f in d.files)
     noise = doc["noise"]
-    verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): cause = {doc['cause']}"
+    verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): "
+               f"cause{'s' if len(doc['causes']) > 1 else ''} = {' + '.join(doc['causes'])}, "
+               f"verdict: {doc['verdict']}"
                + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" else "")
                + f"; noise level {fmt_number(noise['level'], 3)} {noise['unit']} on the fit signal {noise['signal']}.")
     blocks = [Paragraph(verdict, emphasis=True), Paragraph("Findings (what the baseline model gets wrong):")]
     blocks += _paragraphs(doc["discrepancies"])
+    if doc["unexplained"]:
+        blocks.append(Paragraph("Structure the model does not explain:"))
+        blocks += _paragraphs(f["description"] for f in doc["unexplained"])
+    if doc["nuisance"]:
+        blocks.append(Paragraph("Test nuisances (estimated with the fit, never a cause): " + "; ".join(
+            f"{k} = {fmt_number(v['value'], 4)} ± {fmt_number(v['stderr'], 2)} {v['unit']}"
+            for k, v in doc["nuisance"].items()) + "."))
     for title, fig in figures(result):
         note = " (green band: held-out data)" if title.startswith("Overlay") else ""
         blocks.append(figure_block(fig, f"{title}: measured, baseline and extended{note}"))
     blocks.append(_metric_table(result, doc))
     blocks.append(_ranking_table(doc["ranking"]))
     if doc["cause"] != "none":
-        blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {doc['cause']} (all data; "
-                                                          "standard errors from the Jacobian and the noise level)"))
-        latex, desc, cite, status = MECHANISM_EQUATIONS[doc["cause"]]
-        blocks.append(Paragraph(f"Equation of the winning mechanism ({doc['cause']}):"))
-        blocks.append(equation(latex, desc, cite, status))
+        named = " + ".join(doc["causes"])
+        blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {named} (all data; standard "
+                                                          "errors from the Jacobian, the noise level and the "
+                                                          "residual's effective sample size)"))
+        for cause in doc["causes"]:
+            latex, desc, cite, status = MECHANISM_EQUATIONS[cause]
+            blocks.append(Paragraph(f"Equation of the named mechanism {cause}:"))
+            blocks.append(equation(latex, desc, cite, status))
         if doc["remaining_discrepancies"]:
             blocks.append(Paragraph("Remaining discrepancies of the extended model:"))
             blocks += _paragraphs(doc["remaining_discrepancies"])
