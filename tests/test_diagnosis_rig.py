@@ -75,7 +75,10 @@ def test_a_flexible_arm_is_reported_as_unexplained_structure(suite):
 
 @pytest.mark.slow
 def test_quick_suite_meets_the_acceptance_figures(suite):
-    """The whole quick suite (36 scenarios, both rigs): see the module docstring."""
+    """The whole quick suite (36 scenarios, both rigs): see the module docstring. Known gap, not
+    asserted here: the full suite (benchmarks/diagnosis_rig_suite.py without --quick) names a
+    0.2–1.4 % stiffness_error on 4 of its 15 null records, all without pre-trigger samples (the
+    forcing's T(0) rests on the first torque samples; docs/diagnosis.md)."""
     import rig_truth as rt
 
     suite.warm_up()
