@@ -75,10 +75,8 @@ def test_a_flexible_arm_is_reported_as_unexplained_structure(suite):
 
 @pytest.mark.slow
 def test_quick_suite_meets_the_acceptance_figures(suite):
-    """The whole quick suite (36 scenarios, both rigs): see the module docstring. Known gap, not
-    asserted here: the full suite (benchmarks/diagnosis_rig_suite.py without --quick) names a
-    0.2–1.4 % stiffness_error on 4 of its 15 null records, all without pre-trigger samples (the
-    forcing's T(0) rests on the first torque samples; docs/diagnosis.md)."""
+    """The whole quick suite (36 scenarios, both rigs): see the module docstring (the full suite,
+    58 scenarios, is the benchmark's default run; its figures are in docs/diagnosis.md)."""
     import rig_truth as rt
 
     suite.warm_up()
@@ -89,6 +87,7 @@ def test_quick_suite_meets_the_acceptance_figures(suite):
         rows.append(row)
     s = suite.summarise(pd.DataFrame(rows))
     assert s["failed_runs"] == 0
+    assert s["single_correct"] == s["single_total"]
     assert s["false_discoveries_none"] == 0, s["confusion"]
     assert s["pairs_fully_named"] == s["pairs_total"]
     assert s["oov_called_explained"] == 0

@@ -155,6 +155,7 @@ class DiagnosisResult:
                 out[key] = {"value": float(rows[0]["value"]), "stderr": float(rows[0]["stderr"]), "unit": unit}
                 if len(self.problem.runs) > 1:
                     out[key]["per_run"] = [dict(r, value=float(r["value"]), stderr=float(r["stderr"])) for r in rows]
+        out.update(_nuisance_params(self.final if self.final is not None else self.baseline_fit))
         return out
 
     def ranking(self) -> list[dict]:
@@ -288,7 +289,21 @@ def _params(f: FitResult) -> dict:
             entry = {"value": float(f.values[i]), "stderr": float(f.stderr[i]), "unit": spec.unit}
             if part.variant is not None:
                 entry["stage"] = part.variant
-            out[spec.name] = entry
+            if part.cause not in mech.NUISANCES:
+                out[spec.name] = entry
+            i += 1
+    return out
+
+
+def _nuisance_params(f: FitResult | None) -> dict:
+    """The nuisance parameters of the test fitted with ``f``: ``{name: {value, stderr, unit}}``."""
+    if f is None or f.candidate is None:
+        return {}
+    out, i = {}, 0
+    for part in f.candidate.parts:
+        for spec in part.parameters:
+            if part.cause in mech.NUISANCES:
+                out[spec.name] = {"value": float(f.values[i]), "stderr": float(f.stderr[i]), "unit": spec.unit}
             i += 1
     return out
 
@@ -357,8 +372,16 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     warnings = [f"{m.source}: {w}" for m in measurements for w in m.warnings]
 
     measured = tuple(measured_signature(r) for r in problem.runs)
-    baseline_fit = fit_baseline(problem)
-    base_models = [r.model for r in problem.runs]
+    ctx = _context(problem, measured, hysteresis_scale, coulomb_torque)
+    nuis = None  # the initial angle as a nuisance of the joint fit (a record without a torque plateau)
+    if len(problem.runs) == 1 and not isinstance(model, ChainRig) and problem.runs[0].unsettled_torque > 0:
+        nuis = mech.initial_angle_nuisance(model, ctx, problem.runs[0].unsettled_torque)
+    if nuis is None:
+        baseline_fit = fit_baseline(problem)
+        base_models = [r.model for r in problem.runs]
+    else:
+        baseline_fit = fit_candidate(problem, nuis, n_starts=1, max_nfev=max_nfev)
+        base_models = [nuis.build(r.model, baseline_fit.values) for r in problem.runs]
     baseline = _view(problem, base_models)
     discrepancies = []
     for i, (r, sm, sb) in enumerate(zip(problem.runs, measured, baseline.signatures)):
@@ -367,9 +390,8 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         discrepancies += findings(sm, sb, res, problem.noise[i], problem.signal, name,
                                   p2p_noise=p2p_noise(r, sm))
 
-    ctx = _context(problem, measured, hysteresis_scale, coulomb_torque)
     cands = mech.candidates(model, ctx, causes)
-    fits = tuple(_fit_all(problem, cands, n_starts, max_nfev, workers))
+    fits = tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in cands], n_starts, max_nfev, workers))
 
     accepted = final = first = None
     cause = mech.NONE
@@ -389,18 +411,21 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                 warnings.append(f"{accepted.cause} and {second.cause} are not clearly separated "
                                 f"(score difference {second.bic - accepted.bic:.1f} < {BIC_THRESHOLD:.0f})")
         # forward selection: add one more mechanism while one passes the same evidence rules
-        while accepted is not None and len(accepted.candidate.parts) < MAX_MECHANISMS:
+        while accepted is not None and len(accepted.candidate.causes) < MAX_MECHANISMS:
             named = set(accepted.candidate.causes)
-            more = [mech.combine(accepted.candidate, c) for c in cands if c.cause not in named]
+            pieces = [(p, v) for p, v in accepted.candidate.split(accepted.values) if p.cause not in mech.NUISANCES]
+            more = [mech.with_nuisance(mech.combine(*(p for p, _ in pieces), c), nuis)
+                    for c in cands if c.cause not in named]
             if not more:
                 break
-            step = tuple(_fit_all(problem, more, n_starts, max_nfev, workers, prefix=accepted.values))
+            prefix = np.concatenate([v for _, v in pieces])
+            step = tuple(_fit_all(problem, more, n_starts, max_nfev, workers, prefix=prefix))
             steps.append(step)
             better = _select(step, accepted)
             if better is None:
                 break
             accepted = better
-        if accepted is not None and len(accepted.candidate.parts) > 1:
+        if accepted is not None and len(accepted.candidate.causes) > 1:
             accepted = _eliminate(problem, accepted, max_nfev)
             cause = accepted.candidate.causes[0]
         if accepted is not None:
@@ -482,30 +507,35 @@ def _eliminate(problem: Problem, fit: FitResult, max_nfev: int) -> FitResult:
     mechanism must still pass the evidence rules against the model without it (ΔBIC >
     :data:`BIC_THRESHOLD`, held-out Δχ² > :data:`HOLDOUT_THRESHOLD`); the one that fails by the
     most is dropped and the rest refitted, until all pass. The survivors are then ordered by
-    importance: the rise of the score when each is removed, largest first."""
+    importance: the rise of the score when each is removed, largest first (a nuisance part of the
+    test stays, last)."""
+    def mechanisms(f):
+        return [i for i, p in enumerate(f.candidate.parts) if p.cause not in mech.NUISANCES]
+
     while True:
-        reduced = []
-        for i in range(len(fit.candidate.parts)):
+        idx = mechanisms(fit)
+        reduced = {}
+        for i in idx:
             cand, start = _without(fit, i)
-            reduced.append(fit_candidate(problem, cand, start=start, max_nfev=max_nfev))
-        worth = [(r.bic - fit.bic, r.chi2_holdout - fit.chi2_holdout) for r in reduced]
-        weak = [i for i, (db, dh) in enumerate(worth) if not (db > BIC_THRESHOLD and dh > HOLDOUT_THRESHOLD)]
+            reduced[i] = fit_candidate(problem, cand, start=start, max_nfev=max_nfev)
+        worth = {i: (r.bic - fit.bic, r.chi2_holdout - fit.chi2_holdout) for i, r in reduced.items()}
+        weak = [i for i, (db, dh) in worth.items() if not (db > BIC_THRESHOLD and dh > HOLDOUT_THRESHOLD)]
         if not weak:
             break
         fit = reduced[min(weak, key=lambda i: worth[i][0])]
-        if len(fit.candidate.parts) == 1:
+        if len(mechanisms(fit)) == 1:
             return fit
-    order = sorted(range(len(worth)), key=lambda i: -worth[i][0])
+    parts = fit.candidate.parts
+    order = sorted(idx, key=lambda i: -worth[i][0]) + [i for i in range(len(parts)) if i not in idx]
     if order == list(range(len(order))):
         return fit
     pieces = fit.candidate.split(fit.values)
     cand = mech.combine(*(pieces[i][0] for i in order))
     values = np.concatenate([pieces[i][1] for i in order])
-    k = [len(p.parameters) for p in fit.candidate.parts]
-    at = np.cumsum([0] + k)
-    idx = np.concatenate([np.arange(at[i], at[i + 1]) for i in order])
-    return dataclasses.replace(fit, candidate=cand, values=values, stderr=fit.stderr[idx],
-                               starts=tuple(np.asarray(fit.starts)[idx]) if len(fit.starts) == len(idx) else fit.starts)
+    at = np.cumsum([0] + [len(p.parameters) for p in parts])
+    sel = np.concatenate([np.arange(at[i], at[i + 1]) for i in order])
+    return dataclasses.replace(fit, candidate=cand, values=values, stderr=fit.stderr[sel],
+                               starts=tuple(np.asarray(fit.starts)[sel]) if len(fit.starts) == len(sel) else fit.starts)
 
 
 _JOBS: tuple = ()  # (problem, candidates, n_starts, max_nfev, prefix) for forked workers
@@ -567,6 +597,8 @@ def _verdict(acc: FitResult, base: FitResult, final: FitResult) -> str:
 
     named = []
     for part, values in final.candidate.split(final.values):
+        if part.cause in mech.NUISANCES:
+            continue
         k0 = list(final.candidate.parts).index(part)
         offset = sum(len(p.parameters) for p in final.candidate.parts[:k0])
         pars = ", ".join(f"{spec.name} = {words.quantity(v, final.stderr[offset + j], spec.unit)}"

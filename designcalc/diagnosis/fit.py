@@ -270,7 +270,7 @@ class FitResult:
 
     @property
     def cause(self) -> str:
-        return "none" if self.candidate is None else self.candidate.cause
+        return "none" if self.candidate is None or not self.candidate.causes else self.candidate.cause
 
     @property
     def label(self) -> str:

@@ -124,11 +124,13 @@ class Candidate:
 
     @property
     def causes(self) -> tuple[str, ...]:
-        return tuple(p.cause for p in self.parts)
+        """The mechanisms of the candidate (nuisance parts of the test excluded)."""
+        return tuple(p.cause for p in self.parts if p.cause not in NUISANCES)
 
     @property
     def label(self) -> str:
-        return "+".join(p.cause if p.variant is None else f"{p.cause}[{p.variant}]" for p in self.parts)
+        return "+".join(p.cause if p.variant is None else f"{p.cause}[{p.variant}]" for p in self.parts
+                        if p.cause not in NUISANCES) or NONE
 
     @property
     def choice_penalty(self) -> float:
@@ -157,7 +159,9 @@ def combine(*candidates: Candidate) -> Candidate:
     causes = [p.cause for p in parts]
     if len(set(causes)) != len(causes):
         raise ValueError(f"a mechanism appears twice in {causes}")
-    probe = Candidate(parts[-1].cause, (), lambda m, v: m, lambda v: {}, members=parts)
+    named = [p for p in parts if p.cause not in NUISANCES]
+    last = named[-1] if named else parts[-1]
+    probe = Candidate(last.cause, (), lambda m, v: m, lambda v: {}, members=parts)
 
     def build(m, v):
         for part, pv in probe.split(v):
@@ -170,8 +174,42 @@ def combine(*candidates: Candidate) -> Candidate:
             out.update(part.case_patch(pv))
         return out
 
-    return Candidate(parts[-1].cause, tuple(x for p in parts for x in p.parameters), build, patch,
-                     variant=parts[-1].variant, n_variants=parts[-1].n_variants, members=parts)
+    return Candidate(last.cause, tuple(x for p in parts for x in p.parameters), build, patch,
+                     variant=last.variant, n_variants=last.n_variants, members=parts)
+
+
+INITIAL_ANGLE = "initial_angle"
+#: parts of a candidate that are nuisances of the test, not mechanisms of the rig
+NUISANCES = (INITIAL_ANGLE,)
+
+
+def initial_angle_nuisance(model, ctx: "Context", torque_uncertainty: float) -> Candidate:
+    """The initial angle as a nuisance of the joint fit: the static equilibrium under T(0)
+    (:func:`designcalc.sdof.model.static_equilibrium`) plus an offset δ [rad], bounded by five
+    times the torque uncertainty over the reference stiffness, 5 σ_T / K_o.
+
+    Used when the record has no torque plateau before the release (it starts at the release): T(0)
+    then rests on the first few torque samples, and the rest angle it implies is off by about
+    σ_T / K_o; without the nuisance a slightly softer stage absorbs that offset (a false
+    ``stiffness_error`` of 0.2–1.4 % on records of an independent rig simulator). Applied last,
+    after the mechanisms have changed the damper and the friction. Single-inertia models only."""
+    from ..sdof.model import static_equilibrium
+
+    bound = max(5.0 * torque_uncertainty / ctx.reference_stiffness, 1e-9)
+    spec = ParameterSpec("initial_angle_offset", "rad", -bound, bound, 0.0, (0.0,))
+
+    def build(m, v):
+        theta0 = static_equilibrium(m.damper, m.excitation.initial_torque, m.coulomb_torque)
+        return dataclasses.replace(m, initial_angle=theta0 + float(v[0]), initial_velocity=0.0)
+
+    return Candidate(INITIAL_ANGLE, (spec,), build, lambda v: {})
+
+
+def with_nuisance(candidate: Candidate, nuisance: Candidate | None) -> Candidate:
+    """``candidate`` with the nuisance part (last), or unchanged when there is none."""
+    if nuisance is None:
+        return candidate
+    return combine(*(p for p in candidate.parts if p.cause not in NUISANCES), nuisance)
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,9 @@ from . import chainrig
 from .chainrig import ChainRig
 
 
+#: samples of the initial torque plateau below which T(0) counts as unsettled (a nuisance)
+MIN_PLATEAU = 16
+
 #: event budget of one simulation: a 2-s rig record has fewer than 200 events; more means the
 #: solver is caught in a degenerate event loop (the fit then treats the parameter point as a penalty)
 MAX_EVENTS = 2000
@@ -74,6 +77,7 @@ class PreparedRun:
     index: np.ndarray
     at_rest: bool = False
     velocity_offset: tuple[float, float] | None = None  # (value, stderr) [rad/s] of a measured ω
+    unsettled_torque: float = 0.0  # [N·m] uncertainty of the forcing's T(0) without a plateau, else 0
 
     def theta_shift(self, model) -> float:
         """What to add to the measured θ to compare it with ``model`` [rad].
@@ -121,9 +125,15 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
         first = 0
     t_start = float(t[first])
     index = np.arange(first, len(t))
+    unsettled = 0.0
     if measurement.torque is not None:
         forcing = fit_forcing(t, measurement.torque)
         excitation = TorqueTable(forcing.times - t_start, forcing.torques)
+        # the initial torque rests on a plateau before the first corner; a record that starts at
+        # the release has none, and T(0) is known only to about the torque noise
+        plateau = int(np.count_nonzero(t < forcing.times[1])) if len(forcing.times) > 2 else len(t)
+        if plateau < MIN_PLATEAU:
+            unsettled = float(forcing.sigma)
     else:
         excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
     if isinstance(nominal, ChainRig):  # released from rest: static state under the measured T(0)
@@ -134,7 +144,8 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     v0 = float(omega[first])
     if abs(v0) <= 3.0 * noise:
         model = dataclasses.replace(nominal, excitation=excitation, initial_angle=None, initial_velocity=0.0)
-        return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index, at_rest=True)
+        return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index, at_rest=True,
+                           unsettled_torque=unsettled)
     model = dataclasses.replace(nominal, excitation=excitation, initial_angle=float(measurement.theta[first]),
                                 initial_velocity=v0)
     return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index)
