@@ -93,3 +93,26 @@ def test_quick_suite_meets_the_acceptance_figures(suite):
     assert s["oov_called_explained"] == 0
     assert s["arm_mode_reported"] == s["arm_total"]
     assert s["parameter_coverage"] >= 0.9
+
+
+def test_the_release_time_of_a_record_without_torque_is_a_nuisance(suite, tmp_path):
+    """Without a torque column the case's excitation is used; a trigger 3 ms before the release
+    (the ramp at t = +3 ms of the record) is fitted jointly with every model: the trigger delay
+    within 3 SE, stage damping named and covered."""
+    import rig_truth as rt
+
+    from designcalc.cli import main
+
+    scn = next(s for s in rt.scenarios("quick") if s.name == "A/stage_damping/0")
+    text, frame, truth = scn.build()
+    frame = frame.drop(columns=["torque"]).assign(t=frame["t"] + 0.003)
+    (tmp_path / "case.toml").write_text(text)
+    frame.to_csv(tmp_path / "run.csv", index=False)
+    assert main(["diagnose", str(tmp_path / "case.toml"), "--measured", str(tmp_path / "run.csv"),
+                 "--out", str(tmp_path / "out")]) == 0
+    doc = json.loads((tmp_path / "out" / "diagnosis.json").read_text())
+    assert doc["causes"] == ["stage_damping"]
+    delay = doc["nuisance"]["trigger_delay"]
+    assert abs(delay["value"] - 0.003) <= 3 * delay["stderr"] and delay["unit"] == "s"
+    est, c_s = doc["parameters"]["stage_damping"], truth["stage_damping"]["stage_damping"]
+    assert abs(est["value"] - c_s) <= max(3 * est["stderr"], 0.02 * c_s)

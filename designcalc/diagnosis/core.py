@@ -131,8 +131,12 @@ class DiagnosisResult:
         """Parameters of the test, not of the rig, estimated with it and never named as a cause:
         ``velocity_offset`` [rad/s] of a measured ω (the mean over the rest after the motion,
         :func:`designcalc.diagnosis.fit.velocity_offset`) and ``angle_offset`` [rad] of a measured
-        θ (the mean of measured minus simulated θ over the active record: the sensor's zero). Each is
-        ``{value, stderr, unit}`` (the first run's) with ``per_run`` when there are several runs."""
+        θ (the mean of measured minus simulated θ over the active record: the sensor's zero), and
+        the nuisance parameters fitted jointly with the models: ``initial_angle_offset`` [rad] (a
+        record without a torque plateau, :func:`.mechanisms.initial_angle_nuisance`) and
+        ``trigger_delay`` [s] (a record without a torque column,
+        :func:`.mechanisms.trigger_delay_nuisance`). Each is ``{value, stderr, unit}`` (the first
+        run's) with ``per_run`` when there are several runs."""
         from ..signals.measurement import difference_noise
 
         out: dict = {}
@@ -374,8 +378,12 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     measured = tuple(measured_signature(r) for r in problem.runs)
     ctx = _context(problem, measured, hysteresis_scale, coulomb_torque)
     nuis = None  # the initial angle as a nuisance of the joint fit (a record without a torque plateau)
-    if len(problem.runs) == 1 and not isinstance(model, ChainRig) and problem.runs[0].unsettled_torque > 0:
-        nuis = mech.initial_angle_nuisance(model, ctx, problem.runs[0].unsettled_torque)
+    if len(problem.runs) == 1 and not isinstance(model, ChainRig):
+        run0 = problem.runs[0]
+        if run0.unsettled_torque > 0:
+            nuis = mech.initial_angle_nuisance(model, ctx, run0.unsettled_torque)
+        elif run0.measurement.torque is None and run0.at_rest:
+            nuis = mech.trigger_delay_nuisance(run0.t_start, run0.measurement.sample_period)
     if nuis is None:
         baseline_fit = fit_baseline(problem)
         base_models = [r.model for r in problem.runs]

@@ -179,8 +179,34 @@ def combine(*candidates: Candidate) -> Candidate:
 
 
 INITIAL_ANGLE = "initial_angle"
+TRIGGER_DELAY = "trigger_delay"
 #: parts of a candidate that are nuisances of the test, not mechanisms of the rig
-NUISANCES = (INITIAL_ANGLE,)
+NUISANCES = (INITIAL_ANGLE, TRIGGER_DELAY)
+#: latest release after the record's t = 0 searched for a record without a measured torque [s]
+MAX_TRIGGER_DELAY = 0.05
+
+
+def trigger_delay_nuisance(earliest: float, sample_period: float) -> Candidate:
+    """The release time of a record without a measured torque as a nuisance of the joint fit.
+
+    The case's excitation starts at the record's t = 0, but the data acquisition's trigger and the
+    release of the load differ by an unknown delay δ [s] ∈ [``earliest``, :data:`MAX_TRIGGER_DELAY`]
+    (``earliest`` ≤ 0: the record's first sample, relative to t = 0, less two sample periods
+    [s]: a release that began just before the first sample starts from the static state under
+    the torque reached by then). Every model, the baseline
+    included, is fitted with it (start grid every 5 ms and 0); estimating δ on the nominal model
+    alone absorbs the missing mechanism (+4.6 ms on a stage-damping record of the independent rig
+    simulator, and the wrong cause named). The model is at rest in static equilibrium under T_o
+    until the release. Single-inertia models only."""
+    lo, hi = float(min(earliest, 0.0)) - 2.0 * sample_period, MAX_TRIGGER_DELAY
+    grid = tuple(sorted({0.0, *np.round(np.arange(lo, hi + 1e-12, 0.005), 6).tolist()}))
+    spec = ParameterSpec("trigger_delay", "s", lo, hi, 0.0, grid)
+
+    def build(m, v):
+        ex = m.excitation
+        return dataclasses.replace(m, excitation=dataclasses.replace(ex, times=ex.times + float(v[0])))
+
+    return Candidate(TRIGGER_DELAY, (spec,), build, lambda v: {})
 
 
 def initial_angle_nuisance(model, ctx: "Context", torque_uncertainty: float) -> Candidate:

@@ -116,6 +116,10 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     (:meth:`PreparedRun.theta_shift`). A run that starts in motion starts at its measured θ and
     θ̇. A chain rig (:mod:`.chainrig`) starts in static equilibrium under the measured torque.
 
+    Without a measured torque and with pre-trigger samples at rest, the simulation starts at the
+    record's first sample, so that the release may come before or after the record's t = 0 (the
+    trigger delay is a nuisance of the joint fit, :func:`.mechanisms.trigger_delay_nuisance`).
+
     The velocity offset of the sensor is estimated later, from the rest after the motion
     (:func:`designcalc.diagnosis.fit.make_problem`).
     """
@@ -123,6 +127,10 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     first = int(np.searchsorted(t, 0.0, side="left"))
     if first >= len(t) - 2:
         first = 0
+    if (measurement.torque is None and first > 0 and not isinstance(nominal, ChainRig)
+            and abs(float(measurement.omega[0])) <= 3.0 * difference_noise(
+                measurement.omega[-max(len(measurement.omega) // 10, 8):])):
+        first = 0  # no measured torque: start at rest before the trigger, the release time is fitted
     t_start = float(t[first])
     index = np.arange(first, len(t))
     unsettled = 0.0
