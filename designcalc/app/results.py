@@ -16,6 +16,7 @@ Results are frozen; their documents are computed on first use and cached.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -44,7 +45,7 @@ def flatten(doc: dict, prefix: str = "") -> dict:
 
 
 @dataclass(frozen=True)
-class Result:
+class Result(ABC):
     """The result of one analysis of a case (see the module docstring).
 
     Attributes
@@ -82,20 +83,21 @@ class Result:
         """SI unit of each sweep column."""
         return dict(self.SWEEP_UNITS)
 
-    def _document(self) -> dict:  # pragma: no cover - every analysis overrides it
-        raise NotImplementedError
+    @abstractmethod
+    def _document(self) -> dict:
+        """The analysis' own metrics document (without the case header)."""
 
+    @abstractmethod
     def to_dataframe(self) -> pd.DataFrame:
         """The analysis' table (SI columns)."""
-        raise NotImplementedError  # pragma: no cover - every analysis overrides it
 
     def sweep_row(self) -> dict:
         """Scalar columns of a sweep point: the metrics' scalar leaves (dotted names)."""
         return {k: v for k, v in flatten(self._document()).items() if not isinstance(v, str)}
 
+    @abstractmethod
     def summary(self) -> str:
         """One line for the command line."""
-        raise NotImplementedError  # pragma: no cover - every analysis overrides it
 
 
 #: scalar metrics of a step response and their units (sweep columns)

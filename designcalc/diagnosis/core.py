@@ -259,7 +259,8 @@ def _residual_analysis(problem: Problem, view: ModelView):
         sel = (sim.t >= r.t_start) & (sim.t <= problem.active_end[i] + 1e-12)
         if np.count_nonzero(sel) < 16:
             continue
-        res = sim.signal(problem.signal)[sel] - measured(r, sim, problem.signal)[sel]
+        y = measured(r, sim, problem.signal)[sel]
+        res = sim.signal(problem.signal)[sel] - y
         if problem.signal == "theta" and "theta" in r.measurement.measured:
             res = res - float(np.mean(res))  # the angle offset, profiled out as in the fit
         model = r.model
@@ -270,7 +271,6 @@ def _residual_analysis(problem: Problem, view: ModelView):
         regime = np.full(len(t_norm), None, dtype=object)
         for span in sig.metrics.regimes:
             regime[(t_norm >= span["t_start"]) & (t_norm <= span["t_end"])] = span["regime"]
-        y = measured(r, sim, problem.signal)[sel]
         ref = float(np.mean(r.measurement.signal(problem.signal)[-max(len(r.measurement.t) // 10, 1):]))
         if problem.signal == "theta":
             ref += sim.theta_shift

@@ -212,13 +212,15 @@ def residuals(problem: Problem, models, windows) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros(0)
 
 
-def effective_fraction(problem: Problem, models, windows) -> float:
-    """n_eff/n of the normalised residuals over ``windows`` (1 for white residuals): a residual
-    correlated in time (a model that does not fit to the noise) carries fewer independent
-    samples than it has (:func:`designcalc.diagnosis.residuals.effective_sample_fraction`)."""
+def effective_fraction(residual: np.ndarray, lengths) -> float:
+    """n_eff/n of the normalised residuals (``residual``: the windows' series concatenated, of
+    ``lengths`` samples each; 1 for white residuals): a residual correlated in time (a model that
+    does not fit to the noise) carries fewer independent samples than it has
+    (:func:`designcalc.diagnosis.residuals.effective_sample_fraction`)."""
     from .residuals import autocorrelation, effective_sample_fraction
 
-    series = [r for r in residual_series(problem, models, windows) if len(r) > 2]
+    cuts = np.cumsum(lengths)[:-1]
+    series = [r for r in np.split(np.asarray(residual, dtype=float), cuts) if len(r) > 2]
     if not series:
         return 1.0
     rho, _ = autocorrelation(series)
@@ -353,7 +355,8 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
         except SimulationError:
             return np.full(n_res, PENALTY)
 
-    n_res = len(residuals(problem, models_for(problem, None, None), windows))
+    lengths = [len(r) for r in residual_series(problem, models_for(problem, None, None), windows)]
+    n_res = int(sum(lengths))  # the windows' sample counts do not depend on the model
     if start is not None:
         starts = [to_u(start)]
     else:
@@ -382,10 +385,7 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
     dxdu = np.where(log, x, 1.0) * span  # dx/du (x = exp(w) on a log scale)
     jac = np.asarray(best.jac)  # d r / d u (normalised: well conditioned, unlike d r / d x)
     models = models_for(problem, candidate, x)
-    try:
-        fraction = effective_fraction(problem, models, windows)
-    except SimulationError:
-        fraction = 1.0
+    fraction = effective_fraction(r, lengths)  # the optimum's residual, not simulated again
     try:
         cov_u = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1)) / fraction
         stderr = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * dxdu

@@ -127,9 +127,10 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     first = int(np.searchsorted(t, 0.0, side="left"))
     if first >= len(t) - 2:
         first = 0
+    omega = measurement.omega
+    noise = difference_noise(omega[-max(len(omega) // 10, 8):])
     if (measurement.torque is None and first > 0 and not isinstance(nominal, ChainRig)
-            and abs(float(measurement.omega[0])) <= 3.0 * difference_noise(
-                measurement.omega[-max(len(measurement.omega) // 10, 8):])):
+            and abs(float(omega[0])) <= 3.0 * noise):
         first = 0  # no measured torque: start at rest before the trigger, the release time is fitted
     t_start = float(t[first])
     index = np.arange(first, len(t))
@@ -147,8 +148,6 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     if isinstance(nominal, ChainRig):  # released from rest: static state under the measured T(0)
         return PreparedRun(measurement=measurement, model=nominal.with_excitation(excitation), t_start=t_start,
                            index=index, at_rest=True)
-    omega = measurement.omega
-    noise = difference_noise(omega[-max(len(omega) // 10, 8):])
     v0 = float(omega[first])
     if abs(v0) <= 3.0 * noise:
         model = dataclasses.replace(nominal, excitation=excitation, initial_angle=None, initial_velocity=0.0)
