@@ -447,16 +447,25 @@ def _run_processes(base_doc, todo: Iterable, jobs: int) -> Iterator[dict]:
             raise
 
 
-def _run_dask(base_doc, todo: Iterable, address: str, window: int) -> Iterator[dict]:
+def connect_dask(address: str):
+    """A dask.distributed ``Client`` of the scheduler at ``address``; refuses (``--dask-scheduler``
+    named) when dask.distributed is not installed or the scheduler cannot be reached. Used by
+    sweeps and fits."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise InputError("--dask-scheduler", address,
                          "needs dask.distributed: pip install 'designcalc[dask]'") from None
     try:
-        client = Client(address, timeout="20s")
+        return Client(address, timeout="20s")
     except (OSError, TimeoutError) as exc:
         raise InputError("--dask-scheduler", address, f"cannot connect to the scheduler ({exc})") from None
+
+
+def _run_dask(base_doc, todo: Iterable, address: str, window: int) -> Iterator[dict]:
+    client = connect_dask(address)
+    from distributed import as_completed
+
     todo = iter(todo)
     try:
         # a list: one future with a content-hashed key (scattering the dict itself would scatter

@@ -178,10 +178,6 @@ def vibrometer_geometry(text: str | None, model):
     return VibrometerGeometry(L, phi_o, phi_f, theta_f)
 
 
-#: a written value replaces these alternatives of its table (keys of the same table)
-REPLACES = {"C": ("zeta",)}
-
-
 def _apply(case, doc: dict, text: str, value) -> dict:
     """Write one patch entry (see :meth:`designcalc.diagnosis.core.DiagnosisResult.case_patch`)
     into the document ``doc`` of ``case`` and return the new document."""
@@ -199,7 +195,8 @@ def _apply(case, doc: dict, text: str, value) -> dict:
     if isinstance(value, list):  # a whole field (a list of stage factors)
         doc = paths.set_field(doc, paths.field_location(case, text), value)
     else:
-        doc = paths.set_value(doc, paths.resolve(case, text, "extended case"), value, drop=REPLACES.get(key, ()))
+        doc = paths.set_value(doc, paths.resolve(case, text, "extended case"), value,
+                              drop=paths.REPLACES.get(key, ()))
     if text.startswith("couplings.") and text.endswith(".damper.stage_damping"):  # a fitted c_s replaces beta
         loc = paths.field_location(case, text)[:2]
         entry = doc[loc[0]][loc[1]]

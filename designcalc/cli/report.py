@@ -12,6 +12,23 @@ from ..errors import InputError
 from . import app
 
 
+def read_fit(fit_dir: Path) -> dict:
+    """The ``fit.json`` document of a ``designcalc fit`` output directory (refused with the
+    ``--fit`` option named when missing or not a fit document)."""
+    import json
+
+    path = Path(fit_dir) / "fit.json"
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise InputError("--fit", str(fit_dir), f"must be the output directory of 'designcalc fit' ({path}: "
+                                                f"{getattr(exc, 'strerror', None) or exc})") from None
+    keys = ("targets", "parameters", "status", "robustness", "convergence", "conflicts")
+    if not isinstance(doc, dict) or any(k not in doc for k in keys):
+        raise InputError("--fit", str(fit_dir), f"{path} is not a fit.json document of 'designcalc fit'")
+    return doc
+
+
 @app.command()
 def report(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML)."),
@@ -20,10 +37,13 @@ def report(
                                                   help="Measured run (CSV) to diagnose; repeat for more runs."),
     more: Optional[List[Path]] = typer.Argument(None, metavar="[FILE2.csv ...]",
                                                 help="Further measured runs (after --measured)."),
+    fit_dir: Optional[Path] = typer.Option(None, "--fit", metavar="DIR",
+                                           help="Include the fit section from DIR/fit.json of 'designcalc fit'."),
 ) -> None:
     """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out.
 
-    With --measured the report includes the model-discrepancy diagnosis of the measured runs."""
+    With --measured the report includes the model-discrepancy diagnosis of the measured runs; with
+    --fit DIR the fit to targets of 'designcalc fit' (fit.json)."""
     from ..app import load_case
     from ..files.outputs import prepare_output_dir
     from ..report import REPORT_FILES, write_report
@@ -38,6 +58,8 @@ def report(
 
         diagnosis_model(case)  # refuses a model the diagnosis does not support
         options["measured"] = read_runs(case, files)  # bad data is refused before writing
+    if fit_dir is not None:
+        options["fit"] = read_fit(fit_dir)
     out_dir = prepare_output_dir(out, [case_file, *files], REPORT_FILES)
     html, pdf = write_report(case, out_dir, options)
     typer.echo(f"{case.id}: {html} ({html.stat().st_size // 1024} KiB), {pdf} ({pdf.stat().st_size // 1024} KiB)")

@@ -37,6 +37,10 @@ from .cases.common import lookup as _lookup
 from .fields import annotation_kind, element_kinds, si_unit
 from .units import parse_quantity
 
+#: a value written at a path replaces these alternatives of its table (keys of the same table):
+#: a damping coefficient ``C`` replaces a damping ratio ``zeta``
+REPLACES = {"C": ("zeta",)}
+
 #: the name of a numeric element of a point, by its quantity kind (``damper.elastic[4].torque``)
 ELEMENT_NAMES = {"angle": "angle", "torque": "torque", "time": "time", "angular_velocity": "speed",
                  "dimensionless": "factor", "length": "length"}

@@ -39,6 +39,11 @@ BIBLIOGRAPHY: dict[str, tuple[str, str]] = {
         "Kass, R. E. and Raftery, A. E., \u201cBayes factors,\u201d J. Am. Stat. Assoc. 90, 773\u2013795, 1995 "
         "(the BIC evidence scale).",
     ),
+    "storn1997": (
+        "Storn & Price 1997",
+        "Storn, R. and Price, K., \u201cDifferential evolution \u2013 a simple and efficient heuristic for global "
+        "optimization over continuous spaces,\u201d J. Global Optim. 11, 341\u2013359, 1997.",
+    ),
     "equations": (
         "designcalc equations notes",
         "designcalc project notes \u201cEquations: recovered, corrected, reconstructed\u201d "

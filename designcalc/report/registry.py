@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from .blocks import Section
-from .sections import damper, diagnosis, modal, runup, sizing, step
+from .sections import damper, diagnosis, fit, modal, runup, sizing, step
 
 
 @dataclass
@@ -28,7 +28,8 @@ class ReportContext:
         The case.
     options : dict
         Report options from the command line: ``measured``, the measured runs for the diagnosis
-        section (:class:`designcalc.signals.measurement.Measurement` objects already read).
+        section (:class:`designcalc.signals.measurement.Measurement` objects already read);
+        ``fit``, the ``fit.json`` document of ``designcalc fit`` for the fit section.
     """
 
     case: Any
@@ -70,6 +71,7 @@ SECTIONS: tuple[tuple[str, Callable[[ReportContext], Section | None]], ...] = (
     ("sizing", sizing.section),
     ("modal", modal.section),
     ("runup", runup.section),
+    ("fit", fit.section),
     ("diagnosis", diagnosis.section),
 )
 

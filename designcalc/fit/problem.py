@@ -1,0 +1,201 @@
+"""The fit problem: a case, its free parameters and its metric targets, evaluated point by point.
+
+A point is a vector of free-parameter values [SI]. It is written into the base case's TOML
+document by parameter path (:func:`designcalc.files.paths.set_value`), validated like a case file
+(:func:`designcalc.app.case_from_document`) and run by the application layer
+(:func:`designcalc.app.run`, once per analysis the targets use); each target reads its metric from
+the analysis' metrics document (:func:`metric_value`). This is the same path as a sweep point, so a
+fitted case reproduces its achieved metrics exactly when run by ``simulate``.
+
+:class:`Evaluator` is picklable (it holds the base document, not the case), so that a population is
+evaluated in worker processes or on a dask cluster.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..app import case_from_document, run
+from ..app.analyses import ANALYSES, DEFAULT_ANALYSIS, analyses_for
+from ..errors import DesignCalcError
+from ..files.paths import REPLACES, set_value
+from ..files.targets import Free, Target
+
+#: residual [σ] of a target whose metric the point does not produce (an invalid case, a regime
+#: never reached, fewer periods than the index): worse than any miss a produced metric gives
+MISSING = 1e6
+#: weight of a limit's violation against a value target's miss in the objective (a limit counts
+#: as a constraint: 1 σ of violation costs like 10 σ of miss)
+LIMIT_WEIGHT = 10.0
+
+
+def metric_value(document: dict, metric: str, index: int | None) -> float | None:
+    """The number at ``metric`` (dotted keys) and ``index`` (1-based) of a metrics document, or
+    None when it is absent, not a number or not finite."""
+    value = document
+    for part in metric.split("."):
+        if not isinstance(value, dict) or part not in value:
+            return None
+        value = value[part]
+    if index is not None:
+        if not isinstance(value, (list, tuple)) or not 1 <= index <= len(value):
+            return None
+        value = value[index - 1]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def available_metrics(result) -> dict:
+    """``{key: (length or None, SI unit)}``: the numeric scalars and numeric lists of a
+    :class:`~designcalc.app.results.Result`'s metrics document (dotted keys for nested ones)."""
+    units = result.sweep_units
+    out: dict = {}
+
+    def unit_of(key: str) -> str:
+        return units.get(key, units.get(key.split(".")[0], ""))
+
+    def walk(doc: dict, prefix: str):
+        for key, value in doc.items():
+            name = f"{prefix}{key}"
+            if isinstance(value, dict):
+                walk(value, name + ".")
+            elif isinstance(value, bool) or value is None or isinstance(value, str):
+                continue
+            elif isinstance(value, (int, float, np.floating, np.integer)):
+                out[name] = (None, unit_of(name))
+            elif isinstance(value, (list, tuple)) and value and all(
+                    isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) for v in value):
+                out[name] = (len(value), unit_of(name))
+
+    walk({k: v for k, v in result.metrics.items() if k not in ("case_sha256", "designcalc_version")}, "")
+    return out
+
+
+def base_metrics(case, analyses: set[str]) -> dict:
+    """``{analysis: available_metrics}`` of the base case for the analyses the targets name
+    (an analysis that does not apply to the case is left out, so the target is refused)."""
+    allowed = analyses_for(case.info.model)
+    out = {}
+    for name in sorted(analyses):
+        if name in allowed and name in ANALYSES:
+            out[name] = available_metrics(run(case, name))
+    return out
+
+
+def default_analysis(case) -> str:
+    return DEFAULT_ANALYSIS[case.info.model]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one point gives: the achieved value of each target (None: not produced) and the
+    error message when the point is not a valid case or its analysis failed."""
+
+    achieved: tuple
+    error: str | None = None
+
+
+class Evaluator:
+    """Evaluate points of a fit problem (picklable).
+
+    Parameters
+    ----------
+    document : dict
+        The base case's TOML document.
+    frees : sequence of Free
+        The free parameters.
+    targets : sequence of Target
+        The targets (checked: analysis and unit filled).
+    """
+
+    def __init__(self, document: dict, frees, targets):
+        self.document = document
+        self.frees = tuple(frees)
+        self.targets = tuple(targets)
+
+    def document_at(self, values) -> dict:
+        """The case document with the free parameters at ``values`` [SI]."""
+        doc = self.document
+        for f, v in zip(self.frees, values):
+            doc = set_value(doc, f.path, float(v), drop=REPLACES.get(f.path.location[-1], ()))
+        return doc
+
+    def outcome(self, values) -> Outcome:
+        """Run the case at ``values`` [SI]."""
+        try:
+            case = case_from_document(self.document_at(values))
+            docs = {name: run(case, name).metrics for name in {t.analysis for t in self.targets}}
+        except DesignCalcError as exc:
+            return Outcome(tuple(None for _ in self.targets), str(exc))
+        return Outcome(tuple(metric_value(docs[t.analysis], t.metric, t.index) for t in self.targets))
+
+    def values(self, u) -> np.ndarray:
+        """SI values of unit-cube coordinates ``u``."""
+        return np.array([f.value(x) for f, x in zip(self.frees, u)])
+
+    def residuals(self, values, which: tuple[int, ...] | None = None) -> np.ndarray:
+        """Residuals [σ] of the targets (or of the targets ``which``) at ``values`` [SI];
+        :data:`MISSING` where the metric is not produced."""
+        achieved = self.outcome(values).achieved
+        idx = range(len(self.targets)) if which is None else which
+        out = []
+        for i in idx:
+            r = self.targets[i].residual(achieved[i])
+            out.append(MISSING if r is None else r)
+        return np.asarray(out, dtype=float)
+
+    def objective_of(self, residuals: np.ndarray, which: tuple[int, ...] | None = None) -> float:
+        idx = range(len(self.targets)) if which is None else which
+        w = np.array([LIMIT_WEIGHT if self.targets[i].is_limit else 1.0 for i in idx])
+        return float(np.sum((w * residuals) ** 2))
+
+
+@dataclass(frozen=True)
+class Objective:
+    """``objective(u)``: the weighted sum of squared residuals of the targets ``which`` (all when
+    None) at unit-cube coordinates ``u`` (picklable)."""
+
+    evaluator: Evaluator
+    which: tuple[int, ...] | None = None
+
+    def __call__(self, u) -> float:
+        r = self.evaluator.residuals(self.evaluator.values(u), self.which)
+        return self.evaluator.objective_of(r, self.which)
+
+
+@dataclass(frozen=True)
+class Residuals:
+    """``residuals(values)`` [σ] of the targets ``which`` at SI values (picklable; for the
+    Jacobian)."""
+
+    evaluator: Evaluator
+    which: tuple[int, ...]
+
+    def __call__(self, values) -> np.ndarray:
+        return self.evaluator.residuals(values, self.which)
+
+
+@dataclass(frozen=True)
+class Achieved:
+    """``achieved(values)``: the :class:`Outcome` at SI values (picklable; for the robustness
+    check)."""
+
+    evaluator: Evaluator
+
+    def __call__(self, values) -> Outcome:
+        return self.evaluator.outcome(values)
+
+
+def start_values(frees: tuple[Free, ...]) -> np.ndarray:
+    """The case's own values of the free parameters [SI] (the middle of the bounds for a value the
+    case leaves unset)."""
+    return np.array([f.path.value if f.path.value is not None else f.value(0.5) for f in frees])
+
+
+__all__ = ["Evaluator", "Objective", "Residuals", "Achieved", "Outcome", "metric_value", "available_metrics",
+           "base_metrics", "default_analysis", "start_values", "Target", "Free", "MISSING", "LIMIT_WEIGHT"]

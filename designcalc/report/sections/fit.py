@@ -1,0 +1,81 @@
+"""Report section "Fit to targets" (``designcalc report CASE --fit DIR``): the targets against what
+the fitted case achieves, the fitted parameters with standard errors, bounds and robustness, the
+conflicts of limits that cannot be met, and the convergence of the search. Reads the ``fit.json``
+document of ``designcalc fit`` (:mod:`designcalc.fit.solve`); the template only formats."""
+
+from __future__ import annotations
+
+from ..blocks import Column, Paragraph, Section, Table
+from ..figures import figure_block, pyplot
+
+REFERENCES = ("storn1997",)
+
+
+def section(ctx) -> Section | None:
+    doc = ctx.options.get("fit")
+    if doc is None:
+        return None
+    return fit_section(doc)
+
+
+def _goal(t: dict) -> str:
+    if t.get("value") is not None:
+        return f"{t['value']:.4g} ± {t['sigma']:.2g}"
+    lo, hi = t.get("min"), t.get("max")
+    if lo is not None and hi is not None:
+        return f"{lo:.4g} … {hi:.4g}"
+    return f"≤ {hi:.4g}" if hi is not None else f"≥ {lo:.4g}"
+
+
+def fit_section(doc: dict) -> Section:
+    """The section from a ``fit.json`` document."""
+    targets, params = doc["targets"], doc["parameters"]
+    n_met = sum(t["met"] for t in targets.values())
+    status = {"met": "every target is met",
+              "not_met": "every limit is met, but some value targets are outside their tolerance",
+              "infeasible": "some limits are NOT met: the limits cannot all be met within the bounds of the free "
+                            "parameters"}[doc["status"]]
+    blocks: list = [Paragraph(
+        f"The fit of {len(params)} free parameter(s) to {len(targets)} target(s) ({doc['targets_file']}): "
+        f"{status} ({n_met} of {len(targets)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
+        f"(seed {doc['seed']}, {doc['convergence']['population']} members per parameter, at most "
+        f"{doc['convergence']['generations']} generations) and a Nelder–Mead polish, "
+        f"{doc['convergence']['evaluations']} evaluations ({doc['executor']}).",
+        emphasis=doc["status"] != "met")]
+    for c in doc["conflicts"]:
+        blocks.append(Paragraph("Conflict: " + c["message"] + ".", emphasis=True))
+    rows = []
+    for name, t in targets.items():
+        rel = t.get("relative_error")
+        rows.append([name, t["unit"] or "-", _goal(t), t["start"], t["achieved"],
+                     None if rel is None else 100 * rel, t["residual"], "yes" if t["met"] else "NO"])
+    blocks.append(Table([Column("target"), Column("unit"), Column("goal"), Column("start", digits=4),
+                         Column("fitted", digits=4), Column("error [%]", digits=2), Column("residual [σ]", digits=2),
+                         Column("met")], rows,
+                        caption="Targets: the goal (value ± σ, or a limit), the start (the case's own values), the "
+                                "fitted case's, the relative error and the residual in σ. A value target is met within "
+                                "its tolerance (default 2σ), a limit when it holds."))
+    prow = []
+    fragile = {p: r["fragile"] for p, r in doc["robustness"].items()}
+    for path, p in params.items():
+        prow.append([path, p["unit"] or "-", p["start"], p["value"],
+                     p["stderr"] if p["identifiable"] else None, f"{p['lower']:.4g} … {p['upper']:.4g}",
+                     ("at bound; " if p["at_bound"] else "") + (", ".join(fragile.get(path, [])) or "none")])
+    blocks.append(Table([Column("parameter"), Column("unit"), Column("start", digits=5), Column("fitted", digits=5),
+                         Column("std. error", digits=2), Column("bounds"), Column("fragile targets (±5 %)")], prow,
+                        caption="Fitted parameters (SI). Standard errors from the linearised covariance (JᵀJ)⁻¹ of "
+                                "the σ-normalised residuals ('—': not identifiable from these targets). A target is "
+                                "fragile in a parameter when a ±5 % change makes its metric jump (the fit sits next "
+                                "to a discontinuity, e.g. an impact that appears or disappears)."))
+    hist = doc["convergence"]["history"]
+    if len(hist) > 1:
+        plt = pyplot()
+        fig, ax = plt.subplots(figsize=(6.0, 2.6))
+        ax.semilogy(range(1, len(hist) + 1), [max(h, 1e-12) for h in hist], marker=".")
+        ax.set_xlabel("generation (last: after the polish)")
+        ax.set_ylabel("objective Σ r²")
+        ax.grid(True, which="both", alpha=0.3)
+        fig.tight_layout()
+        blocks.append(figure_block(fig, "Convergence: the best objective after each generation of the search.",
+                                   "convergence of the fit"))
+    return Section("fit", "Fit to targets", blocks, references=REFERENCES)
