@@ -239,3 +239,83 @@ def extended_case_text(case, patch: dict, cause: str, parameters: dict, sources)
               f"Cause: {cause}. Fitted (SI): {fitted}.\n"
               f"Measured: {', '.join(map(str, sources))}.")
     return dumps(doc, header)
+
+
+@dataclass(frozen=True)
+class MetricCaseDiagnosis:
+    """A diagnosis of a case against published metrics, with its ``diagnosis.json`` document and
+    the extended case text (None when no cause is named)."""
+
+    case: object
+    result: object  # designcalc.diagnosis.published.MetricDiagnosis
+    document: dict
+    extended_case: str | None
+    metrics_file: str
+
+
+def diagnose_metrics_case(case, metrics_file, *, seed: int = 0, spec=None, mapper=None) -> MetricCaseDiagnosis:
+    """Diagnose ``case`` (an ``sdof-step`` rig) against the published metrics of ``metrics_file``
+    (``[[target]]`` tables with ``value``, ``sigma`` and ``held_out``; :mod:`designcalc.files.targets`):
+    see :mod:`designcalc.diagnosis.published` and ``docs/fit.md``. ``spec``: the file already read
+    by :func:`read_metrics_file`."""
+    import hashlib
+    from pathlib import Path
+
+    from .._version import __version__
+    from ..diagnosis import mechanisms as mech
+    from ..diagnosis.published import diagnose_metrics, document
+    from ..files import paths
+
+    spec = spec or read_metrics_file(case, metrics_file)
+    model = diagnosis_model(case)
+    hs, _ = case_values(case, model)
+    sim = case.validated.simulation
+    result = diagnose_metrics(model, spec.targets, sim.duration, sim.sample_period, spec.acceleration,
+                              hysteresis_scale=hs, seed=seed, mapper=mapper)
+    doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
+    doc.update(document(result))
+    doc["measured"] = {"metrics_file": str(metrics_file),
+                       "metrics_sha256": hashlib.sha256(Path(metrics_file).read_bytes()).hexdigest()}
+    doc["warnings"] = []
+    text = None
+    if result.final is not None:
+        patch = mech.case_patch(result.final.candidate, model, result.final.values)
+        torque0 = float(result.extended_model().excitation.initial_torque)
+        try:
+            paths.resolve(case, "excitation.initial_torque")
+            patch["excitation.initial_torque"] = torque0  # the baseline's initial angle is kept
+        except InputError:
+            doc["warnings"].append("the case's excitation has no initial_torque value: the extended case keeps "
+                                   f"its excitation; the diagnosis used an initial torque of {torque0:.6g} N·m")
+        text = extended_case_text(case, patch, " + ".join(result.causes), doc["parameters"], [str(metrics_file)])
+    doc["extended_case"] = "extended_case.toml" if text is not None else None
+    return MetricCaseDiagnosis(case, result, doc, text, str(metrics_file))
+
+
+def read_metrics_file(case, metrics_file):
+    """Read and check a measured-metrics file against ``case``: an ``sdof-step`` case, targets of
+    the ``simulate`` metrics with ``value`` and ``sigma``, at least one fitted and one held out."""
+    from .targets import load_targets
+
+    if case.info.model != "sdof-step":
+        raise InputError("case.model", case.info.model, "--measured-metrics supports sdof-step cases (the metrics "
+                                                        "of a single-inertia step response)")
+    spec = load_targets(case, metrics_file, need_free=False)
+    for t in spec.targets:
+        where = f"target[{t.position}]"
+        if t.is_limit:
+            raise InputError(where, t.name, "a measured metric needs value and sigma, not a limit", str(metrics_file))
+        if t.analysis != "simulate":
+            raise InputError(f"{where}.analysis", t.analysis, "measured metrics are metrics of the step response "
+                                                             "(simulate)", str(metrics_file))
+        if "sigma" not in t.raw:
+            raise InputError(f"{where}.sigma", None, "a measured metric needs its sigma (the chi-square uses it)",
+                             str(metrics_file))
+    if not any(t.held_out for t in spec.targets):
+        raise InputError("target", str(metrics_file), "no target is held out: mark the metrics to predict with "
+                                                      "held_out = true (e.g. the last periods and t_ss_ni)",
+                         str(metrics_file))
+    if all(t.held_out for t in spec.targets):
+        raise InputError("target", str(metrics_file), "every target is held out: leave some to fit",
+                         str(metrics_file))
+    return spec

@@ -1,4 +1,6 @@
-"""``designcalc diagnose CASE.toml --measured FILE.csv [FILE2.csv ...] --out DIR``.
+"""``designcalc diagnose CASE.toml --measured FILE.csv [FILE2.csv ...] --out DIR``, or
+``designcalc diagnose CASE.toml --measured-metrics METRICS.toml --out DIR`` (published metrics,
+:mod:`designcalc.diagnosis.published`).
 
 The measured files may be CSV, ASAM MDF (``.mf4``) or NI TDMS (``.tdms``); ``--channel
 omega=ArmVelocity`` (repeatable) reads a recognised column from a channel of another name.
@@ -25,8 +27,13 @@ def diagnose(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Nominal case file (TOML, model sdof-step or chain)."),
     more: Optional[List[Path]] = typer.Argument(None, metavar="[FILE2.csv ...]",
                                                 help="Further measured runs of the same rig."),
-    measured: List[Path] = typer.Option(..., "--measured",
-                                        help="Measured run (CSV, MDF .mf4, TDMS .tdms); more may follow."),
+    measured: Optional[List[Path]] = typer.Option(None, "--measured",
+                                                  help="Measured run (CSV, MDF .mf4, TDMS .tdms); more may follow."),
+    measured_metrics: Optional[Path] = typer.Option(None, "--measured-metrics", metavar="METRICS.toml",
+                                                    help="Published metrics (value and sigma per [[target]], "
+                                                         "held_out = true for the predicted ones) instead of "
+                                                         "records; see docs/fit.md."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the search (--measured-metrics)."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
     signal: str = typer.Option("auto", "--signal", help="Fit signal: auto | omega | theta | alpha."),
     holdout: str = typer.Option("auto", "--holdout", help="Held-out protocol: auto | window | runs."),
@@ -57,6 +64,14 @@ def diagnose(
         raise InputError("--train-fraction", train_fraction, "must be between 0.2 and 0.9")
     if not 1 <= starts <= 10:
         raise InputError("--starts", starts, "must be between 1 and 10")
+    if measured_metrics is not None:
+        if measured or more:
+            raise InputError("--measured-metrics", str(measured_metrics), "give either measured records "
+                                                                          "(--measured) or published metrics, not both")
+        return _diagnose_metrics(case_file, measured_metrics, out, seed)
+    if not measured:
+        raise InputError("--measured", None, "give measured records (--measured FILE ...) or published metrics "
+                                             "(--measured-metrics METRICS.toml)")
     channels = parse_channel_options(channel)
     files = list(measured) + list(more or [])
     case = load_case(case_file)
@@ -79,3 +94,28 @@ def diagnose(
         typer.echo(f"warning: {w}", err=True)
     typer.echo(f"{case.id}: cause = {doc['cause']}, gain = {doc['gain']:.2f}, "
                f"noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")
+
+
+def _diagnose_metrics(case_file: Path, metrics_file: Path, out: Path, seed: int) -> None:
+    from ..app import load_case
+    from ..app.diagnose import diagnose_metrics_case, read_metrics_file
+    from ..files.outputs import atomic_write_text, prepare_output_dir, remove_stale, write_json
+    from ..report import metrics_diagnosis_page
+
+    if not 0 <= seed < 2**32:
+        raise InputError("--seed", seed, "must be an integer in 0..2**32-1")
+    case = load_case(case_file)
+    spec = read_metrics_file(case, metrics_file)  # refused before the output directory is touched
+    out_dir = prepare_output_dir(out, [case_file, metrics_file], OUTPUTS)
+    d = diagnose_metrics_case(case, metrics_file, seed=seed, spec=spec)
+    html = metrics_diagnosis_page(d)
+    ext = out_dir / "extended_case.toml"
+    if d.extended_case is not None:
+        atomic_write_text(ext, d.extended_case)
+    else:
+        remove_stale(ext)
+    write_json(out_dir / "diagnosis.json", d.document)
+    atomic_write_text(out_dir / "diagnosis.html", html)
+    doc = d.document
+    typer.echo(f"{case.id}: causes = {' + '.join(doc['causes']) or 'none'}, gain = {doc['gain']:.2f} on the "
+               f"held-out metrics, verdict = {doc['verdict']} -> {out_dir}")

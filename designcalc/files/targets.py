@@ -20,6 +20,11 @@ A target file is TOML with two kinds of tables (``docs/fit.md``)::
     # analysis = "modal"           # the analysis the metric comes from (default: the case's own)
     # name = "P-P 1"               # label in outputs (default: metric[index])
 
+A measured-metrics file (``diagnose --measured-metrics``) has ``[[target]]`` tables with ``value``
+and ``sigma`` only (no ``[[free]]``), marks the predicted ones ``held_out = true`` and may say how
+the measurement computed its angular acceleration, ``[measurement] acceleration = "exact" |
+"forward-difference" | "central-difference"`` (Krak 2016 differences the vibrometer's θ forward).
+
 An optional ``[fit]`` table sets the search budget: ``population`` (members per free parameter,
 5–50, default 10), ``generations`` (1–1000, default 60). Values are SI unless given as strings with
 a unit; a target's unit is its metric's SI unit. Every error names the field
@@ -45,6 +50,9 @@ from .units import MAX_MAGNITUDE, parse_quantity
 FREE_KEYS = ("path", "lower", "upper", "scale")
 TARGET_KEYS = ("metric", "index", "value", "sigma", "min", "max", "tolerance", "held_out", "analysis", "name")
 FIT_KEYS = ("population", "generations")
+MEASUREMENT_KEYS = ("acceleration",)
+#: how the measurement computed its angular acceleration (``[measurement] acceleration``)
+ACCELERATIONS = ("exact", "forward-difference", "central-difference")
 #: default relative standard deviation of a value target without ``sigma``
 DEFAULT_RELATIVE_SIGMA = 0.01
 #: a value target is met within this many standard deviations unless it gives ``tolerance``
@@ -186,6 +194,7 @@ class TargetFile:
     population: int = 10
     generations: int = 60
     source: str = ""
+    acceleration: str = "exact"
 
 
 def _number(value: Any, where: str, source: str) -> float:
@@ -231,10 +240,12 @@ def parse_targets(doc: dict, case, source: str = "<targets>", need_free: bool = 
     ``need_free``: the file must have at least one ``[[free]]`` table (``fit``); the diagnosis from
     metrics refuses ``[[free]]`` tables (its parameters are the candidate mechanisms').
     """
+    tables = ("free", "target", "fit") if need_free else ("target", "measurement")
     for key in doc:
-        if key not in ("free", "target", "fit"):
-            raise InputError(key, doc[key], "is not a table of a target file; tables: [[free]], [[target]], [fit]",
-                             source)
+        if key not in tables:
+            listed = ", ".join(f"[[{t}]]" if t in ("free", "target") else f"[{t}]" for t in tables)
+            raise InputError(key, doc[key], f"is not a table of a {'target' if need_free else 'measured-metrics'} "
+                                            f"file; tables: {listed}", source)
     frees_raw = doc.get("free", [])
     targets_raw = doc.get("target", [])
     if not isinstance(frees_raw, list):
@@ -269,7 +280,13 @@ def parse_targets(doc: dict, case, source: str = "<targets>", need_free: bool = 
     fit = _check_keys(doc.get("fit", {}), FIT_KEYS, "fit", source)
     population = _integer(fit.get("population", 10), "fit.population", 5, 50, source)
     generations = _integer(fit.get("generations", 60), "fit.generations", 1, 1000, source)
-    return TargetFile(frees, targets, population, generations, source)
+    measurement = _check_keys(doc.get("measurement", {}), MEASUREMENT_KEYS, "measurement", source)
+    acceleration = measurement.get("acceleration", "exact")
+    if acceleration not in ACCELERATIONS:
+        raise InputError("measurement.acceleration", acceleration,
+                         f"must be one of {', '.join(ACCELERATIONS)} (how the measured angular acceleration was "
+                         "computed: the model's is computed the same way)", source)
+    return TargetFile(frees, targets, population, generations, source, acceleration)
 
 
 def _integer(value, where, lo, hi, source) -> int:

@@ -16,10 +16,10 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..files.targets import check_metrics, parse_targets, read_document
+from ..app.targets import load_targets
 from ..files.toml import dumps
 from .executors import point_mapper
-from .problem import Evaluator, base_metrics, default_analysis
+from .problem import Evaluator
 from .solve import FitResult, fit_case
 
 OUTPUTS = ("fit.json", "fitted_case.toml")
@@ -33,19 +33,6 @@ class CaseFit:
     result: FitResult
     document: dict
     fitted_case: str
-
-
-def load_targets(case, path: str | Path, need_free: bool = True):
-    """Read and check a target file against ``case``: parameter paths, then the metrics of the
-    base case (which is run once per analysis the targets name)."""
-    doc, source = read_document(path)
-    spec = parse_targets(doc, case, source, need_free=need_free)
-    analysis = default_analysis(case)
-    available = base_metrics(case, {t.analysis or analysis for t in spec.targets})
-    targets = check_metrics(spec.targets, available, source, analysis)
-    from dataclasses import replace
-
-    return replace(spec, targets=targets)
 
 
 def fit_file(case, targets_path: str | Path, seed: int = 0, jobs: int | None = None,

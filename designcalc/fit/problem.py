@@ -13,13 +13,13 @@ evaluated in worker processes or on a dask cluster.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..app import case_from_document, run
-from ..app.analyses import ANALYSES, DEFAULT_ANALYSIS, analyses_for
+from ..app.analyses import DEFAULT_ANALYSIS
+from ..app.targets import available_metrics, base_metrics, metric_value  # noqa: F401 (re-exported)
 from ..errors import DesignCalcError
 from ..files.paths import REPLACES, set_value
 from ..files.targets import Free, Target
@@ -30,61 +30,6 @@ MISSING = 1e6
 #: weight of a limit's violation against a value target's miss in the objective (a limit counts
 #: as a constraint: 1 σ of violation costs like 10 σ of miss)
 LIMIT_WEIGHT = 10.0
-
-
-def metric_value(document: dict, metric: str, index: int | None) -> float | None:
-    """The number at ``metric`` (dotted keys) and ``index`` (1-based) of a metrics document, or
-    None when it is absent, not a number or not finite."""
-    value = document
-    for part in metric.split("."):
-        if not isinstance(value, dict) or part not in value:
-            return None
-        value = value[part]
-    if index is not None:
-        if not isinstance(value, (list, tuple)) or not 1 <= index <= len(value):
-            return None
-        value = value[index - 1]
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        return None
-    value = float(value)
-    return value if math.isfinite(value) else None
-
-
-def available_metrics(result) -> dict:
-    """``{key: (length or None, SI unit)}``: the numeric scalars and numeric lists of a
-    :class:`~designcalc.app.results.Result`'s metrics document (dotted keys for nested ones)."""
-    units = result.sweep_units
-    out: dict = {}
-
-    def unit_of(key: str) -> str:
-        return units.get(key, units.get(key.split(".")[0], ""))
-
-    def walk(doc: dict, prefix: str):
-        for key, value in doc.items():
-            name = f"{prefix}{key}"
-            if isinstance(value, dict):
-                walk(value, name + ".")
-            elif isinstance(value, bool) or value is None or isinstance(value, str):
-                continue
-            elif isinstance(value, (int, float, np.floating, np.integer)):
-                out[name] = (None, unit_of(name))
-            elif isinstance(value, (list, tuple)) and value and all(
-                    isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) for v in value):
-                out[name] = (len(value), unit_of(name))
-
-    walk({k: v for k, v in result.metrics.items() if k not in ("case_sha256", "designcalc_version")}, "")
-    return out
-
-
-def base_metrics(case, analyses: set[str]) -> dict:
-    """``{analysis: available_metrics}`` of the base case for the analyses the targets name
-    (an analysis that does not apply to the case is left out, so the target is refused)."""
-    allowed = analyses_for(case.info.model)
-    out = {}
-    for name in sorted(analyses):
-        if name in allowed and name in ANALYSES:
-            out[name] = available_metrics(run(case, name))
-    return out
 
 
 def default_analysis(case) -> str:

@@ -66,6 +66,17 @@ class _FontSubsetNotice:
         return "instead of HarfBuzz-Subset" not in record.getMessage()
 
 
+def metrics_diagnosis_page(diagnosis) -> str:
+    """The ``diagnosis.html`` page of ``designcalc diagnose --measured-metrics``: the report's title
+    block and its metric-diagnosis section (:mod:`.sections.metrics_diagnosis`) of a
+    :class:`designcalc.app.diagnose.MetricCaseDiagnosis`."""
+    from .sections.metrics_diagnosis import metrics_section
+
+    section = metrics_section(diagnosis.document)
+    return environment().get_template("report.html.j2").render(
+        title=title_block(diagnosis.case), sections=[section], references=resolve(section.references))
+
+
 def write_report(case, out_dir: str | Path, options: dict | None = None) -> tuple[Path, Path]:
     """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically)."""
     from ..files.outputs import atomic_write_bytes, atomic_write_text

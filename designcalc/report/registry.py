@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from .blocks import Section
-from .sections import damper, diagnosis, fit, modal, runup, sizing, step
+from .sections import damper, diagnosis, fit, metrics_diagnosis, modal, runup, sizing, step
 
 
 @dataclass
@@ -29,7 +29,9 @@ class ReportContext:
     options : dict
         Report options from the command line: ``measured``, the measured runs for the diagnosis
         section (:class:`designcalc.signals.measurement.Measurement` objects already read);
-        ``fit``, the ``fit.json`` document of ``designcalc fit`` for the fit section.
+        ``fit``, the ``fit.json`` document of ``designcalc fit`` for the fit section;
+        ``measured_metrics``, a measured-metrics file for the diagnosis from published metrics
+        (``measured_metrics_spec``: the file already read).
     """
 
     case: Any
@@ -73,6 +75,7 @@ SECTIONS: tuple[tuple[str, Callable[[ReportContext], Section | None]], ...] = (
     ("runup", runup.section),
     ("fit", fit.section),
     ("diagnosis", diagnosis.section),
+    ("metrics_diagnosis", metrics_diagnosis.section),
 )
 
 
