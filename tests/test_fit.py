@@ -159,6 +159,13 @@ def test_conflicting_limits_named_as_a_pair(tmp_path):
     ('[[free]]\npath = "damper.hysteresis_scale"\nlower = 0.5\nupper = 2\n[fit]\ngenerations = 0\n'
      '[[target]]\nmetric = "t_ss_ni"\nvalue = 1\n', "fit.generations"),
     ("[[free]\n", "(file)"),
+    ('[[free]]\npath = "damper.elastic[5].torque"\nlower = 400\nupper = 600\nalso = ["damper.elastic[6].angle"]\n'
+     '[[target]]\nmetric = "t_ss_ni"\nvalue = 1\n', "free[0].also[0]"),
+    ('[[free]]\npath = "damper.elastic[5].torque"\nlower = 400\nupper = 600\nalso = ["damper.elastic[5].torque"]\n'
+     '[[target]]\nmetric = "t_ss_ni"\nvalue = 1\n', "free[0].also[0]"),
+    ('[[free]]\npath = "damper.elastic[5].torque"\nlower = 400\nupper = 600\nalso = ["damper.elastic[6].torque"]\n'
+     '[[free]]\npath = "damper.elastic[6].torque"\nlower = 1000\nupper = 2000\n'
+     '[[target]]\nmetric = "t_ss_ni"\nvalue = 1\n', "free[1].path"),
 ])
 def test_bad_target_files_exit_2_naming_the_field(tmp_path, capsys, text, field):
     targets = tmp_path / "t.toml"
@@ -168,6 +175,21 @@ def test_bad_target_files_exit_2_naming_the_field(tmp_path, capsys, text, field)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"field '{field}'" in err[0] and "Traceback" not in err[0], err
     assert not out.exists()  # refused before the output directory is touched
+
+
+def test_tied_values_move_by_the_same_change(tmp_path):
+    targets = tmp_path / "tie.toml"
+    targets.write_text('[[free]]\npath = "damper.elastic[5].torque"\nlower = 450\nupper = 650\n'
+                       'also = ["damper.elastic[6].torque"]\n[[target]]\nmetric = "t_ss_ni"\nvalue = 14.0\nsigma = 0.1\n'
+                       '[fit]\ngenerations = 3\n')
+    assert main(["fit", str(CASE), "--targets", str(targets), "--out", str(tmp_path / "o")]) == 0
+    doc = json.loads((tmp_path / "o" / "fit.json").read_text())
+    fitted = load_case(tmp_path / "o" / "fitted_case.toml").model.damper
+    base = load_case(CASE).model.damper
+    change = doc["parameters"]["damper.elastic[5].torque"]["value"] - 500.0
+    assert doc["parameters"]["damper.elastic[5].torque"]["also"] == ["damper.elastic[6].torque"]
+    assert fitted.elastic_torques[5] - base.elastic_torques[5] == pytest.approx(change, abs=1e-9)
+    assert fitted.elastic_torques[6] - base.elastic_torques[6] == pytest.approx(change, abs=1e-9)  # K_III kept
 
 
 def test_covariance_of_a_linear_model():

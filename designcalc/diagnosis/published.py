@@ -13,7 +13,13 @@ and the evidence rules are those of the record diagnosis (:mod:`.core`, :mod:`.m
    with the σ as given;
 3. scored by BIC = χ² + k ln n (+ 2 ln m for a choice among m stage variants) on the fitted
    targets and by χ² on the held-out ones; a mechanism is named when it beats the model without it
-   by ΔBIC > :data:`.core.BIC_THRESHOLD` and held-out Δχ² > :data:`.core.HOLDOUT_THRESHOLD`;
+   by ΔBIC > :data:`.core.BIC_THRESHOLD` and held-out Δχ² > :data:`.core.HOLDOUT_THRESHOLD`.
+   Every pair of two causes (each by its best stage variant) is fitted too, not only pairs grown
+   from a passing single (a forward selection): with a handful of metrics the answer may need two
+   mechanisms where neither passes alone (less viscous damping raises the P-P of the later periods
+   but delays the end of the impacts; a dry friction ends them earlier). A pair is named when it
+   passes the rules against the baseline *and* against each of its parts alone; the named model is
+   the eligible single or pair with the lowest BIC;
 4. the named mechanisms are refitted on every target for the reported parameters and standard
    errors; the gain 1 − error_extended/error_baseline (RMS of the held-out residuals in σ) uses the
    fitted-targets parameters.
@@ -35,6 +41,7 @@ With at most a dozen metrics, at most :data:`MAX_MECHANISMS` mechanisms are name
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Callable
@@ -246,6 +253,7 @@ class MetricDiagnosis:
     identifiable: np.ndarray
     chain_effect: dict
     absent: dict
+    in_sample: tuple = ()
 
     @property
     def causes(self) -> tuple[str, ...]:
@@ -293,32 +301,35 @@ def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_peri
     ctx = mech.Context(k_o, math.sqrt(k_o / model.inertia), step, visited or stages, hysteresis_scale)
     singles = mech.candidates(model, ctx, causes)
     fits = [fit_one(problem, c, seed, mapper) for c in singles]
-    current, steps = baseline, []
-    accepted = None
-    named: list[mech.Candidate] = []
-    pool = list(fits)
-    while len(named) < MAX_MECHANISMS:
-        better = [f for f in sorted(pool, key=lambda f: f.bic)
-                  if current.bic - f.bic > BIC_THRESHOLD and current.chi2_holdout - f.chi2_holdout > HOLDOUT_THRESHOLD]
-        if not better:
-            break
-        accepted = current = better[0]
-        steps.append(current)
-        named = list(current.candidate.parts)
-        if len(named) >= MAX_MECHANISMS:
-            break
-        used = {p.cause for p in named}
-        pool = []
-        for c in singles:
-            if c.cause in used:
-                continue
-            pair = mech.combine(*named, c)
-            start = np.concatenate([current.values, [s.nominal for s in c.parameters]])
-            pool.append(fit_one(problem, pair, seed, mapper, start=start))
-        fits.extend(pool)
+    # every pair of two causes (each cause by its best-scoring variant), started from the parts'
+    # single fits: with a handful of metrics a pair may be needed where no single mechanism
+    # passes both tests, which a forward selection from a passing single would never try
+    best: dict[str, CandidateFit] = {}
+    for f in fits:
+        if f.candidate.cause not in best or f.bic < best[f.candidate.cause].bic:
+            best[f.candidate.cause] = f
+    pairs = []
+    if MAX_MECHANISMS >= 2:
+        for a, b in itertools.combinations(best.values(), 2):
+            pair = mech.combine(a.candidate, b.candidate)
+            pairs.append((fit_one(problem, pair, seed, mapper, start=np.concatenate([a.values, b.values])), (a, b)))
+    fits.extend(p for p, _ in pairs)
+
+    def passes(f: CandidateFit, ref: CandidateFit) -> bool:
+        return ref.bic - f.bic > BIC_THRESHOLD and ref.chi2_holdout - f.chi2_holdout > HOLDOUT_THRESHOLD
+
+    eligible = [f for f in fits[:len(singles)] if passes(f, baseline)]
+    # a pair is eligible when it beats the baseline and each of its parts alone (both are needed)
+    eligible += [f for f, parts in pairs if passes(f, baseline) and all(passes(f, part) for part in parts)]
+    accepted = min(eligible, key=lambda f: f.bic) if eligible else None
+    steps = [accepted] if accepted is not None else []
+    # descriptive: each cause (best variant) and each pair refitted on every metric, what closes
+    # the gap in-sample (no held-out test; reported as such)
+    every = tuple(range(len(problem.targets)))
+    in_sample = [fit_one(problem, f.candidate, seed, mapper, start=f.values, which=every, generations=20)
+                 for f in list(best.values()) + [p for p, _ in pairs]]
     final, stderr, ident = None, np.zeros(0), np.zeros(0, dtype=bool)
     if accepted is not None:
-        every = tuple(range(len(problem.targets)))
         final = fit_one(problem, accepted.candidate, seed, mapper, start=accepted.values, which=every)
         specs = accepted.candidate.parameters
         lower = np.array([s.lower for s in specs])
@@ -328,7 +339,7 @@ def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_peri
                                   mapper or map))
         stderr, ident = cov.stderr, cov.identifiable
     return MetricDiagnosis(problem, baseline, tuple(fits), tuple(steps), accepted, final, stderr, ident,
-                           chain_effect, mech.absent(model))
+                           chain_effect, mech.absent(model), tuple(in_sample))
 
 
 def _params_of(fit: CandidateFit | None, stderr: np.ndarray | None = None) -> dict:
@@ -397,8 +408,22 @@ def document(d: MetricDiagnosis) -> dict:
                 "error": _rms(f.chi2_holdout, nh), "error_train": _rms(f.chi2_fit, nf),
                 "metrics": {t.name: a for t, a in zip(p.targets, f.achieved)}}
 
+    n_all = len(p.targets)
+    closing = []
+    for f in sorted(d.in_sample, key=lambda f: f.chi2_fit + f.chi2_holdout):
+        chi2 = f.chi2_fit + f.chi2_holdout
+        k = len(f.candidate.parameters)
+        closing.append({"cause": f.label, "causes": list(f.causes), "parameters": _params_of(f), "chi2": chi2,
+                        "score": chi2 + k * math.log(n_all) + f.candidate.choice_penalty,
+                        "error": _rms(chi2, n_all),
+                        "residuals": {t.name: (None if a is None else (a - t.value) / t.sigma)
+                                      for t, a in zip(p.targets, f.achieved)}})
+    base_all = d.baseline.chi2_fit + d.baseline.chi2_holdout
     causes = list(d.causes)
     return {
+        "in_sample": {"note": "each cause and pair refitted on every metric: what closes the gap in-sample, "
+                              "without a held-out test (the score is BIC on all metrics)",
+                      "baseline_chi2": base_all, "baseline_error": _rms(base_all, n_all), "fits": closing},
         "cause": causes[0] if causes else mech.NONE,
         "causes": causes,
         "verdict": verdict,

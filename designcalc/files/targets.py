@@ -8,6 +8,7 @@ A target file is TOML with two kinds of tables (``docs/fit.md``)::
     lower = 0.3                    # bounds: bare SI numbers or strings with a unit ("2 deg")
     upper = 3.0
     scale = "linear"               # or "log" (then 0 < lower)
+    also = ["damper.hysteresis[3].torque"]   # optional: paths moved by the same change (ties)
 
     [[target]]
     metric = "p2p_alpha_norm"      # a key of the analysis' metrics document; dotted for nested keys
@@ -47,7 +48,7 @@ from ..errors import InputError
 from .paths import ParameterPath, resolve
 from .units import MAX_MAGNITUDE, parse_quantity
 
-FREE_KEYS = ("path", "lower", "upper", "scale")
+FREE_KEYS = ("path", "lower", "upper", "scale", "also")
 TARGET_KEYS = ("metric", "index", "value", "sigma", "min", "max", "tolerance", "held_out", "analysis", "name")
 FIT_KEYS = ("population", "generations")
 MEASUREMENT_KEYS = ("acceleration",)
@@ -73,12 +74,17 @@ class Free:
         Bounds in SI, ``lower < upper``.
     log : bool
         The search works on log(value) (then ``lower > 0``).
+    also : tuple of ParameterPath
+        Paths moved by the same change as ``path`` [SI] (ties: both breakpoints of a preload
+        edge, the two ends of a stage of constant hysteresis, a stage's end torque that keeps its
+        slope when its start torque moves); they must have the kind of ``path``.
     """
 
     path: ParameterPath
     lower: float
     upper: float
     log: bool = False
+    also: tuple = ()
 
     @property
     def text(self) -> str:
@@ -267,9 +273,11 @@ def parse_targets(doc: dict, case, source: str = "<targets>", need_free: bool = 
     frees = tuple(_free(t, i, case, source) for i, t in enumerate(frees_raw))
     seen: dict[str, int] = {}
     for i, f in enumerate(frees):
-        if f.text in seen:
-            raise InputError(f"free[{i}].path", f.text, f"is already free[{seen[f.text]}]", source)
-        seen[f.text] = i
+        for k, text in enumerate([f.text] + [a.text for a in f.also]):
+            if text in seen:
+                raise InputError(f"free[{i}].path" if k == 0 else f"free[{i}].also[{k - 1}]", text,
+                                 f"is already moved by free[{seen[text]}]", source)
+            seen[text] = i
     targets = tuple(_target(t, i, source) for i, t in enumerate(targets_raw))
     labels: dict[str, int] = {}
     for i, t in enumerate(targets):
@@ -325,7 +333,30 @@ def _free(table: Any, i: int, case, source: str) -> Free:
         raise InputError(f"{where}.scale", scale, 'must be "linear" or "log"', source)
     if scale == "log" and lower <= 0:
         raise InputError(f"{where}.lower", table["lower"], 'must be > 0 with scale = "log"', source)
-    return Free(p, lower, upper, scale == "log")
+    also_raw = table.get("also", [])
+    if isinstance(also_raw, str):
+        also_raw = [also_raw]
+    if not isinstance(also_raw, list) or not all(isinstance(a, str) for a in also_raw):
+        raise InputError(f"{where}.also", also_raw, "must be a list of parameter paths", source)
+    if also_raw and p.value is None:
+        raise InputError(f"{where}.also", also_raw, f"needs {p.text} set in the case (ties move by its change)",
+                         source)
+    also = []
+    for k, text in enumerate(also_raw):
+        try:
+            q = resolve(case, text, f"{where}.also[{k}]")
+        except InputError as exc:
+            raise exc.with_source(source) from None
+        if q.kind != p.kind:
+            raise InputError(f"{where}.also[{k}]", text, f"must be a value of the kind of {p.text} "
+                                                          f"({p.kind or 'a plain number'}), not {q.kind}", source)
+        if q.text == p.text or q.text in (a.text for a in also):
+            raise InputError(f"{where}.also[{k}]", text, "repeats a path of this [[free]] table", source)
+        if q.value is None:
+            raise InputError(f"{where}.also[{k}]", text, "is not set in the case (a tie moves a value the case has)",
+                             source)
+        also.append(q)
+    return Free(p, lower, upper, scale == "log", tuple(also))
 
 
 def _target(table: Any, i: int, source: str) -> Target:

@@ -68,6 +68,10 @@ class Evaluator:
         doc = self.document
         for f, v in zip(self.frees, values):
             doc = set_value(doc, f.path, float(v), drop=REPLACES.get(f.path.location[-1], ()))
+            if f.also:  # ties: moved by the same change from the case's values
+                change = float(v) - (f.path.value if f.path.value is not None else float(v))
+                for a in f.also:
+                    doc = set_value(doc, a, a.value + change)
         return doc
 
     def outcome(self, values) -> Outcome:

@@ -122,6 +122,7 @@ class FitResult:
             params[f.text] = {"value": float(self.values[k]), "stderr": _num(self.stderr[k]), "unit": f.unit,
                               "start": float(self.start[k]), "lower": f.lower, "upper": f.upper,
                               "scale": "log" if f.log else "linear", "identifiable": bool(self.identifiable[k]),
+                              "also": [a.text for a in f.also],
                               "at_bound": bool(at_bound)}
         targets = {}
         for i, t in enumerate(spec.targets):

@@ -80,6 +80,17 @@ def metrics_section(doc: dict) -> Section:
                         caption="Every candidate (best variant), best score first: Δ score = baseline BIC − candidate "
                                 f"BIC (named when > {proto['bic_threshold']:g} and the held-out χ² drops by more than "
                                 f"{proto['holdout_threshold']:g})."))
+    ins = doc.get("in_sample")
+    if ins and ins["fits"]:
+        top = ins["fits"][:8]
+        rows = [[f["cause"], f["chi2"], f["error"], f["score"],
+                 "; ".join(f"{k} = {v['value']:.4g} {v['unit']}".rstrip() for k, v in f["parameters"].items())]
+                for f in top]
+        rows.append(["none (baseline)", ins["baseline_chi2"], ins["baseline_error"], ins["baseline_chi2"], ""])
+        blocks.append(Table([Column("refitted on every metric"), Column("χ²", digits=3), Column("RMS [σ]", digits=2),
+                             Column("BIC", digits=3), Column("parameters (SI)")], rows,
+                            caption="What closes the gap in-sample: each cause and pair refitted on all the published "
+                                    "metrics (no held-out test, so this is description, not evidence of a cause)."))
     for u in doc["unexplained"]:
         blocks.append(Paragraph("Unexplained: " + u["finding"] + "."))
     fig = _figure(doc)
