@@ -12,6 +12,15 @@ CASES = ROOT / "cases"
 DEG = math.pi / 180
 
 
+def shipped_cases():
+    """The shipped case files (``cases/*.toml`` with a ``[case]`` table; the target and
+    measured-metrics files of ``designcalc fit`` and ``diagnose --measured-metrics`` live beside
+    them)."""
+    import tomllib
+
+    return sorted(p for p in CASES.glob("*.toml") if "case" in tomllib.loads(p.read_text(encoding="utf-8")))
+
+
 def linear_damper(stiffness: float, hysteresis: float = 0.0) -> ClutchDamper:
     """T_K = K θ everywhere, constant H."""
     return ClutchDamper.from_breakpoints([[-1.0, -stiffness], [1.0, stiffness]], [[0.0, hysteresis]])

@@ -54,4 +54,6 @@ def test_shipped_case_reproduces_its_golden_documents(name):
 
 
 def test_every_shipped_case_has_a_golden_file():
-    assert {p.stem for p in CASES.glob("*.toml")} == {p.stem for p in GOLDEN.glob("*.json")}
+    from conftest import shipped_cases
+
+    assert {p.stem for p in shipped_cases()} == {p.stem for p in GOLDEN.glob("*.json")}

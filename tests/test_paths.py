@@ -13,11 +13,13 @@ from designcalc.app import case_from_document, load_case, run
 from designcalc.errors import InputError
 from designcalc.files.paths import describe, field_location, parameter_paths, resolve, set_value
 
+from conftest import shipped_cases  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
 
 
-@pytest.mark.parametrize("name", sorted(p.stem for p in CASES.glob("*.toml")))
+@pytest.mark.parametrize("name", [p.stem for p in shipped_cases()])
 def test_every_path_of_a_shipped_case_reads_its_value_and_writes_back_the_same_case(name):
     case = load_case(CASES / f"{name}.toml")
     paths = parameter_paths(case)

@@ -4,7 +4,6 @@ browser's rendering (headless Chromium)."""
 from __future__ import annotations
 
 import base64
-import glob
 import html.parser
 import json
 import os
@@ -19,9 +18,11 @@ import pytest
 from designcalc.files.cases import load_case, parse_case
 from designcalc.cli import main
 
+from conftest import shipped_cases
+
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = ROOT / "tests" / "fixtures" / "rig-single.toml"
-SHIPPED = sorted(glob.glob(str(ROOT / "cases" / "*.toml")))
+SHIPPED = [str(p) for p in shipped_cases()]
 
 
 @pytest.fixture(scope="module")

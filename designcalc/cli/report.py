@@ -39,9 +39,10 @@ def report(
                                                 help="Further measured runs (after --measured)."),
     fit_dir: Optional[Path] = typer.Option(None, "--fit", metavar="DIR",
                                            help="Include the fit section from DIR/fit.json of 'designcalc fit'."),
-    measured_metrics: Optional[Path] = typer.Option(None, "--measured-metrics", metavar="METRICS.toml",
-                                                    help="Include the diagnosis from published metrics "
-                                                         "(see 'designcalc diagnose --measured-metrics')."),
+    measured_metrics: Optional[List[Path]] = typer.Option(None, "--measured-metrics", metavar="METRICS.toml",
+                                                          help="Include the diagnosis from published metrics "
+                                                               "(see 'designcalc diagnose --measured-metrics'); "
+                                                               "repeat for several files (e.g. held-out splits)."),
 ) -> None:
     """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out.
 
@@ -63,12 +64,11 @@ def report(
         options["measured"] = read_runs(case, files)  # bad data is refused before writing
     if fit_dir is not None:
         options["fit"] = read_fit(fit_dir)
-    if measured_metrics is not None:
+    if measured_metrics:
         from ..app.diagnose import read_metrics_file
 
-        options["measured_metrics_spec"] = read_metrics_file(case, measured_metrics)
-        options["measured_metrics"] = measured_metrics
-    out_dir = prepare_output_dir(out, [case_file, *files, *([measured_metrics] if measured_metrics else [])],
-                                 REPORT_FILES)
+        options["measured_metrics_specs"] = [read_metrics_file(case, f) for f in measured_metrics]
+        options["measured_metrics"] = list(measured_metrics)
+    out_dir = prepare_output_dir(out, [case_file, *files, *(measured_metrics or [])], REPORT_FILES)
     html, pdf = write_report(case, out_dir, options)
     typer.echo(f"{case.id}: {html} ({html.stat().st_size // 1024} KiB), {pdf} ({pdf.stat().st_size // 1024} KiB)")

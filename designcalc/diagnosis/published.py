@@ -348,7 +348,10 @@ def _params_of(fit: CandidateFit | None, stderr: np.ndarray | None = None) -> di
     out, i = {}, 0
     for part in fit.candidate.parts:
         for spec in part.parameters:
-            entry = {"value": float(fit.values[i]), "unit": spec.unit}
+            entry = {"value": float(fit.values[i]), "unit": spec.unit,
+                     # within 1 % of the range from a bound: the linearised standard error says little
+                     "at_bound": bool(min(fit.values[i] - spec.lower, spec.upper - fit.values[i])
+                                      <= 0.01 * (spec.upper - spec.lower))}
             if stderr is not None:
                 se = float(stderr[i]) if i < len(stderr) else math.nan
                 entry["stderr"] = se if math.isfinite(se) else None

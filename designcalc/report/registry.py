@@ -30,8 +30,8 @@ class ReportContext:
         Report options from the command line: ``measured``, the measured runs for the diagnosis
         section (:class:`designcalc.signals.measurement.Measurement` objects already read);
         ``fit``, the ``fit.json`` document of ``designcalc fit`` for the fit section;
-        ``measured_metrics``, a measured-metrics file for the diagnosis from published metrics
-        (``measured_metrics_spec``: the file already read).
+        ``measured_metrics``, measured-metrics files for the diagnosis from published metrics
+        (``measured_metrics_specs``: the files already read).
     """
 
     case: Any

@@ -83,7 +83,11 @@ def run_case(case_path: Path) -> dict:
 
 
 def main() -> None:
+    import tomllib
+
     for case_path in sorted((ROOT / "cases").glob("*.toml")):
+        if "case" not in tomllib.loads(case_path.read_text(encoding="utf-8")):
+            continue  # a target or measured-metrics file (designcalc fit, diagnose --measured-metrics)
         doc = run_case(case_path)
         target = HERE / f"{case_path.stem}.json"
         target.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")

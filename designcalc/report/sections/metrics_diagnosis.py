@@ -13,14 +13,26 @@ REFERENCES = ("krak2016", "saleh2015", "kass1995", "storn1997")
 
 
 def section(ctx) -> Section | None:
-    path = ctx.options.get("measured_metrics")
-    if path is None:
+    files = ctx.options.get("measured_metrics")
+    if not files:
         return None
     from ...app.diagnose import diagnose_metrics_case
 
-    d = ctx.cached("metrics_diagnosis", lambda: diagnose_metrics_case(ctx.case, path,
-                                                                      spec=ctx.options.get("measured_metrics_spec")))
-    return metrics_section(d.document)
+    specs = ctx.options.get("measured_metrics_specs") or [None] * len(files)
+    sections = []
+    for k, (path, spec) in enumerate(zip(files, specs)):
+        d = ctx.cached(f"metrics_diagnosis:{k}", lambda path=path, spec=spec: diagnose_metrics_case(
+            ctx.case, path, spec=spec))
+        sections.append(metrics_section(d.document))
+    if len(sections) == 1:
+        return sections[0]
+    blocks: list = []
+    for path, sec in zip(files, sections):
+        doc = ctx.cache[f"metrics_diagnosis:{files.index(path)}"].document
+        blocks.append(Paragraph(f"{path}: fitted {_names(doc['protocol']['fit'])}; held out "
+                                f"{_names(doc['protocol']['held_out'])}.", emphasis=False))
+        blocks.extend(sec.blocks)
+    return Section("metrics-diagnosis", "Diagnosis from published metrics", blocks, references=REFERENCES)
 
 
 def _names(names: list[str]) -> str:
@@ -44,6 +56,17 @@ def metrics_section(doc: dict) -> Section:
                                         f"and {proto['holdout_threshold']:g}).")
         head = ("No candidate mechanism explains the published metrics better than the baseline by the evidence "
                 f"rules: cause = none. Verdict: {doc['verdict']}." + more)
+    if causes and doc["gain"] < 0.1:
+        head += (f" The named mechanism barely improves the prediction of the held-out metrics (gain "
+                 f"{doc['gain']:.2f}): it passes the evidence rules on the fitted metrics but does not explain the gap.")
+    ins = doc.get("in_sample")
+    if ins and ins["fits"]:
+        b = ins["fits"][0]
+        pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}".rstrip() for k, v in b["parameters"].items())
+        worst = [f"{k} ({r:+.1f} σ)" for k, r in b["residuals"].items() if r is not None and abs(r) > 2]
+        head += (f" Refitted on every metric (in-sample), {b['cause']} ({pars}) closes most of the gap: χ² "
+                 f"{ins['baseline_chi2']:.3g} → {b['chi2']:.3g}, RMS {ins['baseline_error']:.2g} σ → {b['error']:.2g} σ"
+                 + (f"; still off by more than 2 σ: {', '.join(worst)}." if worst else "."))
     blocks.append(Paragraph(head, emphasis=True))
     chain = doc["measurement"]
     if chain["acceleration"] != "exact":
@@ -69,11 +92,13 @@ def metrics_section(doc: dict) -> Section:
                                 "fitted on the fitted metrics only (its held-out rows are predictions), and refitted "
                                 "on every metric (the reported parameters); r = (model − measured)/σ."))
     if doc["parameters"]:
-        prow = [[k, p.get("stage", "—"), p["value"], p.get("stderr"), p["unit"]] for k, p in doc["parameters"].items()]
+        prow = [[k, p.get("stage", "—"), p["value"], p.get("stderr"), p["unit"], "yes" if p.get("at_bound") else "no"]
+                for k, p in doc["parameters"].items()]
         blocks.append(Table([Column("parameter"), Column("stage"), Column("value", digits=4),
-                             Column("std. error", digits=2), Column("unit")], prow,
+                             Column("std. error", digits=2), Column("unit"), Column("at a bound")], prow,
                             caption="Fitted parameters of the named mechanisms (refitted on every metric; standard "
-                                    "errors from the linearised covariance with the published σ)."))
+                                    "errors from the linearised covariance with the published σ; at a bound, e.g. "
+                                    "a damping of 0, the standard error says little)."))
     rank = [[r["cause"], r["delta_score"], r["chi2_train"], r["chi2_holdout"], r["error"]] for r in doc["ranking"]]
     blocks.append(Table([Column("candidate"), Column("Δ score", digits=3), Column("χ² fitted", digits=3),
                          Column("χ² held out", digits=3), Column("held-out RMS [σ]", digits=2)], rank,
