@@ -214,3 +214,31 @@ def test_processes_give_the_serial_result(tmp_path):
     for path in TRUE:
         assert docs[0]["parameters"][path]["value"] == docs[1]["parameters"][path]["value"]
     assert docs[0]["convergence"]["history"] == docs[1]["convergence"]["history"]
+
+
+PREDICTED = {"p2p": [880, 592, 445, 321, 256, 208], "t_ds_ss": 2.98, "t_ss_ni": 15.16}
+
+
+@pytest.mark.parametrize("name", ["krak2016-table4", "krak2016-table4-alt"])
+def test_table4_cases_reproduce_the_predicted_row_within_10_percent(name):
+    m = run(load_case(CASES / f"{name}.toml")).metrics
+    assert m["theta_bar_initial"] == pytest.approx(23.0, abs=0.01)
+    assert m["natural_period"] == pytest.approx(0.100, rel=1e-3)
+    assert [r["regime"] for r in m["regimes"]] == ["DS", "SS", "NI"]
+    for got, want in zip(m["p2p_alpha_norm"][:6], PREDICTED["p2p"]):
+        assert abs(got / want - 1) < 0.10, (got, want)
+    for key in ("t_ds_ss", "t_ss_ni"):
+        assert abs(m[key] / PREDICTED[key] - 1) < 0.10, (key, m[key])
+
+
+@pytest.mark.slow
+def test_fit_from_the_shipped_table4_targets(tmp_path):
+    out = tmp_path / "fit"
+    assert main(["fit", str(CASES / "krak2016-table4.toml"), "--targets", str(CASES / "krak2016-table4-predicted.toml"),
+                 "--out", str(out), "--seed", "1"]) == 0
+    doc = json.loads((out / "fit.json").read_text())
+    assert doc["status"] in ("met", "not_met")
+    start = sum(((t["start"] - t["value"]) / t["sigma"]) ** 2 for t in doc["targets"].values())
+    assert doc["chi2"] <= start  # the case's own values are in the first generation
+    for name, t in doc["targets"].items():
+        assert abs(t["achieved"] / t["value"] - 1) < 0.10, (name, t)
