@@ -231,7 +231,8 @@ def extended_case_text(case, patch: dict, cause: str, parameters: dict, sources)
     case = doc.setdefault("case", {})
     case["id"] = f"{case.get('id', 'case')}-extended"
     case["title"] = f"{case.get('title', '')} (extended: {cause})".strip()
-    fitted = "; ".join(f"{k} = {p['value']:.6g} +/- {p['stderr']:.2g} {p['unit']}"
+    fitted = "; ".join(f"{k} = {p['value']:.6g} +/- "
+                       + (f"{p['stderr']:.2g}" if p.get("stderr") is not None else "n/a") + f" {p['unit']}"
                        + (f" (stage {p['stage']})" if "stage" in p else "") for k, p in parameters.items())
     note = f"designcalc diagnose: cause {cause}, fitted {fitted} from {', '.join(map(str, sources))}"
     case["notes"] = (case.get("notes", "") + "\n" + note).strip()

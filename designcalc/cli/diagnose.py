@@ -30,7 +30,7 @@ def diagnose(
     measured: Optional[List[Path]] = typer.Option(None, "--measured",
                                                   help="Measured run (CSV, MDF .mf4, TDMS .tdms); more may follow."),
     measured_metrics: Optional[Path] = typer.Option(None, "--measured-metrics", metavar="METRICS.toml",
-                                                    help="Published metrics (value and sigma per [[target]], "
+                                                    help="Published metrics (a value and sigma per target, "
                                                          "held_out = true for the predicted ones) instead of "
                                                          "records; see docs/fit.md."),
     seed: int = typer.Option(0, "--seed", help="Seed of the search (--measured-metrics)."),

@@ -24,7 +24,7 @@ from . import app
 def fit(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML)."),
     targets: Path = typer.Option(..., "--targets", metavar="TARGETS.toml",
-                                 help="[[free]] parameters (path, lower, upper, scale) and [[target]] metrics "
+                                 help="Free parameters (path, lower, upper, scale) and target metrics "
                                       "(value and sigma, or min/max); see docs/fit.md."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the search (the same seed gives the same fit)."),
