@@ -242,3 +242,18 @@ def test_fit_from_the_shipped_table4_targets(tmp_path):
     assert doc["chi2"] <= start  # the case's own values are in the first generation
     for name, t in doc["targets"].items():
         assert abs(t["achieved"] / t["value"] - 1) < 0.10, (name, t)
+
+
+def test_dask_gives_the_serial_result(tmp_path):
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is in the dev extra")
+    targets = tmp_path / "targets.toml"
+    targets.write_text('[[free]]\npath = "damper.hysteresis_scale"\nlower = 0.5\nupper = 2.5\n'
+                       '[[target]]\nmetric = "t_ss_ni"\nvalue = 13.0\nsigma = 0.1\n[fit]\ngenerations = 3\n')
+    assert main(["fit", str(CASE), "--targets", str(targets), "--out", str(tmp_path / "serial"), "--seed", "4"]) == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        assert main(["fit", str(CASE), "--targets", str(targets), "--out", str(tmp_path / "dask"), "--seed", "4",
+                     "--dask-scheduler", cluster.scheduler_address]) == 0
+    a, b = (json.loads((tmp_path / d / "fit.json").read_text()) for d in ("serial", "dask"))
+    assert a["parameters"] == b["parameters"] and a["convergence"]["history"] == b["convergence"]["history"]
+    assert b["executor"].startswith("dask.distributed at ")
