@@ -257,3 +257,19 @@ def test_dask_gives_the_serial_result(tmp_path):
     a, b = (json.loads((tmp_path / d / "fit.json").read_text()) for d in ("serial", "dask"))
     assert a["parameters"] == b["parameters"] and a["convergence"]["history"] == b["convergence"]["history"]
     assert b["executor"].startswith("dask.distributed at ")
+
+
+def test_fit_to_a_modal_frequency_of_a_chain(tmp_path):
+    # the spline stiffness that puts the third mode of the drive stage I (99 % of its strain energy
+    # in the spline) at 800 Hz: a target of the modal analysis, addressed by the state's label
+    chain = CASES / "saleh2015-a1-3dof.toml"
+    targets = tmp_path / "modal.toml"
+    targets.write_text('[[free]]\npath = "couplings.spline.stiffness"\nlower = 1e5\nupper = 3e6\nscale = "log"\n'
+                       '[[target]]\nanalysis = "modal"\nmetric = "states.stage_I_drive.frequencies_hz"\nindex = 3\n'
+                       'value = "0.8 kHz"\nsigma = 2\n[fit]\ngenerations = 10\n')
+    assert main(["fit", str(chain), "--targets", str(targets), "--out", str(tmp_path / "o")]) == 0
+    doc = json.loads((tmp_path / "o" / "fit.json").read_text())
+    t = doc["targets"]["states.stage_I_drive.frequencies_hz[3]"]
+    assert t["unit"] == "Hz" and t["met"] and abs(t["achieved"] - 800.0) < 0.5
+    modal = run(load_case(tmp_path / "o" / "fitted_case.toml"), "modal").metrics
+    assert modal["states"][0]["frequencies_hz"][2] == pytest.approx(t["achieved"], rel=1e-9)

@@ -14,11 +14,29 @@ from ..files.targets import TargetFile, check_metrics, parse_targets, read_docum
 from .analyses import ANALYSES, DEFAULT_ANALYSIS, analyses_for, run
 
 
+def _named_entries(value) -> dict | None:
+    """A list of tables that carry a ``label`` or ``name`` (the modal states) as ``{key: table}``,
+    the key with blanks as underscores (``stage_I_drive``); None for anything else."""
+    if not (isinstance(value, list) and value and all(isinstance(v, dict) for v in value)):
+        return None
+    out = {}
+    for v in value:
+        name = v.get("label", v.get("name"))
+        if not isinstance(name, str):
+            return None
+        out["_".join(name.split())] = v
+    return out if len(out) == len(value) else None
+
+
 def metric_value(document: dict, metric: str, index: int | None) -> float | None:
-    """The number at ``metric`` (dotted keys) and ``index`` (1-based) of a metrics document, or
+    """The number at ``metric`` (dotted keys; an entry of a list of labelled tables by its label,
+    ``states.stage_I_drive.frequencies_hz``) and ``index`` (1-based) of a metrics document, or
     None when it is absent, not a number or not finite."""
     value = document
     for part in metric.split("."):
+        named = _named_entries(value)
+        if named is not None:
+            value = named
         if not isinstance(value, dict) or part not in value:
             return None
         value = value[part]
@@ -39,11 +57,20 @@ def available_metrics(result) -> dict:
     out: dict = {}
 
     def unit_of(key: str) -> str:
-        return units.get(key, units.get(key.split(".")[0], ""))
+        unit = units.get(key, units.get(key.split(".")[0], ""))
+        last = key.rsplit(".", 1)[-1]
+        if not unit and last.endswith("_hz"):  # the modal document's frequencies_hz
+            return "Hz"
+        if not unit and last in ("damping_ratios", "strain_energy_shares"):
+            return "-"
+        return unit
 
     def walk(doc: dict, prefix: str):
         for key, value in doc.items():
             name = f"{prefix}{key}"
+            named = _named_entries(value)
+            if named is not None:
+                value = named
             if isinstance(value, dict):
                 walk(value, name + ".")
             elif isinstance(value, bool) or value is None or isinstance(value, str):
