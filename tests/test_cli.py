@@ -76,3 +76,33 @@ def test_output_never_overwrites_the_input(tmp_path):
     before = case.read_bytes()
     assert main(["simulate", str(case), "--out", str(tmp_path)]) == 2
     assert case.read_bytes() == before
+
+
+def test_compile_notice_only_on_a_terminal_with_a_cold_cache(tmp_path):
+    import io
+    import time
+
+    from designcalc._jit import COMPILED
+    from designcalc.cli import compile_notice
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    cold, warm = tmp_path / "cold", tmp_path / "warm"
+    cold.mkdir()
+    (warm / "designcalc" / "sdof").mkdir(parents=True)
+    (warm / "designcalc" / "sdof" / "exact.run-1.py311.nbi").write_bytes(b"")
+    assert compile_notice(io.StringIO(), str(cold), delay=0.0) is None  # not a terminal: silent
+    assert compile_notice(Terminal(), str(warm), delay=0.0) is None  # compiled kernels cached
+    term = Terminal()
+    timer = compile_notice(term, str(cold), delay=0.01)
+    if not COMPILED:
+        assert timer is None
+        return
+    timer.join(5)
+    assert term.getvalue().count("\n") == 1 and "compiling the numerical kernels" in term.getvalue()
+    quick = Terminal()
+    compile_notice(quick, str(cold), delay=5.0).cancel()  # a command that ends first says nothing
+    time.sleep(0.05)
+    assert quick.getvalue() == ""

@@ -50,11 +50,42 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def compile_notice(stream=None, cache_dir: str | None = None, delay: float = 1.0):
+    """On a terminal, say once that the numerical kernels are being compiled when numba's cache for
+    this installation is still empty (the first run after an install or an update compiles for
+    15–30 s, which otherwise looks like a hang). The line appears only if the command is still
+    running ``delay`` seconds later; nothing is printed when ``stream`` is not a terminal (CI, pipes,
+    tests) or the cache holds compiled kernels. Returns the timer (cancel it when the command
+    ends) or None."""
+    import os
+    import threading
+    from pathlib import Path
+
+    stream = sys.stderr if stream is None else stream
+    if not getattr(stream, "isatty", lambda: False)():
+        return None
+    from .._jit import COMPILED
+
+    cache = cache_dir or os.environ.get("NUMBA_CACHE_DIR")
+    if not COMPILED or not cache or next(Path(cache).rglob("*.nbi"), None) is not None:
+        return None
+
+    def say():
+        print("designcalc: compiling the numerical kernels for this installation (once, 15-30 s) ...",
+              file=stream, flush=True)
+
+    timer = threading.Timer(delay, say)
+    timer.daemon = True
+    timer.start()
+    return timer
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``designcalc`` console script; returns the exit code."""
     import os
 
     _register_verbs()
+    notice = compile_notice()
     try:
         app(args=argv, prog_name="designcalc")  # standalone mode: ends with SystemExit
     except DesignCalcError as exc:
@@ -82,6 +113,9 @@ def main(argv: list[str] | None = None) -> int:
                    f"{type(exc).__name__}: {_one_line(exc)[:300]}{where}; rerun with DESIGNCALC_DEBUG=1 for "
                    "the traceback", err=True)
         return 1
+    finally:
+        if notice is not None:
+            notice.cancel()
     return 0
 
 
