@@ -11,8 +11,8 @@ Each point is the base case's TOML document with the values at PATH replaced
 Execution and files (all in the output directory):
 
 * ``sweep.manifest.json``: what the sweep is (base-case hash, grid); written first.
-* ``sweep.points.jsonl``: one JSON line per finished point, appended and fsync'ed as points finish,
-  in completion order. Memory does not grow with the number of points, and an interrupted sweep
+* ``sweep.points.jsonl``: one JSON line per finished point, appended and flushed as points finish
+  (fsync'ed every half second and at the end), in completion order. Memory does not grow with the number of points, and an interrupted sweep
   resumes from this file: finished points are never recomputed. A truncated last line (a kill
   during a write) is discarded.
 * ``sweep.csv`` and ``sweep.xlsx``: written atomically at the end, rows in point order, streamed
@@ -47,7 +47,7 @@ from .app.analyses import DEFAULT_ANALYSIS, sweep_units
 from .errors import InputError
 from .files.fields import si_unit, walk_fields
 from .files.outputs import jsonable
-from .files.paths import ParameterPath, resolve, set_value
+from .files.paths import ParameterPath, resolve, set_value, si_document
 from .files.units import parse_quantity
 
 MANIFEST = "sweep.manifest.json"
@@ -297,17 +297,28 @@ def recover_points(path: Path) -> set[int]:
 
 
 class PointWriter:
-    """Append rows to the JSONL file, one line each, flushed and fsync'ed."""
+    """Append rows to the JSONL file, one line each, flushed to the operating system at once (a
+    killed process loses no finished point) and fsync'ed at most every :attr:`SYNC_INTERVAL`
+    seconds and on close (a power loss loses at most that much work; an fsync per point cost about
+    5 % of a step-case point)."""
+
+    SYNC_INTERVAL = 0.5
 
     def __init__(self, path: Path):
         self._fh = open(path, "a", encoding="utf-8")
+        self._synced = time.monotonic()
 
     def write(self, row: dict) -> None:
         self._fh.write(json.dumps(jsonable(row), allow_nan=False, separators=(",", ":")) + "\n")
         self._fh.flush()
-        os.fsync(self._fh.fileno())
+        now = time.monotonic()
+        if now - self._synced >= self.SYNC_INTERVAL:
+            os.fsync(self._fh.fileno())
+            self._synced = now
 
     def close(self) -> None:
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
         self._fh.close()
 
 
@@ -568,7 +579,7 @@ def _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progre
     done = recover_points(ppath)
     n_from_disk = len(done)
     todo = ((i, a) for i, a in grid(varies) if i not in done)
-    base_doc = case.document
+    base_doc = si_document(case)  # units parsed once per sweep, not once per point
     if n_from_disk >= n:
         rows: Iterator[dict] = iter(())
     elif dask_scheduler:

@@ -108,3 +108,25 @@ def test_a_failing_sweep_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     df = sw.load_points(tmp_path / "out")
     assert summary.n_failed == 1 and list(df["status"]) == ["error", "ok"]
     assert "inertia.J" in df["error"][0] and "period" in df["error"][0]
+
+
+@pytest.mark.parametrize("name", [p.stem for p in shipped_cases()])
+def test_si_document_is_the_same_case(name):
+    from designcalc.app import case_from_document
+    from designcalc.files.paths import si_document
+
+    case = load_case(CASES / f"{name}.toml")
+    si = case_from_document(si_document(case))
+    a = {p.text: p.value for p in parameter_paths(case)}
+    b = {p.text: p.value for p in parameter_paths(si)}
+    assert a == b  # every numeric input identical in SI, bit for bit
+
+
+def test_si_document_gives_identical_metrics():
+    from designcalc.app import case_from_document, run
+    from designcalc.files.paths import si_document
+
+    case = load_case(CASES / "krak2016-single.toml")
+    a = run(case).metrics
+    b = run(case_from_document(si_document(case))).metrics
+    assert {k: v for k, v in a.items() if k != "case_sha256"} == {k: v for k, v in b.items() if k != "case_sha256"}

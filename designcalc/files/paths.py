@@ -299,6 +299,18 @@ def set_field(document: dict, location: tuple, value: Any) -> dict:
     return doc
 
 
+def si_document(case) -> dict:
+    """The case's TOML document with every numeric value the file sets written as a bare SI
+    number (``"0.781 ms"`` → 0.000781): the same case, validated without parsing a single unit.
+    Sweeps and fits build their points from it (validation drops from about 2.6 ms to 0.5 ms for
+    the flagship case); files written for users keep the original units."""
+    doc = case.document
+    for p in parameter_paths(case):
+        if p.given and p.value is not None and p.kind is not None:
+            doc = set_value(doc, p, p.value)
+    return doc
+
+
 def get_value(case, text: str) -> float | None:
     """The SI value the case uses at a path (None for an optional value it does not set)."""
     return resolve(case, text).value

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..app.results import header
+from ..files.paths import si_document
 from ..files.targets import TargetFile
 from ..optimize import SearchResult, covariance, global_search, jacobian
 from .problem import Achieved, Evaluator, Objective, Outcome, Residuals, start_values
@@ -163,7 +164,7 @@ def fit_case(case, spec: TargetFile, seed: int = 0, mapper=None, executor: str =
     ``mapper``: ``map``-like evaluation of a generation (:func:`.executors.point_mapper`).
     """
     mapper = mapper or (lambda f, xs: list(map(f, xs)))
-    ev = Evaluator(case.document, spec.free, spec.targets)
+    ev = Evaluator(si_document(case), spec.free, spec.targets)  # units parsed once per fit
     start = start_values(spec.free)
     x0 = [f.coordinate(v) for f, v in zip(spec.free, start)]
     search = global_search(Objective(ev), len(spec.free), seed, mapper, spec.population, spec.generations, x0)
