@@ -74,3 +74,12 @@ def test_bad_curves_are_refused_with_the_field(elastic, hysteresis, field):
     with pytest.raises(InputError) as info:
         ClutchDamper.from_breakpoints(elastic, hysteresis)
     assert info.value.field == field
+
+
+def test_elastic_limits_are_limits_at_vectorised(example_damper):
+    d = example_damper
+    theta = np.concatenate([np.linspace(-0.3, 0.3, 1001), d.elastic_angles])
+    lo, hi = d.elastic_limits(theta)
+    ref = np.array([d.limits_at(float(x)) for x in theta])
+    assert np.array_equal(lo, ref[:, 0]) and np.array_equal(hi, ref[:, 2])
+    assert np.any(hi > lo)  # the preload angle has two limits

@@ -262,6 +262,15 @@ class ClutchDamper:
         return (s.tk_a[jl] + s.tk_k[jl] * theta, s.h_a[jl] + s.h_k[jl] * theta,
                 s.tk_a[jr] + s.tk_k[jr] * theta, s.h_a[jr] + s.h_k[jr] * theta)
 
+    def elastic_limits(self, theta) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right limits (T_K−, T_K+) of the elastic torque at each angle of an array
+        [N·m] (the two differ only at a preload jump): :meth:`limits_at`, vectorised."""
+        s = self.segments
+        theta = np.asarray(theta, dtype=float)
+        jl = np.searchsorted(s.edges, theta, side="left")
+        jr = np.searchsorted(s.edges, theta, side="right")
+        return s.tk_a[jl] + s.tk_k[jl] * theta, s.tk_a[jr] + s.tk_k[jr] * theta
+
     # ------------------------------------------------------------------ regularized form
     def regularized_elastic_torque(self, theta, gamma: float):
         """Smoothed T_K with Ξ(θ) ≈ ½(tanh(γθ) + 1) (Krak 2016, Eqs. 17 and 19a).

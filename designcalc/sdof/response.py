@@ -43,11 +43,7 @@ def damper_torque(model: SdofStepModel, t, theta, omega, slip) -> np.ndarray:
     if np.any(stuck):
         T = model.excitation(t[stuck])
         th = theta[stuck]
-        lo = np.empty_like(th)
-        hi = np.empty_like(th)
-        for i, x in enumerate(th):
-            tkl, _, tkr, _ = d.limits_at(float(x))
-            lo[i], hi[i] = tkl, tkr
+        lo, hi = d.elastic_limits(th)
         elastic = np.clip(T, lo, hi)
         hs = d.hysteresis(th)
         share = np.where(hs + model.coulomb_torque > 0, hs / np.maximum(hs + model.coulomb_torque, 1e-300), 0.0)
