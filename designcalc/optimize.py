@@ -53,7 +53,8 @@ class SearchResult:
 
 def global_search(objective: Callable[[np.ndarray], float], n: int, seed: int, mapper: Callable = map,
                   population: int = 10, generations: int = 60, x0: Iterable[float] | None = None,
-                  polish_evaluations: int | None = None) -> SearchResult:
+                  polish_evaluations: int | None = None,
+                  progress: Callable[[int, float], None] | None = None) -> SearchResult:
     """Minimise ``objective(u)`` over u ∈ [0, 1]ⁿ.
 
     Parameters
@@ -75,6 +76,8 @@ def global_search(objective: Callable[[np.ndarray], float], n: int, seed: int, m
         A start point placed in the initial population (e.g. the case's own values).
     polish_evaluations : int, optional
         Budget of the Nelder–Mead polish (default 60 n + 100; 0: no polish).
+    progress : callable, optional
+        ``progress(generation, best objective)`` after each generation (a progress bar).
     """
     from scipy.optimize import differential_evolution, minimize
 
@@ -84,6 +87,8 @@ def global_search(objective: Callable[[np.ndarray], float], n: int, seed: int, m
 
     def callback(intermediate_result):
         history.append(float(intermediate_result.fun))
+        if progress is not None:
+            progress(len(history), history[-1])
 
     start = None if x0 is None else np.clip(np.asarray(list(x0), dtype=float), 0.0, 1.0)
     res = differential_evolution(safe, [(0.0, 1.0)] * n, seed=seed, popsize=population, maxiter=generations,

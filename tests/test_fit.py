@@ -273,3 +273,14 @@ def test_fit_to_a_modal_frequency_of_a_chain(tmp_path):
     assert t["unit"] == "Hz" and t["met"] and abs(t["achieved"] - 800.0) < 0.5
     modal = run(load_case(tmp_path / "o" / "fitted_case.toml"), "modal").metrics
     assert modal["states"][0]["frequencies_hz"][2] == pytest.approx(t["achieved"], rel=1e-9)
+
+
+def test_search_reports_progress_per_generation():
+    from designcalc.optimize import global_search
+
+    seen = []
+    res = global_search(lambda u: float(np.sum((u - 0.3) ** 2)), 2, seed=1, population=6, generations=5,
+                        progress=lambda k, best: seen.append((k, best)))
+    assert [k for k, _ in seen] == list(range(1, len(seen) + 1)) and 1 <= len(seen) <= 5
+    assert all(b1 >= b2 for (_, b1), (_, b2) in zip(seen, seen[1:]))
+    assert np.allclose(res.x, 0.3, atol=1e-3)

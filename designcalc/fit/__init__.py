@@ -36,12 +36,12 @@ class CaseFit:
 
 
 def fit_file(case, targets_path: str | Path, seed: int = 0, jobs: int | None = None,
-             dask_scheduler: str | None = None, spec=None) -> CaseFit:
+             dask_scheduler: str | None = None, spec=None, progress=None) -> CaseFit:
     """Fit ``case`` to the target file at ``targets_path`` (already checked ``spec`` may be
-    given) and build the outputs."""
+    given) and build the outputs; ``progress(generation, best)`` after each generation."""
     spec = spec or load_targets(case, targets_path)
     with point_mapper(jobs, dask_scheduler) as (mapper, executor):
-        result = fit_case(case, spec, seed=seed, mapper=mapper, executor=executor)
+        result = fit_case(case, spec, seed=seed, mapper=mapper, executor=executor, progress=progress)
     sha = hashlib.sha256(Path(targets_path).read_bytes()).hexdigest()
     doc = result.document(case, str(targets_path), sha)
     return CaseFit(case, result, doc, fitted_case_text(case, result, str(targets_path)))

@@ -157,17 +157,20 @@ def _num(x) -> float | None:
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
-def fit_case(case, spec: TargetFile, seed: int = 0, mapper=None, executor: str = "serial") -> FitResult:
+def fit_case(case, spec: TargetFile, seed: int = 0, mapper=None, executor: str = "serial",
+             progress=None) -> FitResult:
     """Fit ``case``'s free parameters of ``spec`` (checked by
     :func:`designcalc.files.targets.check_metrics`) to its targets; see the module docstring.
 
-    ``mapper``: ``map``-like evaluation of a generation (:func:`.executors.point_mapper`).
+    ``mapper``: ``map``-like evaluation of a generation (:func:`.executors.point_mapper`);
+    ``progress(generation, best objective)`` is called after each generation of the search.
     """
     mapper = mapper or (lambda f, xs: list(map(f, xs)))
     ev = Evaluator(si_document(case), spec.free, spec.targets)  # units parsed once per fit
     start = start_values(spec.free)
     x0 = [f.coordinate(v) for f, v in zip(spec.free, start)]
-    search = global_search(Objective(ev), len(spec.free), seed, mapper, spec.population, spec.generations, x0)
+    search = global_search(Objective(ev), len(spec.free), seed, mapper, spec.population, spec.generations, x0,
+                           progress=progress)
     values = ev.values(search.x)
     outcome, start_outcome = mapper(Achieved(ev), [values, start])
     # uncertainty from the value targets and the violated limits
