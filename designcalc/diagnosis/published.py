@@ -7,7 +7,7 @@ and the evidence rules are those of the record diagnosis (:mod:`.core`, :mod:`.m
 
 1. every target is either *fitted* or *held out* (``held_out = true`` in the metrics file, e.g.
    fit P-P 1–4 and t̄(DS→SS), predict P-P 5–6 and t̄(SS→NI));
-2. each candidate mechanism (and, by forward selection, pairs of them) is fitted to the fitted
+2. each candidate mechanism (and every pair of them, see 3) is fitted to the fitted
    targets by a seeded global search (:func:`designcalc.optimize.global_search`; the metrics jump
    where an impact appears or disappears, so a gradient fit stalls), χ² = Σ ((model − value)/σ)²
    with the σ as given;
