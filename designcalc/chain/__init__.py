@@ -10,7 +10,17 @@
 from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, GearMesh, Inertia,
                        SpeedProfile, Spring, ViscousDamper)
 from .model import ChainModel, reduce_rigid
-from .solver import simulate_chain
+
+
+def __getattr__(name):
+    # the solver (scipy.integrate, ~0.6 s of imports) is loaded on first use, not when a case
+    # file of any kind is read (the case loaders import the chain elements)
+    if name == "simulate_chain":
+        from .solver import simulate_chain
+
+        return simulate_chain
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["AppliedTorque", "ClearanceContact", "ClutchDamperCoupling", "DragTorque", "GearMesh",
            "Inertia", "SpeedProfile", "Spring", "ViscousDamper", "ChainModel", "reduce_rigid",

@@ -20,7 +20,7 @@ from ..errors import InputError
 from .metrics import contact_angles, normalization, step_metrics
 from .results import Event, StepResponse
 from .model import SdofStepModel
-from . import exact, reference
+from . import exact
 from .events import EVENT_NAMES
 from ..timegrid import sample_times
 
@@ -91,9 +91,13 @@ def run_step_response(model: SdofStepModel, duration: float, sample_period: floa
         theta, omega, alpha, slip = out.T
         events = _events(model.damper, raw_events)
     elif method == "reference":
+        from . import reference  # scipy.integrate: imported when this method is used
+
         theta, omega, alpha, slip, raw_events = reference.run_event_located(model, t, duration)
         events = _events(model.damper, raw_events)
     else:
+        from . import reference
+
         theta, omega, alpha = reference.run_regularized(
             model, t, duration, displacement_regularization, velocity_regularization)
         slip = np.full_like(theta, np.nan)
