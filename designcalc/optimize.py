@@ -17,10 +17,31 @@ identifiable instead of a huge standard error.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
 import numpy as np
+
+
+def from_unit(u: float, lower: float, upper: float, log: bool = False) -> float:
+    """The value at unit-cube coordinate ``u`` ∈ [0, 1] (clipped) of the bounds [lower, upper],
+    linear or logarithmic (then 0 < lower)."""
+    u = min(max(float(u), 0.0), 1.0)
+    if log:
+        return math.exp(math.log(lower) + u * (math.log(upper) - math.log(lower)))
+    return lower + u * (upper - lower)
+
+
+def to_unit(value: float, lower: float, upper: float, log: bool = False) -> float:
+    """The unit-cube coordinate of ``value`` (clipped into the bounds); the inverse of
+    :func:`from_unit`."""
+    v = min(max(float(value), lower), upper)
+    if upper <= lower:
+        return 0.0
+    if log:
+        return (math.log(v) - math.log(lower)) / (math.log(upper) - math.log(lower))
+    return (v - lower) / (upper - lower)
 
 
 @dataclass(frozen=True)

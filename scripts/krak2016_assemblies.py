@@ -34,7 +34,7 @@ import numpy as np
 
 from designcalc.app import case_from_document, load_case, run
 from designcalc.files.paths import resolve, set_value
-from designcalc.fit.problem import metric_value
+from designcalc.app.targets import metric_value
 from designcalc.optimize import covariance, global_search, jacobian
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -49,7 +49,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import DesignCalcError
-from ..optimize import covariance, global_search, jacobian
+from ..optimize import covariance, from_unit, global_search, jacobian, to_unit
 from ..sdof.metrics import contact_angles, normalization, step_metrics
 from ..sdof.model import SdofStepModel
 from ..sdof.response import run_step_response
@@ -156,41 +156,23 @@ class Problem:
                          for i in which])
 
 
-def _coords(spec: mech.ParameterSpec, u: float) -> float:
-    if spec.log:
-        return math.exp(math.log(spec.lower) + u * (math.log(spec.upper) - math.log(spec.lower)))
-    return spec.lower + u * (spec.upper - spec.lower)
-
-
-def _coord_of(spec: mech.ParameterSpec, v: float) -> float:
-    v = min(max(v, spec.lower), spec.upper)
-    if spec.log:
-        return (math.log(v) - math.log(spec.lower)) / (math.log(spec.upper) - math.log(spec.lower))
-    return (v - spec.lower) / (spec.upper - spec.lower) if spec.upper > spec.lower else 0.0
-
-
-@dataclass(frozen=True)
-class _Objective:
-    problem: Problem
-    candidate: mech.Candidate
-    which: tuple
-
-    def values(self, u) -> np.ndarray:
-        return np.array([_coords(s, x) for s, x in zip(self.candidate.parameters, u)])
-
-    def __call__(self, u) -> float:
-        ev = self.problem.evaluate(self.candidate, self.values(u))
-        return float(np.sum(self.problem.residuals(ev.achieved, self.which) ** 2))
-
-
 @dataclass(frozen=True)
 class _Residuals:
+    """Residuals [σ] of the targets ``which`` for ``candidate`` at SI values (picklable); called on
+    unit-cube coordinates through :meth:`objective`."""
+
     problem: Problem
     candidate: mech.Candidate
     which: tuple
 
     def __call__(self, values) -> np.ndarray:
         return self.problem.residuals(self.problem.evaluate(self.candidate, values).achieved, self.which)
+
+    def values(self, u) -> np.ndarray:
+        return np.array([from_unit(x, s.lower, s.upper, s.log) for s, x in zip(self.candidate.parameters, u)])
+
+    def objective(self, u) -> float:
+        return float(np.sum(self(self.values(u)) ** 2))
 
 
 @dataclass(frozen=True)
@@ -231,9 +213,10 @@ def fit_one(problem: Problem, candidate: mech.Candidate, seed: int, mapper=None,
     mapper = mapper or (lambda f, xs: list(map(f, xs)))
     which = problem.fit_idx if which is None else which
     specs = candidate.parameters
-    obj = _Objective(problem, candidate, which)
-    x0 = [_coord_of(s, v) for s, v in zip(specs, start if start is not None else [s.nominal for s in specs])]
-    res = global_search(obj, len(specs), seed, mapper, population=10, generations=generations, x0=x0)
+    obj = _Residuals(problem, candidate, which)
+    x0 = [to_unit(v, s.lower, s.upper, s.log)
+          for s, v in zip(specs, start if start is not None else [s.nominal for s in specs])]
+    res = global_search(obj.objective, len(specs), seed, mapper, population=10, generations=generations, x0=x0)
     values = obj.values(res.x)
     ev = problem.evaluate(candidate, values)
     return _score(problem, candidate, values, ev.achieved, res.n_evaluations)
@@ -294,11 +277,12 @@ def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_peri
                         for t, a, b in zip(targets, base_ev.achieved, ex) if t.metric.startswith("p2p_alpha")}
     k_o = sim.norm.reference_stiffness
     step = abs(model.excitation.initial_torque - model.excitation.final_torque)
+    # the stages the baseline's motion visits (a stage edge or a contact is an event in it)
     visited = tuple(dict.fromkeys(e.stage for e in run_step_response(sim.hold_initial_angle(model), duration,
                                                                      sample_period).events))
-    stages = tuple(dict.fromkeys(model.damper.stage_at(x).short for x in
-                                 np.linspace(model.damper.elastic_angles[0], model.damper.elastic_angles[-1], 400)))
-    ctx = mech.Context(k_o, math.sqrt(k_o / model.inertia), step, visited or stages, hysteresis_scale)
+    if not visited:  # a motion without an event stays in the stage holding θ_o
+        visited = (model.damper.stage_at(sim.theta_initial).short,)
+    ctx = mech.Context(k_o, math.sqrt(k_o / model.inertia), step, visited, hysteresis_scale)
     singles = mech.candidates(model, ctx, causes)
     fits = [fit_one(problem, c, seed, mapper) for c in singles]
     # every pair of two causes (each cause by its best-scoring variant), started from the parts'

@@ -44,7 +44,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from ..diagnosis.published import ACCELERATIONS
 from ..errors import InputError
+from ..optimize import from_unit, to_unit
 from .paths import ParameterPath, resolve
 from .units import MAX_MAGNITUDE, parse_quantity
 
@@ -52,8 +54,6 @@ FREE_KEYS = ("path", "lower", "upper", "scale", "also")
 TARGET_KEYS = ("metric", "index", "value", "sigma", "min", "max", "tolerance", "held_out", "analysis", "name")
 FIT_KEYS = ("population", "generations")
 MEASUREMENT_KEYS = ("acceleration",)
-#: how the measurement computed its angular acceleration (``[measurement] acceleration``)
-ACCELERATIONS = ("exact", "forward-difference", "central-difference")
 #: default relative standard deviation of a value target without ``sigma``
 DEFAULT_RELATIVE_SIGMA = 0.01
 #: a value target is met within this many standard deviations unless it gives ``tolerance``
@@ -96,17 +96,11 @@ class Free:
 
     def value(self, u: float) -> float:
         """The SI value at unit-cube coordinate ``u`` ∈ [0, 1]."""
-        u = min(max(float(u), 0.0), 1.0)
-        if self.log:
-            return math.exp(math.log(self.lower) + u * (math.log(self.upper) - math.log(self.lower)))
-        return self.lower + u * (self.upper - self.lower)
+        return from_unit(u, self.lower, self.upper, self.log)
 
     def coordinate(self, value: float) -> float:
         """The unit-cube coordinate of an SI value (clipped into the bounds)."""
-        v = min(max(float(value), self.lower), self.upper)
-        if self.log:
-            return (math.log(v) - math.log(self.lower)) / (math.log(self.upper) - math.log(self.lower))
-        return (v - self.lower) / (self.upper - self.lower)
+        return to_unit(value, self.lower, self.upper, self.log)
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..app import case_from_document, run
-from ..app.analyses import DEFAULT_ANALYSIS
-from ..app.targets import available_metrics, base_metrics, metric_value  # noqa: F401 (re-exported)
+from ..app.targets import metric_value
 from ..errors import DesignCalcError
 from ..files.paths import REPLACES, set_value
-from ..files.targets import Free, Target
+from ..files.targets import Free
 
 #: residual [σ] of a target whose metric the point does not produce (an invalid case, a regime
 #: never reached, fewer periods than the index): worse than any miss a produced metric gives
@@ -31,9 +30,6 @@ MISSING = 1e6
 #: as a constraint: 1 σ of violation costs like 10 σ of miss)
 LIMIT_WEIGHT = 10.0
 
-
-def default_analysis(case) -> str:
-    return DEFAULT_ANALYSIS[case.info.model]
 
 
 @dataclass(frozen=True)
@@ -146,5 +142,4 @@ def start_values(frees: tuple[Free, ...]) -> np.ndarray:
     return np.array([f.path.value if f.path.value is not None else f.value(0.5) for f in frees])
 
 
-__all__ = ["Evaluator", "Objective", "Residuals", "Achieved", "Outcome", "metric_value", "available_metrics",
-           "base_metrics", "default_analysis", "start_values", "Target", "Free", "MISSING", "LIMIT_WEIGHT"]
+__all__ = ["Evaluator", "Objective", "Residuals", "Achieved", "Outcome", "start_values", "MISSING", "LIMIT_WEIGHT"]
