@@ -1,40 +1,192 @@
-"""Optional compilation with numba.
+"""Optional compilation with numba, tiered: a kernel runs as Python until it is hot.
 
-:func:`njit` compiles a function with ``numba.njit(cache=True)`` when numba is importable and the
-environment variable ``DESIGNCALC_NO_NUMBA`` is not set; otherwise it returns the function
-unchanged, so the same source runs as plain Python with identical arithmetic (the fallback path,
-tested in ``tests/test_fast_solver.py``).
+:func:`njit` wraps a function in a :class:`Kernel`. The same source runs either as plain Python or
+compiled by ``numba.njit(cache=True, nogil=True)``, with identical arithmetic (tested in
+``tests/test_fast_solver.py``). Which one runs is decided per kernel and per process:
+
+* A kernel starts as Python. Compiling the exact step solver and its callees takes 15-30 s on a
+  cold cache and loading numba costs about 0.5 s even on a warm one, while one Python run of the
+  flagship step case takes about 20 ms; a command that simulates a case once is fastest without
+  numba at all.
+* When a kernel has spent :data:`WARM_SECONDS` in Python, numba is imported and the kernel is
+  promoted if its compiled code is in numba's on-disk cache (loading is cheap). With a cold cache
+  it stays Python until :data:`COLD_SECONDS`, then it is compiled (a one-line notice on a
+  terminal, :func:`notice`) and runs compiled for the rest of the process, and for every later
+  process from the cache. Sweeps, fits and diagnoses, which call a kernel thousands of times,
+  promote within their first points.
+* ``@njit(parallel=True)`` kernels, and those given ``eager=True``, do all their work in one call
+  (a whole batch of cases), so they are compiled at their first call.
+
+The environment variable ``DESIGNCALC_JIT`` sets the policy: ``tiered`` (default), ``eager``
+(every kernel compiled at its first call: benchmarks use it) or ``off`` (never compile, as does
+``DESIGNCALC_NO_NUMBA=1``). A compiled kernel that calls another kernel calls the other kernel's
+numba dispatcher (:class:`Kernel` is typed by numba as that dispatcher).
 """
 
 from __future__ import annotations
 
+import functools
+import importlib.util
 import os
+import sys
+import threading
+import time
 
-try:  # pragma: no cover - depends on the installation
+#: Python seconds after which a kernel is promoted when its compiled code is in the disk cache
+WARM_SECONDS = 0.2
+#: Python seconds after which a kernel is compiled when the disk cache does not hold it
+COLD_SECONDS = 2.0
+
+POLICIES = ("tiered", "eager", "off")
+
+
+def _policy() -> str:
     if os.environ.get("DESIGNCALC_NO_NUMBA"):
-        raise ImportError("disabled by DESIGNCALC_NO_NUMBA")
-    import numba
-
-    COMPILED = True
-except ImportError:  # pragma: no cover
-    numba = None
-    COMPILED = False
+        return "off"
+    value = os.environ.get("DESIGNCALC_JIT", "tiered").strip().lower() or "tiered"
+    return value if value in POLICIES else "tiered"
 
 
-def njit(fn=None, **options):
-    """Compile ``fn`` with numba (cached on disk, ``nogil``) when available, else return it
-    unchanged. Use as ``@njit`` or with numba options, ``@njit(parallel=True)``."""
+POLICY = _policy()
+#: numba is installed and compilation is allowed (it may not have been imported yet)
+COMPILED = POLICY != "off" and importlib.util.find_spec("numba") is not None
+
+_numba = None
+_lock = threading.RLock()
+_noticed = False
+
+
+def _load_numba():
+    """Import numba once, and teach it that a :class:`Kernel` is its dispatcher (so that compiled
+    code calling a kernel calls the compiled kernel). Returns the module or None."""
+    global _numba, COMPILED
+    if _numba is not None or not COMPILED:
+        return _numba
+    try:
+        import numba
+        from numba.core import types
+        from numba.extending import typeof_impl
+    except ImportError:  # pragma: no cover - a broken installation: stay Python
+        COMPILED = False
+        return None
+
+    @typeof_impl.register(Kernel)
+    def _typeof_kernel(val, c):
+        return types.Dispatcher(val.dispatcher())
+
+    _numba = numba
+    return numba
+
+
+def notice(stream=None) -> None:
+    """Say once per process, on a terminal only, that kernels are being compiled (a cold cache
+    after an install or an update: 15-30 s that would otherwise look like a hang)."""
+    global _noticed
+    stream = sys.stderr if stream is None else stream
+    if _noticed or not getattr(stream, "isatty", lambda: False)():
+        return
+    _noticed = True
+    print("designcalc: compiling the numerical kernels for this installation (once, 15-30 s) ...",
+          file=stream, flush=True)
+
+
+class Kernel:
+    """A function that runs as Python until it is hot, then compiled by numba (module docstring).
+
+    Attributes
+    ----------
+    py_func : callable
+        The Python function.
+    python_seconds : float
+        Time spent running it as Python in this process [s].
+    compiled : bool
+        Whether calls now go to the numba dispatcher.
+    """
+
+    def __init__(self, fn, options: dict, eager: bool):
+        functools.update_wrapper(self, fn)
+        self.py_func = fn
+        self.python_seconds = 0.0
+        self.compiled = False
+        self._options = {"nogil": True, **options}
+        self._eager = eager or POLICY == "eager" or bool(options.get("parallel"))
+        self._dispatcher = None
+        self._cached: bool | None = None
+        self._call = fn
+
+    def dispatcher(self):
+        """numba's dispatcher of this kernel (created, not compiled, on first use)."""
+        with _lock:
+            if self._dispatcher is None:
+                numba = _load_numba()
+                if self._options.get("parallel"):
+                    # the module bound ``prange`` from this module before numba was imported:
+                    # point it at numba's so that the compiled loop is parallel
+                    g = self.py_func.__globals__
+                    for name, value in list(g.items()):
+                        if value is prange:
+                            g[name] = numba.prange
+                self._dispatcher = numba.njit(cache=True, **self._options)(self.py_func)
+            return self._dispatcher
+
+    def in_cache(self) -> bool:
+        """Whether numba's disk cache holds compiled code of this kernel (its index file)."""
+        if self._cached is None:
+            try:
+                self._cached = os.path.exists(self.dispatcher()._cache._cache_file._index_path)
+            except AttributeError:  # pragma: no cover - numba internals changed: assume cold
+                self._cached = False
+        return self._cached
+
+    def promote(self) -> None:
+        """Send every later call to the compiled code (compiled on the next call if not cached)."""
+        if self.compiled or not COMPILED:
+            return
+        with _lock:
+            if _load_numba() is None:
+                return
+            disp = self.dispatcher()
+            if not self.in_cache():
+                notice()
+            self._call = disp
+            self.compiled = True
+
+    def __call__(self, *args, **kwargs):
+        if self.compiled:
+            return self._call(*args, **kwargs)
+        if COMPILED and self._eager:
+            self.promote()
+            return self._call(*args, **kwargs)
+        t0 = time.perf_counter()
+        try:
+            return self.py_func(*args, **kwargs)
+        finally:
+            self.python_seconds += time.perf_counter() - t0
+            if COMPILED and self.python_seconds >= WARM_SECONDS:
+                if self.python_seconds >= COLD_SECONDS or self.in_cache():
+                    self.promote()
+
+    def __repr__(self) -> str:
+        return f"<designcalc kernel {self.__qualname__} ({'compiled' if self.compiled else 'python'})>"
+
+
+def njit(fn=None, *, eager: bool = False, **options):
+    """Make ``fn`` a :class:`Kernel` (tiered numba compilation, cached on disk, ``nogil``). Use as
+    ``@njit``, with numba options (``@njit(parallel=True)``, ``@njit(inline="always")``) or with
+    ``eager=True`` for a kernel whose single call does a whole batch. Without numba, or with
+    ``DESIGNCALC_JIT=off``, the kernel always runs as Python."""
     if fn is None:
-        return lambda f: njit(f, **options)
-    if not COMPILED:
-        return fn
-    return numba.njit(cache=True, **{"nogil": True, **options})(fn)
+        return lambda f: njit(f, eager=eager, **options)
+    return Kernel(fn, options, eager)
 
 
 def prange(*args):
-    """numba's parallel range inside an ``@njit(parallel=True)`` function; ``range`` otherwise."""
+    """numba's parallel range inside a compiled ``@njit(parallel=True)`` kernel; ``range`` when the
+    kernel runs as Python."""
     return range(*args)
 
 
-if COMPILED:  # pragma: no cover - depends on the installation
-    prange = numba.prange  # noqa: F811
+def threads() -> int:
+    """numba's thread count for parallel kernels (1 when numba is not used)."""
+    numba = _load_numba()
+    return numba.get_num_threads() if numba is not None else 1

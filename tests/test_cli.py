@@ -78,31 +78,44 @@ def test_output_never_overwrites_the_input(tmp_path):
     assert case.read_bytes() == before
 
 
-def test_compile_notice_only_on_a_terminal_with_a_cold_cache(tmp_path):
+def test_compile_notice_once_and_only_on_a_terminal(monkeypatch):
     import io
-    import time
 
-    from designcalc._jit import COMPILED
-    from designcalc.cli import compile_notice
+    from designcalc import _jit
 
     class Terminal(io.StringIO):
         def isatty(self):
             return True
 
-    cold, warm = tmp_path / "cold", tmp_path / "warm"
-    cold.mkdir()
-    (warm / "designcalc" / "sdof").mkdir(parents=True)
-    (warm / "designcalc" / "sdof" / "exact.run-1.py311.nbi").write_bytes(b"")
-    assert compile_notice(io.StringIO(), str(cold), delay=0.0) is None  # not a terminal: silent
-    assert compile_notice(Terminal(), str(warm), delay=0.0) is None  # compiled kernels cached
+    monkeypatch.setattr(_jit, "_noticed", False)
+    quiet = io.StringIO()
+    _jit.notice(quiet)  # not a terminal (CI, pipes, tests): silent
+    assert quiet.getvalue() == ""
     term = Terminal()
-    timer = compile_notice(term, str(cold), delay=0.01)
-    if not COMPILED:
-        assert timer is None
-        return
-    timer.join(5)
+    _jit.notice(term)
+    _jit.notice(term)  # once per process
     assert term.getvalue().count("\n") == 1 and "compiling the numerical kernels" in term.getvalue()
-    quick = Terminal()
-    compile_notice(quick, str(cold), delay=5.0).cancel()  # a command that ends first says nothing
-    time.sleep(0.05)
-    assert quick.getvalue() == ""
+
+
+def test_progress_bar_only_on_a_terminal():
+    import io
+
+    from designcalc.cli import ProgressBar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    piped = io.StringIO()
+    bar = ProgressBar("report", "step", piped)
+    bar(1, 3, "step")
+    bar.close()
+    assert piped.getvalue() == ""  # CI, pipes, tests: silent
+    term = Terminal()
+    bar = ProgressBar("diagnose", "fit", term)
+    for k in range(4):
+        bar(k, 3, f"fit {k}")
+    bar(4, 6, "more fits planned")  # the total grows stage by stage
+    assert bar._bar.total == 6 and bar._bar.n == 4
+    bar.close()
+    assert "diagnose" in term.getvalue() and "fit" in term.getvalue()

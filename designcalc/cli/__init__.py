@@ -46,38 +46,41 @@ def fail(message: str) -> None:
     raise SystemExit(2)
 
 
+class ProgressBar:
+    """A tqdm bar on stderr for long work, on a terminal only (silent in CI, in tests and when
+    piped). Call it as ``bar(done, total, label)``: the bar appears at the first call, its total
+    follows ``total`` (work whose extent is known stage by stage), ``label`` is shown after it.
+    ``close()`` removes it."""
+
+    def __init__(self, what: str, unit: str, stream=None):
+        self.what, self.unit = what, unit
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._bar = None
+
+    def __call__(self, done: int, total: int, label: str | None = None) -> None:
+        if not self.enabled:
+            return
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, desc=self.what, unit=self.unit, file=self.stream,
+                             dynamic_ncols=True, leave=False)
+        if self._bar.total != total:
+            self._bar.total = total
+        self._bar.update(done - self._bar.n)
+        if label:
+            self._bar.set_postfix_str(label, refresh=False)
+        self._bar.refresh()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
-
-
-def compile_notice(stream=None, cache_dir: str | None = None, delay: float = 1.0):
-    """On a terminal, say once that the numerical kernels are being compiled when numba's cache for
-    this installation is still empty (the first run after an install or an update compiles for
-    15–30 s, which otherwise looks like a hang). The line appears only if the command is still
-    running ``delay`` seconds later; nothing is printed when ``stream`` is not a terminal (CI, pipes,
-    tests) or the cache holds compiled kernels. Returns the timer (cancel it when the command
-    ends) or None."""
-    import os
-    import threading
-    from pathlib import Path
-
-    stream = sys.stderr if stream is None else stream
-    if not getattr(stream, "isatty", lambda: False)():
-        return None
-    from .._jit import COMPILED
-
-    cache = cache_dir or os.environ.get("NUMBA_CACHE_DIR")
-    if not COMPILED or not cache or next(Path(cache).rglob("*.nbi"), None) is not None:
-        return None
-
-    def say():
-        print("designcalc: compiling the numerical kernels for this installation (once, 15-30 s) ...",
-              file=stream, flush=True)
-
-    timer = threading.Timer(delay, say)
-    timer.daemon = True
-    timer.start()
-    return timer
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,7 +88,6 @@ def main(argv: list[str] | None = None) -> int:
     import os
 
     _register_verbs()
-    notice = compile_notice()
     try:
         app(args=argv, prog_name="designcalc")  # standalone mode: ends with SystemExit
     except DesignCalcError as exc:
@@ -113,9 +115,6 @@ def main(argv: list[str] | None = None) -> int:
                    f"{type(exc).__name__}: {_one_line(exc)[:300]}{where}; rerun with DESIGNCALC_DEBUG=1 for "
                    "the traceback", err=True)
         return 1
-    finally:
-        if notice is not None:
-            notice.cancel()
     return 0
 
 
