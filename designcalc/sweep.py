@@ -5,8 +5,8 @@ A sweep is described by a base case and one or more ``PATH=START:STOP:N`` specif
 Each point is the base case's TOML document with the values at PATH replaced
 (:func:`set_path`), validated exactly like a case file
 (:func:`designcalc.app.case_from_document`) and analysed by the application layer
-(:func:`designcalc.app.run`: the model kind's own analysis) into one row of scalar metrics
-(:meth:`designcalc.app.results.Result.sweep_row`). Every model kind can be swept.
+(:func:`designcalc.app.sweep_row`: the model kind's own analysis) into one row of scalar metrics
+(the same as :meth:`designcalc.app.results.Result.sweep_row`). Every model kind can be swept.
 
 Execution and files (all in the output directory):
 
@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-from .app import case_from_document, run
+from .app import case_from_document, has_batch, sweep_rows
 from .app.analyses import DEFAULT_ANALYSIS, sweep_units
 from .errors import InputError
 from .files.fields import si_unit, walk_fields
@@ -222,32 +222,104 @@ def column_unit(name: str, units: dict) -> str:
     return ""
 
 
-# ------------------------------------------------------------------------------ one point
-def run_point(base_doc: dict, assignment: tuple, index: int) -> dict:
-    """Compute one grid point; never raises for a bad point (the error goes into the row).
-
-    ``assignment`` is ``((target, value, value_si), ...)`` with ``target`` a
-    :class:`~designcalc.files.paths.ParameterPath`. The row holds ``point``, the SI input values
-    under their paths, ``status`` (``"ok"`` or ``"error"``), ``error`` (None or the message) and
-    the metrics.
-    """
+# ------------------------------------------------------------------------------ points
+def _prepare(base_doc: dict, assignment: tuple, index: int):
+    """(row with the point's inputs, its case) or (row with the error, None)."""
     row: dict = {"point": index}
     for target, _, value_si in assignment:
         row[target.text] = value_si
-    doc = base_doc
     try:
+        doc = base_doc
         for target, value, _ in assignment:
             doc = set_value(doc, target, value)
-        case = case_from_document(doc, source=f"sweep point {index}")
-        metrics = run(case).sweep_row()
+        return row, case_from_document(doc, source=f"sweep point {index}")
     except Exception as exc:  # a failing point is recorded, the sweep goes on
-        row["status"] = "error"
-        row["error"] = f"{type(exc).__name__}: {exc}"
-        return row
-    row["status"] = "ok"
-    row["error"] = None
-    row.update(metrics)
+        return _failed(row, exc), None
+
+
+def _failed(row: dict, exc: BaseException) -> dict:
+    row["status"] = "error"
+    row["error"] = f"{type(exc).__name__}: {exc}"
     return row
+
+
+def run_points(base_doc: dict, chunk: list) -> list[dict]:
+    """Compute a chunk of grid points, ``[(index, assignment), ...]``; never raises for a bad point
+    (the error goes into its row).
+
+    ``assignment`` is ``((target, value, value_si), ...)`` with ``target`` a
+    :class:`~designcalc.files.paths.ParameterPath`. Each point's case is built and validated from
+    the base document with its values set; the cases that build are computed together by
+    :func:`designcalc.app.sweep_rows` (one compiled batch call for a model kind that has one, the
+    run-up kernel). A row holds ``point``, the SI input values under their paths, ``status``
+    (``"ok"`` or ``"error"``), ``error`` (None or the message) and the metrics.
+    """
+    prepared = [_prepare(base_doc, assignment, index) for index, assignment in chunk]
+    results = iter(sweep_rows([case for _, case in prepared if case is not None]))
+    rows = []
+    for row, case in prepared:
+        if case is not None:
+            metrics = next(results)
+            if isinstance(metrics, BaseException):
+                _failed(row, metrics)
+            else:
+                row["status"] = "ok"
+                row["error"] = None
+                row.update(metrics)
+        rows.append(row)
+    return rows
+
+
+def run_point(base_doc: dict, assignment: tuple, index: int) -> dict:
+    """One grid point (:func:`run_points` of a chunk of one)."""
+    return run_points(base_doc, [(index, assignment)])[0]
+
+
+def _timed_points(base_doc: dict, chunk: list) -> tuple[list[dict], float]:
+    """:func:`run_points` and its wall time [s] (where it ran: the chunk size adapts to it)."""
+    t0 = time.perf_counter()
+    rows = run_points(base_doc, chunk)
+    return rows, time.perf_counter() - t0
+
+
+class Chunker:
+    """Cut the points to do into chunks of about :attr:`TARGET` seconds of work each.
+
+    A chunk is one message to a worker (the base document travels with it) and one compiled batch
+    call for a model kind with a batch path; the first chunk holds one point, later sizes follow
+    the measured cost per point (bounded by :attr:`MAX_POINTS`, and by an even share of the points
+    left so that every worker stays busy to the end).
+    """
+
+    TARGET = 0.25
+    MAX_POINTS = 256
+
+    def __init__(self, todo: Iterable, workers: int = 1, total: int | None = None):
+        self._todo = iter(todo)
+        self._workers = max(1, workers)
+        self._per_point: float | None = None
+        self._left = total
+
+    def record(self, n_points: int, seconds: float) -> None:
+        """A chunk of ``n_points`` took ``seconds`` [s]."""
+        if n_points > 0:
+            rate = seconds / n_points
+            self._per_point = rate if self._per_point is None else 0.5 * (self._per_point + rate)
+
+    def size(self) -> int:
+        if self._per_point is None:
+            return 1
+        n = min(int(self.TARGET / max(self._per_point, 1e-6)), self.MAX_POINTS)
+        if self._workers > 1 and self._left is not None:
+            n = min(n, -(-self._left // (2 * self._workers)))
+        return max(1, n)
+
+    def next(self) -> list:
+        """The next chunk (empty when every point has been handed out)."""
+        chunk = list(itertools.islice(self._todo, self.size()))
+        if self._left is not None:
+            self._left -= len(chunk)
+        return chunk
 
 
 # ------------------------------------------------------------------------------ disk
@@ -429,29 +501,38 @@ class Progress:
 
 
 # ------------------------------------------------------------------------------ executors
-def _run_serial(base_doc, todo: Iterable) -> Iterator[dict]:
-    for index, assignment in todo:
-        yield run_point(base_doc, assignment, index)
+def _run_serial(base_doc, todo: Iterable, batched: bool) -> Iterator[dict]:
+    if not batched:  # one point at a time: an interrupted sweep keeps every finished point
+        for index, assignment in todo:
+            yield run_point(base_doc, assignment, index)
+        return
+    chunks = Chunker(todo)
+    while chunk := chunks.next():
+        rows, seconds = _timed_points(base_doc, chunk)
+        chunks.record(len(chunk), seconds)
+        yield from rows
 
 
-def _run_processes(base_doc, todo: Iterable, jobs: int) -> Iterator[dict]:
+def _run_processes(base_doc, todo: Iterable, jobs: int, total: int | None = None) -> Iterator[dict]:
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    window = 4 * jobs  # bounded number of points in flight: memory independent of the grid size
-    todo = iter(todo)
+    chunks = Chunker(todo, jobs, total)
+    window = 2 * jobs  # bounded number of chunks in flight: memory independent of the grid size
     ctx = multiprocessing.get_context("spawn")  # no fork of a possibly threaded parent
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        pending = set()
+        pending: dict = {}
         try:
-            for index, assignment in itertools.islice(todo, window):
-                pending.add(pool.submit(run_point, base_doc, assignment, index))
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            while True:
+                while len(pending) < window and (chunk := chunks.next()):
+                    pending[pool.submit(_timed_points, base_doc, chunk)] = len(chunk)
+                if not pending:
+                    break
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in finished:
-                    yield fut.result()
-                for index, assignment in itertools.islice(todo, len(finished)):
-                    pending.add(pool.submit(run_point, base_doc, assignment, index))
+                    rows, seconds = fut.result()
+                    chunks.record(pending.pop(fut), seconds)
+                    yield from rows
         except BaseException:
             for fut in pending:
                 fut.cancel()
@@ -473,23 +554,31 @@ def connect_dask(address: str):
         raise InputError("--dask-scheduler", address, f"cannot connect to the scheduler ({exc})") from None
 
 
-def _run_dask(base_doc, todo: Iterable, address: str, window: int) -> Iterator[dict]:
+def _run_dask(base_doc, todo: Iterable, address: str, window: int, total: int | None = None) -> Iterator[dict]:
     client = connect_dask(address)
     from distributed import as_completed
 
-    todo = iter(todo)
+    chunks = Chunker(todo, window, total)
     try:
         # a list: one future with a content-hashed key (scattering the dict itself would scatter
         # each table under its own name, "case", "inertia", ..., shared by every client)
         base = client.scatter([base_doc], broadcast=True)[0]
-        futures = [client.submit(run_point, base, a, i, pure=False) for i, a in itertools.islice(todo, window)]
-        queue = as_completed(futures)
+        sizes = {}
+        queue = as_completed()
+        for _ in range(window):
+            if chunk := chunks.next():
+                fut = client.submit(_timed_points, base, chunk, pure=False)
+                sizes[fut.key] = len(chunk)
+                queue.add(fut)
         for fut in queue:
-            row = fut.result()
+            rows, seconds = fut.result()
+            chunks.record(sizes.pop(fut.key), seconds)
             fut.release()
-            yield row
-            for i, a in itertools.islice(todo, 1):
-                queue.add(client.submit(run_point, base, a, i, pure=False))
+            yield from rows
+            if chunk := chunks.next():
+                nxt = client.submit(_timed_points, base, chunk, pure=False)
+                sizes[nxt.key] = len(chunk)
+                queue.add(nxt)
     finally:
         client.close()
 
@@ -583,12 +672,13 @@ def _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progre
     if n_from_disk >= n:
         rows: Iterator[dict] = iter(())
     elif dask_scheduler:
-        rows = _run_dask(base_doc, todo, dask_scheduler, window=max(8, 4 * (jobs or 2)))
+        rows = _run_dask(base_doc, todo, dask_scheduler, window=max(8, 4 * (jobs or 2)), total=n - n_from_disk)
     else:
         jobs = jobs or os.cpu_count() or 1
         if jobs < 1:
             raise InputError("--jobs", jobs, "must be >= 1")
-        rows = _run_serial(base_doc, todo) if jobs == 1 else _run_processes(base_doc, todo, jobs)
+        rows = (_run_serial(base_doc, todo, has_batch(case.info.model)) if jobs == 1
+                else _run_processes(base_doc, todo, jobs, n - n_from_disk))
     bar = Progress(n, n_from_disk, stream, progress)
     writer = PointWriter(ppath)
     computed = 0

@@ -3,7 +3,7 @@
 * :func:`load_case`, :func:`parse_case`, :func:`case_from_document`: read and validate a case
   (:mod:`designcalc.files.cases`);
 * :func:`run`: the one dispatcher from a case (and an analysis) to a :class:`Result`
-  (:mod:`.analyses`, :mod:`.results`);
+  (:mod:`.analyses`, :mod:`.results`); :func:`sweep_row`, :func:`sweep_rows`: its scalar metrics for sweep points;
 * :func:`diagnose_case`: the model-discrepancy diagnosis of a case against measured runs, with
   its ``diagnosis.json`` document and the extended case (:mod:`.diagnose`).
 
@@ -11,8 +11,8 @@ The command line, sweeps and reports call this layer and never each other.
 """
 
 from ..files.cases import Case, case_from_document, load_case, parse_case
-from .analyses import ANALYSES, DEFAULT_ANALYSIS, analyses_for, run
+from .analyses import ANALYSES, DEFAULT_ANALYSIS, analyses_for, has_batch, run, sweep_row, sweep_rows
 from .results import Result
 
 __all__ = ["Case", "load_case", "parse_case", "case_from_document", "run", "Result", "ANALYSES",
-           "DEFAULT_ANALYSIS", "analyses_for"]
+           "DEFAULT_ANALYSIS", "analyses_for", "sweep_row", "sweep_rows", "has_batch"]

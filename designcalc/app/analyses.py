@@ -12,11 +12,11 @@ that turns it into documents (:mod:`designcalc.app.results`), and register both 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from ..errors import InputError
-from .results import ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult
+from .results import ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult, step_row
 
 
 def _simulate_step(case, method: str | None = None):
@@ -27,6 +27,16 @@ def _simulate_step(case, method: str | None = None):
         raise InputError("--method", method, "must be exact, reference or regularized")
     return run_step_response(case.model, sim.duration, sim.sample_period, method or sim.solver,
                              sim.displacement_regularization, sim.velocity_regularization)
+
+
+def _step_row(case) -> dict:
+    sim = case.validated.simulation
+    if sim.solver != "exact":
+        return run(case).sweep_row()
+    from ..sdof.response import exact_step_metrics
+
+    metrics, n_events = exact_step_metrics(case.model, sim.duration, sim.sample_period)
+    return step_row(metrics, n_events)
 
 
 def _simulate_chain(case, method: str | None = None):
@@ -70,6 +80,12 @@ class Analysis:
     compute: dict[str, Callable[..., Any]]
     result: dict[str, type[Result]]
     description: str
+    #: model kind -> a function computing ``run(case, name).sweep_row()`` directly (the same row,
+    #: without the time series and documents); kinds not listed go through :func:`run`
+    row: dict[str, Callable[..., dict]] = field(default_factory=dict)
+    #: model kind -> a function computing the rows of a list of cases at once (one compiled batch
+    #: call), each the row of :attr:`row` or an exception; kinds not listed are done case by case
+    batch: dict[str, Callable[[list], list]] = field(default_factory=dict)
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -80,7 +96,8 @@ class Analysis:
 ANALYSES: dict[str, Analysis] = {
     "simulate": Analysis("simulate", {"sdof-step": _simulate_step, "chain": _simulate_chain},
                          {"sdof-step": StepResult, "chain": ChainResult},
-                         "time series, events and metrics of a step response or a chain"),
+                         "time series, events and metrics of a step response or a chain",
+                         row={"sdof-step": _step_row}),
     "runup": Analysis("runup", {"runup-sdof": _runup}, {"runup-sdof": RunupResult},
                       "run-up transient, envelope, Emax/Omega_p and the formula"),
     "size": Analysis("size", {"rig-sizing": _size}, {"rig-sizing": SizingResult},
@@ -133,10 +150,52 @@ def run(case, analysis: str | None = None, **options) -> Result:
     return spec.result[kind](case=case, analysis=name, output=output)
 
 
+def _sweep_analysis(kind: str) -> Analysis:
+    if kind not in DEFAULT_ANALYSIS:
+        raise InputError("case.model", kind, f"sweeps are available for the models {sorted(DEFAULT_ANALYSIS)}")
+    return ANALYSES[DEFAULT_ANALYSIS[kind]]
+
+
+def sweep_row(case) -> dict:
+    """The sweep row of a case: the scalar metrics of its default analysis, exactly
+    ``run(case).sweep_row()``, computed by the analysis' direct row function when it has one
+    (the exact step solver: metrics without time series, about a third of the cost)."""
+    kind = case.info.model
+    direct = _sweep_analysis(kind).row.get(kind)
+    return direct(case) if direct is not None else run(case).sweep_row()
+
+
+def has_batch(kind: str) -> bool:
+    """Whether the default analysis of a model kind computes many sweep rows in one batch call."""
+    return kind in _sweep_analysis(kind).batch
+
+
+def sweep_rows(cases: list) -> list:
+    """:func:`sweep_row` of each case, in order, with the exception in place of the row of a case
+    that fails (the others are still computed). Cases of a model kind with a batch path go through
+    it together (one compiled call); the others one by one."""
+    out: list = [None] * len(cases)
+    groups: dict[str, list[int]] = {}
+    for i, case in enumerate(cases):
+        groups.setdefault(case.info.model, []).append(i)
+    for kind, idx in groups.items():
+        batch = _sweep_analysis(kind).batch.get(kind)
+        if batch is not None and len(idx) > 1:
+            try:
+                for i, row in zip(idx, batch([cases[i] for i in idx])):
+                    out[i] = row
+                continue
+            except Exception:  # isolate the failing case: fall back to one by one
+                pass
+        for i in idx:
+            try:
+                out[i] = sweep_row(cases[i])
+            except Exception as exc:
+                out[i] = exc
+    return out
+
+
 def sweep_units(kind: str) -> dict:
     """SI unit of each sweep column of a model kind's default analysis
     (:attr:`designcalc.app.results.Result.SWEEP_UNITS`)."""
-    if kind not in DEFAULT_ANALYSIS:
-        raise InputError("case.model", kind, f"sweeps are available for the models {sorted(DEFAULT_ANALYSIS)}")
-    spec = ANALYSES[DEFAULT_ANALYSIS[kind]]
-    return dict(spec.result[kind].SWEEP_UNITS)
+    return dict(_sweep_analysis(kind).result[kind].SWEEP_UNITS)

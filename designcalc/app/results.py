@@ -16,6 +16,7 @@ Results are frozen; their documents are computed on first use and cached.
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -111,6 +112,25 @@ STEP_UNITS = {
 _PER_PERIOD = ("p2p_alpha_norm", "p2p_torque")
 
 
+def step_row(metrics, n_events: int) -> dict:
+    """The sweep row of a step response: the scalar metrics of
+    :class:`~designcalc.sdof.metrics.StepMetrics` as they are, the per-period lists (P-P
+    normalized acceleration, P-P damper torque) as ``p2p_alpha_norm_p1``, ``_p2``, ..., and the
+    counts of impacts, complete periods and events."""
+    row: dict = {}
+    for f in dataclasses.fields(metrics):
+        value = getattr(metrics, f.name)
+        if value is None or isinstance(value, (int, float)):
+            row[f.name] = value
+    row["n_impacts"] = len(metrics.impact_times)
+    row["n_periods"] = len(metrics.p2p_alpha_norm)
+    row["n_events"] = n_events
+    for name in _PER_PERIOD:
+        for k, value in enumerate(getattr(metrics, name), start=1):
+            row[f"{name}_p{k}"] = value
+    return row
+
+
 def _fmt(x) -> str:
     return "none" if x is None else f"{x:.2f}"
 
@@ -148,21 +168,8 @@ class StepResult(Result):
         return self.output.events_dataframe()
 
     def sweep_row(self) -> dict:
-        """Scalar metrics as they are; the per-period lists (P-P normalized acceleration, P-P
-        damper torque) as ``p2p_alpha_norm_p1``, ``_p2``, ...; counts of impacts, complete periods
-        and events."""
-        metrics = self.output.metrics.to_dict()
-        row: dict = {}
-        for name, value in metrics.items():
-            if value is None or isinstance(value, (int, float)):
-                row[name] = value
-        row["n_impacts"] = len(metrics["impact_times"])
-        row["n_periods"] = len(metrics["p2p_alpha_norm"])
-        row["n_events"] = len(self.output.events)
-        for name in _PER_PERIOD:
-            for k, value in enumerate(metrics[name], start=1):
-                row[f"{name}_p{k}"] = value
-        return row
+        """:func:`step_row` of the metrics and the event count."""
+        return step_row(self.output.metrics, len(self.output.events))
 
     def summary(self) -> str:
         r, m = self.output, self.output.metrics

@@ -34,8 +34,8 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.signal import find_peaks
 
+from .._jit import njit
 from ..elements.damper import ClutchDamper
 
 
@@ -99,67 +99,226 @@ def contact_angles(damper: ClutchDamper, theta_final: float) -> tuple[float, flo
     return float(coast), float(drive)
 
 
+@njit
+def _local_maxima(x, out):
+    """Local maxima of x with scipy's plateau rule (``scipy.signal._peak_finding_utils.
+    _local_maxima_1d``: a flat top counts once, at its middle sample); returns the count."""
+    n = x.shape[0]
+    m = 0
+    i = 1
+    while i < n - 1:
+        if x[i - 1] < x[i]:
+            ahead = i + 1
+            while ahead < n - 1 and x[ahead] == x[i]:
+                ahead += 1
+            if x[ahead] < x[i]:
+                out[m] = (i + ahead - 1) // 2
+                m += 1
+                i = ahead
+        i += 1
+    return m
+
+
+@njit
+def _prominence(x, p):
+    """Prominence of the peak at sample p (scipy's ``peak_prominences`` without a window): the
+    height above the higher of the lowest points on each side before a strictly higher sample."""
+    n = x.shape[0]
+    left = x[p]
+    i = p
+    while i >= 0 and x[i] <= x[p]:
+        if x[i] < left:
+            left = x[i]
+        i -= 1
+    right = x[p]
+    i = p
+    while i < n and x[i] <= x[p]:
+        if x[i] < right:
+            right = x[i]
+        i += 1
+    return x[p] - max(left, right)
+
+
+@njit
+def _peaks(x, min_prominence, distance):
+    """Sample indices of the maxima of x that scipy's ``find_peaks(x, distance=distance,
+    prominence=min_prominence)`` returns: the local maxima, thinned by the minimum distance [samples]
+    (higher peaks first; equal heights in order of position), then those whose prominence is ≥
+    ``min_prominence``."""
+    cand = np.empty(max(x.shape[0] // 2, 1), dtype=np.int64)
+    m = _local_maxima(x, cand)
+    cand = cand[:m]
+    keep = np.ones(m, dtype=np.bool_)
+    if distance > 1 and m > 1:
+        order = np.argsort(x[cand], kind="mergesort")
+        for r in range(m - 1, -1, -1):
+            j = order[r]
+            if not keep[j]:
+                continue
+            k = j - 1
+            while k >= 0 and cand[j] - cand[k] < distance:
+                keep[k] = False
+                k -= 1
+            k = j + 1
+            while k < m and cand[k] - cand[j] < distance:
+                keep[k] = False
+                k += 1
+    out = np.empty(m, dtype=np.int64)
+    cnt = 0
+    for j in range(m):
+        if keep[j] and _prominence(x, cand[j]) >= min_prominence:
+            out[cnt] = cand[j]
+            cnt += 1
+    return out[:cnt]
+
+
+@njit
+def _boundaries(t, theta, min_prominence, min_distance):
+    """Period bounds: t[0] and every prominent maximum of θ refined by a parabola through three
+    samples (:func:`period_boundaries`; ``min_distance`` ≤ 0 or not finite: no distance rule)."""
+    swing = np.max(theta) - np.min(theta)
+    if not swing > 0:
+        return t[:1].copy()
+    dt = np.median(np.diff(t))
+    distance = 1
+    if min_distance > 0 and min_distance < math.inf:
+        distance = max(1, int(min_distance / dt))
+    peaks = _peaks(theta, min_prominence * swing, distance)
+    out = np.empty(peaks.shape[0] + 1)
+    out[0] = t[0]
+    n = t.shape[0]
+    for k in range(peaks.shape[0]):
+        p = peaks[k]
+        if 0 < p < n - 1:
+            y0, y1, y2 = theta[p - 1], theta[p], theta[p + 1]
+            den = y0 - 2 * y1 + y2
+            shift = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+            out[k + 1] = t[p] + min(max(shift, -1.0), 1.0) * dt
+        else:
+            out[k + 1] = t[p]
+    return out
+
+
+@njit
+def _peak_to_peak(t, y, bounds):
+    """max − min of y over the samples with b_(k−1) ≤ t ≤ b_k, for each period with at least two
+    samples (:func:`per_period_peak_to_peak`)."""
+    out = np.empty(max(bounds.shape[0] - 1, 0))
+    cnt = 0
+    n = t.shape[0]
+    i = 0
+    for k in range(bounds.shape[0] - 1):
+        a, b = bounds[k], bounds[k + 1]
+        while i < n and t[i] < a:
+            i += 1
+        lo = math.inf
+        hi = -math.inf
+        c = 0
+        j = i
+        while j < n and t[j] <= b:
+            if y[j] < lo:
+                lo = y[j]
+            if y[j] > hi:
+                hi = y[j]
+            c += 1
+            j += 1
+        if c >= 2:
+            out[cnt] = hi - lo
+            cnt += 1
+    return out[:cnt]
+
+
+@njit
+def _last_time_below(t, y, level):
+    """Last time at which y ≤ level [s], by linear interpolation; NaN when y never is, or still is
+    at the end (:func:`last_time_below`)."""
+    n = y.shape[0]
+    if y[n - 1] <= level:
+        return math.nan
+    for i in range(n - 2, -1, -1):
+        if y[i] <= level:
+            d0, d1 = y[i] - level, y[i + 1] - level
+            frac = d0 / (d0 - d1) if d1 != d0 else 0.0
+            return t[i] + frac * (t[i + 1] - t[i])
+    return math.nan
+
+
+@njit
+def _crossings(t, y, level, direction):
+    """Times where y crosses ``level`` in ``direction`` (+1 upwards, −1 downwards) [s], by linear
+    interpolation; "above" is y ≥ level."""
+    n = y.shape[0]
+    out = np.empty(n)
+    cnt = 0
+    for i in range(n - 1):
+        a0 = y[i] - level >= 0
+        a1 = y[i + 1] - level >= 0
+        if a0 != a1 and (a1 if direction > 0 else a0):
+            d0, d1 = y[i] - level, y[i + 1] - level
+            frac = d0 / (d0 - d1) if d1 != d0 else 0.0
+            out[cnt] = t[i] + frac * (t[i + 1] - t[i])
+            cnt += 1
+    return out[:cnt]
+
+
+@njit
+def _impacts(t, theta, coast, drive):
+    """Entries into contact, sorted by time (coast first at equal times): (times [s], sides with
+    +1 drive and −1 coast) (:func:`impacts`)."""
+    up = _crossings(t, theta, drive, 1)
+    dn = _crossings(t, theta, coast, -1)
+    times = np.empty(up.shape[0] + dn.shape[0])
+    sides = np.empty(times.shape[0], dtype=np.int64)
+    i = j = 0
+    for k in range(times.shape[0]):
+        if j < dn.shape[0] and (i >= up.shape[0] or dn[j] <= up[i]):
+            times[k] = dn[j]
+            sides[k] = -1
+            j += 1
+        else:
+            times[k] = up[i]
+            sides[k] = 1
+            i += 1
+    return times, sides
+
+
 def crossings(t: np.ndarray, y: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
     """Times where y crosses ``level`` (linear interpolation) and the direction (+1 up, −1 down)."""
-    d = y - level
-    above = d >= 0
-    idx = np.nonzero(above[1:] != above[:-1])[0]
-    d0, d1 = d[idx], d[idx + 1]
-    frac = np.where(d1 != d0, d0 / (d0 - d1), 0.0)
-    times = t[idx] + frac * (t[idx + 1] - t[idx])
-    direction = np.where(above[idx + 1], 1, -1)
-    return times, direction
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    up, dn = _crossings(t, y, level, 1), _crossings(t, y, level, -1)
+    times = np.concatenate([up, dn])
+    order = np.argsort(times, kind="stable")
+    return times[order], np.concatenate([np.ones(len(up), int), -np.ones(len(dn), int)])[order]
 
 
 def last_time_below(t: np.ndarray, y: np.ndarray, level: float) -> float | None:
     """Last time at which y ≤ level, or None if never, or if y is still ≤ level at the end."""
-    below = y <= level
-    if not np.any(below) or below[-1]:
-        return None
-    i = int(np.nonzero(below)[0][-1])
-    d0, d1 = y[i] - level, y[i + 1] - level
-    frac = d0 / (d0 - d1) if d1 != d0 else 0.0
-    return float(t[i] + frac * (t[i + 1] - t[i]))
+    value = _last_time_below(np.asarray(t, dtype=float), np.asarray(y, dtype=float), float(level))
+    return None if math.isnan(value) else float(value)
 
 
 def period_boundaries(t: np.ndarray, theta: np.ndarray, min_prominence: float = 0.02,
                       min_distance: float | None = None) -> np.ndarray:
-    """Times bounding the oscillation cycles: t[0] and every prominent maximum of θ [s]."""
-    swing = float(np.max(theta) - np.min(theta))
-    if swing <= 0:
-        return np.array([t[0]])
-    dt = float(np.median(np.diff(t)))
-    distance = max(1, int(min_distance / dt)) if min_distance else 1
-    peaks, _ = find_peaks(theta, prominence=min_prominence * swing, distance=distance)
-    times = []
-    for p in peaks:  # refine each maximum with a parabola through three samples
-        if 0 < p < len(t) - 1:
-            y0, y1, y2 = theta[p - 1], theta[p], theta[p + 1]
-            den = y0 - 2 * y1 + y2
-            shift = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-            times.append(t[p] + float(np.clip(shift, -1, 1)) * dt)
-        else:
-            times.append(t[p])
-    return np.concatenate([[t[0]], np.asarray(times, dtype=float)])
+    """Times bounding the oscillation cycles: t[0] and every prominent maximum of θ [s].
+
+    A maximum counts when its prominence is at least ``min_prominence`` × (max θ − min θ) and, of
+    maxima closer than ``min_distance`` [s], only the highest counts (the rules of
+    ``scipy.signal.find_peaks``); each is refined by a parabola through three samples.
+    """
+    return _boundaries(np.asarray(t, dtype=float), np.asarray(theta, dtype=float), float(min_prominence),
+                       float(min_distance) if min_distance else 0.0)
 
 
 def per_period_peak_to_peak(t: np.ndarray, y: np.ndarray, bounds: np.ndarray) -> list[float]:
     """max − min of y inside each complete period [b_(k−1), b_k]."""
-    out = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        sel = (t >= a) & (t <= b)
-        if np.count_nonzero(sel) >= 2:
-            out.append(float(np.max(y[sel]) - np.min(y[sel])))
-    return out
+    return [float(v) for v in _peak_to_peak(np.asarray(t, dtype=float), np.asarray(y, dtype=float),
+                                            np.asarray(bounds, dtype=float))]
 
 
 def impacts(t: np.ndarray, theta: np.ndarray, coast: float, drive: float) -> list[tuple[float, str]]:
     """Entries into contact: list of (time [s], side 'drive' | 'coast')."""
-    up_t, up_d = crossings(t, theta, drive)
-    dn_t, dn_d = crossings(t, theta, coast)
-    marks = [(tt, "drive") for tt, dd in zip(up_t, up_d) if dd > 0]
-    marks += [(tt, "coast") for tt, dd in zip(dn_t, dn_d) if dd < 0]
-    return sorted(marks)
+    times, sides = _impacts(np.asarray(t, dtype=float), np.asarray(theta, dtype=float), float(coast), float(drive))
+    return [(float(x), "drive" if s > 0 else "coast") for x, s in zip(times, sides)]
 
 
 @dataclass(frozen=True)

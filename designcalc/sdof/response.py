@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._jit import njit
 from ..elements.damper import ClutchDamper
+from ..elements.excitation import forcing_at
 from ..errors import InputError
 from .metrics import contact_angles, normalization, step_metrics
 from .results import Event, StepResponse
@@ -28,7 +30,8 @@ METHODS = ("exact", "reference", "regularized")
 
 
 def damper_torque(model: SdofStepModel, t, theta, omega, slip) -> np.ndarray:
-    """Torque transmitted by the damper [N·m].
+    """Torque transmitted by the damper [N·m] at the samples t [s], θ [rad], θ̇ [rad/s] with the
+    slip state s ∈ {−1, 0, +1} of the exact solver.
 
     While slipping, T_K + H sgn(θ̇) + c_s K_D θ̇ (Krak 2016, Eq. 16; Saleh 2015, Eq. 11). While stuck
     the friction is set-valued: the total resisting torque equals T(t); the elastic part is T_K
@@ -36,18 +39,35 @@ def damper_torque(model: SdofStepModel, t, theta, omega, slip) -> np.ndarray:
     damper hysteresis and the extra Coulomb torque in proportion to their limits.
     """
     d = model.damper
-    tk = d.elastic_torque(theta)
-    h = d.hysteresis(theta)
-    out = tk + h * np.sign(slip) + d.stage_damping * d.stiffness(theta) * omega
-    stuck = slip == 0
-    if np.any(stuck):
-        T = model.excitation(t[stuck])
-        th = theta[stuck]
-        lo, hi = d.elastic_limits(th)
-        elastic = np.clip(T, lo, hi)
-        hs = d.hysteresis(th)
-        share = np.where(hs + model.coulomb_torque > 0, hs / np.maximum(hs + model.coulomb_torque, 1e-300), 0.0)
-        out[stuck] = elastic + (T - elastic) * share
+    seg = d.segments
+    return _damper_torque(np.asarray(t, dtype=float), np.asarray(theta, dtype=float),
+                          np.asarray(omega, dtype=float), np.asarray(slip, dtype=float),
+                          seg.edges, seg.tk_a, seg.tk_k, seg.h_a, seg.h_k, float(d.stage_damping),
+                          float(model.coulomb_torque), model.excitation.times, model.excitation.torques)
+
+
+@njit
+def _damper_torque(t, theta, omega, slip, edges, tk_a, tk_k, h_a, h_k, stage_damping, coulomb,
+                   times, torques):
+    """:func:`damper_torque` on the segment table (:class:`~designcalc.elements.damper.SegmentTable`)
+    and the forcing knots."""
+    n = theta.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        x = theta[i]
+        j = np.searchsorted(edges, x, side="right")
+        h = h_a[j] + h_k[j] * x
+        if slip[i] == 0:
+            T = forcing_at(t[i], times, torques)[0]
+            jl = np.searchsorted(edges, x, side="left")
+            lo = tk_a[jl] + tk_k[jl] * x
+            hi = tk_a[j] + tk_k[j] * x
+            elastic = min(max(T, lo), hi)
+            share = h / max(h + coulomb, 1e-300) if h + coulomb > 0 else 0.0
+            out[i] = elastic + (T - elastic) * share
+        else:
+            sgn = 1.0 if slip[i] > 0 else (-1.0 if slip[i] < 0 else slip[i])
+            out[i] = tk_a[j] + tk_k[j] * x + h * sgn + stage_damping * tk_k[j] * omega[i]
     return out
 
 
@@ -108,10 +128,39 @@ def run_step_response(model: SdofStepModel, duration: float, sample_period: floa
                                                  velocity_regularization)
     else:
         torque = damper_torque(model, t, theta, omega, slip)
-    theta0 = float(theta[0])
-    norm = normalization(model.damper, model.inertia, theta0)
-    contacts = contact_angles(model.damper, float(theta[-1]))
-    metrics = step_metrics(t, theta, alpha, torque, norm, contacts)
+    metrics = _metrics(model, t, theta, alpha, torque)
     return StepResponse(model=model, method=method, t=t, theta=theta, omega=omega, alpha=alpha,
                         excitation=excitation, damper_torque=torque, slip=slip, events=events,
                         metrics=metrics)
+
+
+def _metrics(model: SdofStepModel, t, theta, alpha, torque):
+    norm = normalization(model.damper, model.inertia, float(theta[0]))
+    contacts = contact_angles(model.damper, float(theta[-1]))
+    return step_metrics(t, theta, alpha, torque, norm, contacts)
+
+
+def exact_step_metrics(model: SdofStepModel, duration: float, sample_period: float):
+    """The metrics of :func:`run_step_response` (method ``"exact"``) without the time series and
+    the event objects: what a sweep, a fit or a Monte Carlo point needs, at about a tenth of the
+    cost (the solver, the damper torque and the metrics are compiled kernels).
+
+    Parameters
+    ----------
+    model : SdofStepModel
+        The rig.
+    duration : float
+        Simulated time from t = 0 [s].
+    sample_period : float
+        Output sample period τ_s [s].
+
+    Returns
+    -------
+    (StepMetrics, int)
+        The metrics, identical to ``run_step_response(...).metrics``, and the number of events.
+    """
+    t = sample_times(duration, sample_period)
+    out, raw_events = exact.run(model, t, duration)
+    theta, omega, alpha, slip = out.T
+    torque = damper_torque(model, t, theta, omega, slip)
+    return _metrics(model, t, theta, alpha, torque), len(raw_events)
