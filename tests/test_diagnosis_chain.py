@@ -133,9 +133,14 @@ def test_parallel_fits_equal_serial_fits(tmp_path):
     model = parse_case(text).model
     runs = [read_measured(csv)]
     kw = dict(causes=("viscous_damping", "coulomb_friction", "hysteresis_level"), n_starts=1)
-    a = run_diagnosis(model, runs, workers=1, **kw).to_json()
-    b = run_diagnosis(model, runs, workers=2, **kw).to_json()
+    calls = {1: [], 2: []}
+    a = run_diagnosis(model, runs, workers=1, progress=lambda *c: calls[1].append(c), **kw).to_json()
+    b = run_diagnosis(model, runs, workers=2, progress=lambda *c: calls[2].append(c), **kw).to_json()
     assert a == b
+    for got in calls.values():  # a bar: fits done never decrease and end at the planned total
+        done = [c[0] for c in got]
+        assert done == sorted(done) and got[-1][0] == got[-1][1] >= 3
+        assert {"viscous_damping", "coulomb_friction", "hysteresis_level"} <= {c[2] for c in got}
 
 
 # ------------------------------------------------------------------ hidden effects on the chain

@@ -250,3 +250,13 @@ def test_status_marks_render():
     markup = environment().from_string('{% import "blocks.html.j2" as b %}{{ b.render(block) }}').render(block=block)
     assert "[RECON]" in markup and "(Li 2015, Eq. 15)" in markup and "not the authors&#39; form" in markup
     assert 'src="data:image/svg+xml;base64,' in markup
+
+
+def test_report_progress_names_each_section():
+    from designcalc.report import SECTIONS, report_document
+
+    calls = []
+    report_document(load_case(Path(__file__).parents[1] / "cases" / "li2015-fig7-th005.toml"),
+                    progress=lambda *c: calls.append(c))
+    assert [c[2] for c in calls] == [name for name, _ in SECTIONS]
+    assert [c[0] for c in calls] == list(range(len(SECTIONS))) and {c[1] for c in calls} == {len(SECTIONS)}

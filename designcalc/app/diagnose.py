@@ -121,10 +121,12 @@ def _check_torque(run, model) -> None:
 
 
 def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
-                  starts: int = 2, geometry=None, runs=None, inertia: str | None = None) -> CaseDiagnosis:
+                  starts: int = 2, geometry=None, runs=None, inertia: str | None = None,
+                  progress=None) -> CaseDiagnosis:
     """Run the diagnosis of ``case`` on the measured ``files`` (see ``docs/diagnosis.md``);
     ``runs`` are the files already read by :func:`read_runs` (else they are read here);
-    ``inertia`` names the measured inertia of a chain case."""
+    ``inertia`` names the measured inertia of a chain case; ``progress(done, total, label)`` is
+    called after each candidate fit."""
     from .._version import __version__
     from ..diagnosis.core import run_diagnosis
 
@@ -138,7 +140,7 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
                 raise InputError("--signal", signal, f"{r.source} has no measured {signal} column")
     hs, tc = case_values(case, model)
     result = run_diagnosis(model, runs, signal=signal, holdout=holdout, train_fraction=train_fraction,
-                           n_starts=starts, hysteresis_scale=hs, coulomb_torque=tc)
+                           n_starts=starts, hysteresis_scale=hs, coulomb_torque=tc, progress=progress)
     doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
     doc.update(result.to_json())
     text = None
@@ -254,11 +256,12 @@ class MetricCaseDiagnosis:
     metrics_file: str
 
 
-def diagnose_metrics_case(case, metrics_file, *, seed: int = 0, spec=None, mapper=None) -> MetricCaseDiagnosis:
+def diagnose_metrics_case(case, metrics_file, *, seed: int = 0, spec=None, mapper=None,
+                          progress=None) -> MetricCaseDiagnosis:
     """Diagnose ``case`` (an ``sdof-step`` rig) against the published metrics of ``metrics_file``
     (``[[target]]`` tables with ``value``, ``sigma`` and ``held_out``; :mod:`designcalc.files.targets`):
     see :mod:`designcalc.diagnosis.published` and ``docs/fit.md``. ``spec``: the file already read
-    by :func:`read_metrics_file`."""
+    by :func:`read_metrics_file`; ``progress(done, total, label)`` after each fit."""
     import hashlib
     from pathlib import Path
 
@@ -272,7 +275,7 @@ def diagnose_metrics_case(case, metrics_file, *, seed: int = 0, spec=None, mappe
     hs, _ = case_values(case, model)
     sim = case.validated.simulation
     result = diagnose_metrics(model, spec.targets, sim.duration, sim.sample_period, spec.acceleration,
-                              hysteresis_scale=hs, seed=seed, mapper=mapper)
+                              hysteresis_scale=hs, seed=seed, mapper=mapper, progress=progress)
     doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
     doc.update(document(result))
     doc["measured"] = {"metrics_file": str(metrics_file),

@@ -17,7 +17,7 @@ from typing import List, Optional
 import typer
 
 from ..errors import InputError
-from . import app
+from . import ProgressBar, app
 
 OUTPUTS = ("diagnosis.json", "diagnosis.html", "extended_case.toml")
 
@@ -79,8 +79,12 @@ def diagnose(
     geometry = vibrometer_geometry(vibrometer, model)
     runs = read_runs(case, files, geometry, inertia, channels)  # refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, *files], OUTPUTS)
-    d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
-                      starts=starts, geometry=geometry, runs=runs, inertia=inertia)
+    bar = ProgressBar("diagnose", "fit")
+    try:
+        d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
+                          starts=starts, geometry=geometry, runs=runs, inertia=inertia, progress=bar)
+    finally:
+        bar.close()
     html = render_html(d)  # rendered before anything is written: the outputs never contradict each other
     ext = out_dir / "extended_case.toml"
     if d.extended_case is not None:
@@ -107,7 +111,11 @@ def _diagnose_metrics(case_file: Path, metrics_file: Path, out: Path, seed: int)
     case = load_case(case_file)
     spec = read_metrics_file(case, metrics_file)  # refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, metrics_file], OUTPUTS)
-    d = diagnose_metrics_case(case, metrics_file, seed=seed, spec=spec)
+    bar = ProgressBar("diagnose", "fit")
+    try:
+        d = diagnose_metrics_case(case, metrics_file, seed=seed, spec=spec, progress=bar)
+    finally:
+        bar.close()
     html = metrics_diagnosis_page(d)
     ext = out_dir / "extended_case.toml"
     if d.extended_case is not None:

@@ -17,18 +17,7 @@ from pathlib import Path
 import typer
 
 from ..errors import InputError
-from . import app
-
-
-def _bar(total: int, what: str, unit: str):
-    """A tqdm progress bar on stderr when it is a terminal (None otherwise: quiet in CI and pipes)."""
-    import sys
-
-    if not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=what, unit=unit, file=sys.stderr, dynamic_ncols=True, leave=False)
+from . import ProgressBar, app
 
 
 @app.command()
@@ -56,14 +45,12 @@ def fit(
     case = load_case(case_file)
     spec = load_targets(case, targets)  # refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, targets], OUTPUTS)
-    bar = _bar(spec.generations, "fit", "generation")
+    bar = ProgressBar("fit", "generation")
     try:
         result = fit_file(case, targets, seed=seed, jobs=jobs, dask_scheduler=dask_scheduler, spec=spec,
-                          progress=None if bar is None else lambda k, best: (bar.update(1),
-                                                                            bar.set_postfix(objective=f"{best:.3g}")))
+                          progress=lambda k, best: bar(k, spec.generations, f"objective={best:.3g}"))
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     atomic_write_text(out_dir / "fitted_case.toml", result.fitted_case)
     write_json(out_dir / "fit.json", result.document)
     doc = result.document

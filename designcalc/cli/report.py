@@ -9,7 +9,7 @@ from typing import List, Optional
 import typer
 
 from ..errors import InputError
-from . import app
+from . import ProgressBar, app
 
 
 def read_fit(fit_dir: Path) -> dict:
@@ -70,5 +70,9 @@ def report(
         options["measured_metrics_specs"] = [read_metrics_file(case, f) for f in measured_metrics]
         options["measured_metrics"] = list(measured_metrics)
     out_dir = prepare_output_dir(out, [case_file, *files, *(measured_metrics or [])], REPORT_FILES)
-    html, pdf = write_report(case, out_dir, options)
+    bar = ProgressBar("report", "step")
+    try:
+        html, pdf = write_report(case, out_dir, options, progress=bar)
+    finally:
+        bar.close()
     typer.echo(f"{case.id}: {html} ({html.stat().st_size // 1024} KiB), {pdf} ({pdf.stat().st_size // 1024} KiB)")

@@ -30,6 +30,7 @@ import math
 import multiprocessing as mp
 import os
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -342,7 +343,8 @@ def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale
 def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...] | None = None,
                   signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
                   n_starts: int = 2, max_nfev: int = 40, hysteresis_scale: float = 1.0,
-                  coulomb_torque: float = 0.0, workers: int | None = None) -> DiagnosisResult:
+                  coulomb_torque: float = 0.0, workers: int | None = None,
+                  progress: Callable[[int, int, str], None] | None = None) -> DiagnosisResult:
     """Diagnose what ``model`` gets wrong about ``measurements`` (see the module docstring).
 
     Parameters
@@ -369,6 +371,9 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     workers : int, optional
         Processes fitting candidates in parallel (default: ``DESIGNCALC_WORKERS``, else the CPU
         count for a chain rig and 1 for the single-inertia model; the results do not depend on it).
+    progress : callable, optional
+        ``progress(done, total, label)`` after each candidate fit (a progress bar); ``total``
+        grows when the forward selection plans more fits.
     """
     measurements = list(measurements)
     runs = [prepare_run(model, m) for m in measurements]
@@ -399,7 +404,9 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                                   p2p_noise=p2p_noise(r, sm))
 
     cands = mech.candidates(model, ctx, causes)
-    fits = tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in cands], n_starts, max_nfev, workers))
+    counter = _Counter(progress)
+    fits = tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in cands], n_starts, max_nfev, workers,
+                          counter=counter))
 
     accepted = final = first = None
     cause = mech.NONE
@@ -427,7 +434,7 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
             if not more:
                 break
             prefix = np.concatenate([v for _, v in pieces])
-            step = tuple(_fit_all(problem, more, n_starts, max_nfev, workers, prefix=prefix))
+            step = tuple(_fit_all(problem, more, n_starts, max_nfev, workers, prefix=prefix, counter=counter))
             steps.append(step)
             better = _select(step, accepted)
             if better is None:
@@ -567,8 +574,24 @@ def _workers(requested: int | None, n: int, heavy: bool) -> int:
     return max(1, min(int(requested), n))
 
 
+class _Counter:
+    """Candidate fits planned and done, reported to a ``progress(done, total, label)`` callable."""
+
+    def __init__(self, progress=None):
+        self.progress, self.done, self.total = progress, 0, 0
+
+    def plan(self, n: int) -> None:
+        self.total += n
+        self.tick(None, 0)
+
+    def tick(self, label: str | None, n: int = 1) -> None:
+        self.done += n
+        if self.progress is not None:
+            self.progress(self.done, self.total, label)
+
+
 def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int | None = None,
-             prefix: np.ndarray | None = None):
+             prefix: np.ndarray | None = None, counter: _Counter | None = None):
     """Fit every candidate, every variant of a cause included (stiffness_error: one per stage the
     motion visits; a grid screening that fitted only the best few variants missed the true stage
     when two stages gave similar grid costs).
@@ -576,10 +599,16 @@ def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int
     The fits are independent and deterministic: with ``workers`` > 1 (see :func:`_workers`) they
     run in forked processes, with identical results."""
     global _JOBS
+    counter = counter or _Counter()
+    counter.plan(len(cands))
     n = _workers(workers, len(cands), isinstance(problem.runs[0].model, ChainRig))
     if n <= 1:
-        return [fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev, prefix=prefix) for c in cands]
-    from concurrent.futures import ProcessPoolExecutor
+        out = []
+        for c in cands:
+            out.append(fit_candidate(problem, c, n_starts=n_starts, max_nfev=max_nfev, prefix=prefix))
+            counter.tick(c.label)
+        return out
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     _JOBS = (problem, tuple(cands), n_starts, max_nfev, prefix)
     try:
@@ -587,6 +616,9 @@ def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int
         order = sorted(range(len(cands)), key=lambda i: -len(cands[i].parameters))
         with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as ex:
             futures = {i: ex.submit(_fit_index, i) for i in order}
+            index = {f: i for i, f in futures.items()}
+            for fut in as_completed(futures.values()):
+                counter.tick(cands[index[fut]].label)
             return [dataclasses.replace(futures[i].result(), candidate=cands[i]) for i in range(len(cands))]
     finally:
         _JOBS = ()

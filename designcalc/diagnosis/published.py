@@ -257,12 +257,14 @@ class MetricDiagnosis:
 
 def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_period: float,
                      acceleration: str = "exact", hysteresis_scale: float = 1.0, seed: int = 0,
-                     mapper: Callable | None = None, causes: tuple[str, ...] | None = None) -> MetricDiagnosis:
+                     mapper: Callable | None = None, causes: tuple[str, ...] | None = None,
+                     progress: Callable[[int, int, str], None] | None = None) -> MetricDiagnosis:
     """Diagnose ``model`` against published metric ``targets`` (objects with ``metric``, ``index``,
     ``value``, ``sigma`` [the metric's SI unit] and ``held_out``; at least one fitted and one held
     out). ``duration``, ``sample_period`` [s]: the simulation (the case's); ``acceleration``: the
     measurement chain of θ̈ (:data:`ACCELERATIONS`); ``hysteresis_scale`` [-]: the case's own (the
-    extended case multiplies it). Single-inertia models only."""
+    extended case multiplies it). Single-inertia models only. ``progress(done, total, label)`` is
+    called after each fit (a progress bar; the total is known once the single causes are fitted)."""
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration must be one of {ACCELERATIONS}")
     sim = simulation_of(model, duration, sample_period, acceleration)
@@ -284,7 +286,17 @@ def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_peri
         visited = (model.damper.stage_at(sim.theta_initial).short,)
     ctx = mech.Context(k_o, math.sqrt(k_o / model.inertia), step, visited, hysteresis_scale)
     singles = mech.candidates(model, ctx, causes)
-    fits = [fit_one(problem, c, seed, mapper) for c in singles]
+    done = 0
+    planned = len(singles)
+
+    def fitted(label: str, result: CandidateFit) -> CandidateFit:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, planned, label)
+        return result
+
+    fits = [fitted(c.label, fit_one(problem, c, seed, mapper)) for c in singles]
     # every pair of two causes (each cause by its best-scoring variant), started from the parts'
     # single fits: with a handful of metrics a pair may be needed where no single mechanism
     # passes both tests, which a forward selection from a passing single would never try
@@ -293,10 +305,14 @@ def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_peri
         if f.candidate.cause not in best or f.bic < best[f.candidate.cause].bic:
             best[f.candidate.cause] = f
     pairs = []
+    n_pairs = math.comb(len(best), 2) if MAX_MECHANISMS >= 2 else 0
+    # the pairs, the in-sample refits (each cause and pair) and the final refit
+    planned += n_pairs + len(best) + n_pairs + 1
     if MAX_MECHANISMS >= 2:
         for a, b in itertools.combinations(best.values(), 2):
             pair = mech.combine(a.candidate, b.candidate)
-            pairs.append((fit_one(problem, pair, seed, mapper, start=np.concatenate([a.values, b.values])), (a, b)))
+            pairs.append((fitted(pair.label, fit_one(problem, pair, seed, mapper,
+                                                     start=np.concatenate([a.values, b.values]))), (a, b)))
     fits.extend(p for p, _ in pairs)
 
     def passes(f: CandidateFit, ref: CandidateFit) -> bool:
@@ -310,11 +326,13 @@ def diagnose_metrics(model: SdofStepModel, targets, duration: float, sample_peri
     # descriptive: each cause (best variant) and each pair refitted on every metric, what closes
     # the gap in-sample (no held-out test; reported as such)
     every = tuple(range(len(problem.targets)))
-    in_sample = [fit_one(problem, f.candidate, seed, mapper, start=f.values, which=every, generations=20)
+    in_sample = [fitted(f.candidate.label, fit_one(problem, f.candidate, seed, mapper, start=f.values, which=every,
+                                                   generations=20))
                  for f in list(best.values()) + [p for p, _ in pairs]]
     final, stderr, ident = None, np.zeros(0), np.zeros(0, dtype=bool)
     if accepted is not None:
-        final = fit_one(problem, accepted.candidate, seed, mapper, start=accepted.values, which=every)
+        final = fitted("final refit", fit_one(problem, accepted.candidate, seed, mapper, start=accepted.values,
+                                              which=every))
         specs = accepted.candidate.parameters
         lower = np.array([s.lower for s in specs])
         upper = np.array([s.upper for s in specs])

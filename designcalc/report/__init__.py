@@ -25,20 +25,21 @@ from .sections.inputs import inputs_section, title_block
 REPORT_FILES = ("report.html", "report.pdf")
 
 
-def report_document(case, options: dict | None = None) -> dict:
+def report_document(case, options: dict | None = None, progress=None) -> dict:
     """Everything the template needs, computed (the templates only format). ``options`` are the
-    report options (``measured``: measured runs for the diagnosis section)."""
+    report options (``measured``: measured runs for the diagnosis section); ``progress(done,
+    total, label)`` is called as each section is built."""
     ctx = ReportContext(case, options=dict(options or {}))
-    sections = [inputs_section(case)] + build_sections(ctx)
+    sections = [inputs_section(case)] + build_sections(ctx, progress)
     refs = []
     for s in sections:
         refs.extend(s.references)
     return {"title": title_block(case), "sections": sections, "references": resolve(refs)}
 
 
-def render_html(case, options: dict | None = None) -> str:
+def render_html(case, options: dict | None = None, progress=None) -> str:
     """The report of ``case`` as one self-contained HTML document (str)."""
-    return environment().get_template("report.html.j2").render(**report_document(case, options))
+    return environment().get_template("report.html.j2").render(**report_document(case, options, progress))
 
 
 def html_to_pdf(html: str) -> bytes:
@@ -77,13 +78,22 @@ def metrics_diagnosis_page(diagnosis) -> str:
         title=title_block(diagnosis.case), sections=[section], references=resolve(section.references))
 
 
-def write_report(case, out_dir: str | Path, options: dict | None = None) -> tuple[Path, Path]:
-    """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically)."""
+def write_report(case, out_dir: str | Path, options: dict | None = None, progress=None) -> tuple[Path, Path]:
+    """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically);
+    ``progress(done, total, label)`` as each section is built and before the PDF layout."""
     from ..files.outputs import atomic_write_bytes, atomic_write_text
 
     out_dir = Path(out_dir)
-    html = render_html(case, options)
+    steps = len(SECTIONS) + 1
+
+    def step(done: int, total: int, label: str) -> None:
+        if progress is not None:
+            progress(done, steps, label)
+
+    html = render_html(case, options, step)
+    step(len(SECTIONS), steps, "PDF layout")
     pdf = html_to_pdf(html)
+    step(steps, steps, "done")
     html_path = atomic_write_text(out_dir / "report.html", html)
     pdf_path = atomic_write_bytes(out_dir / "report.pdf", pdf)
     return html_path, pdf_path

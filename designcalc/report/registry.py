@@ -79,10 +79,13 @@ SECTIONS: tuple[tuple[str, Callable[[ReportContext], Section | None]], ...] = (
 )
 
 
-def build_sections(ctx: ReportContext) -> list[Section]:
-    """The sections that apply to ``ctx.case``, in order."""
+def build_sections(ctx: ReportContext, progress=None) -> list[Section]:
+    """The sections that apply to ``ctx.case``, in order; ``progress(done, total, name)`` before
+    each section is built."""
     out = []
-    for _, build in SECTIONS:
+    for k, (name, build) in enumerate(SECTIONS):
+        if progress is not None:
+            progress(k, len(SECTIONS), name)
         section = build(ctx)
         if section is not None:
             out.append(section)
