@@ -56,3 +56,23 @@ def test_period_boundaries_ignore_small_wiggles():
     theta = np.cos(2 * np.pi * t) + 0.001 * np.sin(2 * np.pi * 40 * t)
     b = period_boundaries(t, theta)
     assert np.allclose(b, [0, 1, 2, 3], atol=0.01)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_peak_rules_are_scipys(seed):
+    """The compiled period bounds use scipy.signal.find_peaks' rules (plateaus, distance, prominence):
+    same peaks on noisy decaying oscillations with flat tops and chatter. (Two distinct peaks of
+    exactly equal height closer than the distance are an exception: scipy orders them by numpy's
+    unstable sort, the kernel keeps the later one.)"""
+    from scipy.signal import find_peaks
+
+    from designcalc.sdof.metrics import _peaks
+
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, 2001)
+    x = np.exp(-3 * t) * np.cos(2 * np.pi * rng.uniform(5, 15) * t) + 0.02 * rng.standard_normal(t.size)
+    for a, b in ((300, 320), (701, 704), (1500, 1502)):  # flat tops of several samples
+        x[a:b] = x[a]
+    for prominence, distance in ((0.02, 1), (0.05, 7), (0.2, 40), (0.0, 3)):
+        expected, _ = find_peaks(x, prominence=prominence, distance=distance)
+        assert np.array_equal(_peaks(x, prominence, distance), expected), (prominence, distance)

@@ -266,3 +266,45 @@ def test_resume_after_the_process_is_killed(short_case, tmp_path):
     assert f"({before} from disk, {12 - before} computed, 0 failed)" in done.stdout
     df = sw.load_points(out)
     assert list(df["point"]) == list(range(12)) and set(df["status"]) == {"ok"}
+
+
+def test_direct_step_rows_are_the_result_rows():
+    """The sweep's exact-step row (metrics without time series) is run(case).sweep_row(), exactly."""
+    import math
+
+    from designcalc.app import case_from_document, run, sweep_row, sweep_rows
+    from designcalc.files.paths import resolve, set_value, si_document
+
+    case = load_case(ROOT / "cases" / "krak2016-single.toml")
+    doc = si_document(case)
+    cases = [case] + [case_from_document(set_value(doc, resolve(case, "damper.hysteresis_scale", "x"), h))
+                      for h in (0.3, 0.9, 2.5)]
+    for c, batch in zip(cases, sweep_rows(cases)):
+        full, direct = run(c).sweep_row(), sweep_row(c)
+        assert list(full) == list(direct) == list(batch)
+        assert all(full[k] == direct[k] == batch[k] or (isinstance(full[k], float) and math.isnan(full[k]))
+                   for k in full)
+
+
+def test_runup_batch_rows_match_the_analysis():
+    """A run-up sweep computes its points in one compiled batch call (the same definition as the
+    single-case analysis; integration and envelope agree to ~1e-9, the formula and slow flow are
+    the same calls)."""
+    import math
+
+    from designcalc.app import case_from_document, has_batch, run, sweep_rows
+    from designcalc.files.paths import resolve, set_value, si_document
+
+    case = load_case(ROOT / "cases" / "li2015-fig7-th005.toml")
+    assert has_batch("runup-sdof") and not has_batch("sdof-step")
+    doc = si_document(case)
+    cases = [case_from_document(set_value(doc, resolve(case, "runup.hysteresis", "x"), h)) for h in (0.0, 0.03, 0.09)]
+    for c, row in zip(cases, sweep_rows(cases)):
+        ref = run(c).sweep_row()
+        assert list(row) == list(ref)
+        for k, v in ref.items():
+            if isinstance(v, float) and math.isfinite(v):
+                tol = 1e-8 if k.endswith("_error") else 1e-9 * abs(v)  # errors: differences of ~1
+                assert abs(row[k] - v) <= tol, k
+            else:
+                assert row[k] == v or (math.isnan(v) and math.isnan(row[k])), k

@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from ..errors import InputError
-from .results import ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult, step_row
+from .results import (ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult, runup_row,
+                      step_row)
 
 
 def _simulate_step(case, method: str | None = None):
@@ -59,6 +60,13 @@ def _runup(case, method: str = "fast"):
     return analyse_runup(case.model, method=method)
 
 
+def _runup_rows(cases: list) -> list:
+    from ..runup.analysis import analyse_many
+
+    return [doc if isinstance(doc, BaseException) else runup_row(doc)
+            for doc in analyse_many([c.model for c in cases])]
+
+
 def _size(case):
     from ..sizing.design import design_rig
 
@@ -99,7 +107,8 @@ ANALYSES: dict[str, Analysis] = {
                          "time series, events and metrics of a step response or a chain",
                          row={"sdof-step": _step_row}),
     "runup": Analysis("runup", {"runup-sdof": _runup}, {"runup-sdof": RunupResult},
-                      "run-up transient, envelope, Emax/Omega_p and the formula"),
+                      "run-up transient, envelope, Emax/Omega_p and the formula",
+                      batch={"runup-sdof": _runup_rows}),
     "size": Analysis("size", {"rig-sizing": _size}, {"rig-sizing": SizingResult},
                      "symbolic rig sizing and its design checks"),
     "modal": Analysis("modal", {"chain": _modal, "sdof-step": _modal},

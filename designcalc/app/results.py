@@ -219,6 +219,17 @@ RUNUP_UNITS = {"Emax": "-", "Omega_p": "-", "t_p": "-", "Emax_formula": "-", "Om
                "duration": "-", "n_warnings": "-"}
 
 
+def runup_row(doc: dict) -> dict:
+    """The sweep row of a run-up analysis (:meth:`designcalc.runup.analysis.RunupAnalysis.to_dict`):
+    E_max, Ω_p and the formula's values and errors (its scalars), the edge flag and the number of
+    warnings."""
+    row = {k: v for k, v in doc.items()
+           if v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))}
+    row["peak_in_edge_region"] = bool(doc.get("peak_in_edge_region"))
+    row["n_warnings"] = len(doc.get("warnings") or ())
+    return row
+
+
 @dataclass(frozen=True)
 class RunupResult(Result):
     """A run-up / run-down transient (``runup-sdof``, analysis ``runup``)."""
@@ -233,14 +244,8 @@ class RunupResult(Result):
         return self.output.result.to_dataframe()
 
     def sweep_row(self) -> dict:
-        """E_max, Ω_p and the formula's values and errors (scalars of ``runup.json``), the edge
-        flag and the number of warnings."""
-        doc = self.output.to_dict()
-        row = {k: v for k, v in doc.items()
-               if v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))}
-        row["peak_in_edge_region"] = bool(doc.get("peak_in_edge_region"))
-        row["n_warnings"] = len(doc.get("warnings") or ())
-        return row
+        """:func:`runup_row` of the ``runup.json`` numbers."""
+        return runup_row(self.output.to_dict())
 
     @property
     def warnings(self) -> list[str]:

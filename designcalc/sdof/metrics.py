@@ -143,8 +143,9 @@ def _prominence(x, p):
 def _peaks(x, min_prominence, distance):
     """Sample indices of the maxima of x that scipy's ``find_peaks(x, distance=distance,
     prominence=min_prominence)`` returns: the local maxima, thinned by the minimum distance [samples]
-    (higher peaks first; equal heights in order of position), then those whose prominence is ≥
-    ``min_prominence``."""
+    (higher peaks first), then those whose prominence is ≥ ``min_prominence``. Of two peaks of
+    exactly equal height closer than the distance the later one is kept (scipy's choice follows
+    numpy's unstable sort there)."""
     cand = np.empty(max(x.shape[0] // 2, 1), dtype=np.int64)
     m = _local_maxima(x, cand)
     cand = cand[:m]
