@@ -3,6 +3,7 @@
 * :mod:`designcalc.chain.elements`: inertias, prescribed motions, couplings, loads;
 * :mod:`designcalc.chain.model`: :class:`ChainModel` (linear pieces, statics, rigid reduction);
 * :mod:`designcalc.chain.solver`: :func:`simulate_chain` (located events, DOP853 reference);
+* :mod:`designcalc.chain.kernels`: the compiled exact fast path (matrix exponentials per mode);
 * :mod:`designcalc.chain.modal`: linearization per clutch stage, modes, closed forms;
 * :mod:`designcalc.chain.metrics`, :mod:`designcalc.chain.predamper`: rattle metrics, STFT, sweeps.
 """

@@ -19,6 +19,13 @@ remaining stuck elements are inside their bands (the multi-DOF form of the SDOF 
 :mod:`designcalc.sdof.exact`). A bounce on a preload edge whose relative speed has fallen
 below ``v_snap`` [rad/s] is treated as a rest on the edge (it would otherwise accumulate events).
 
+The exact fast path (``method = "expm"``) runs compiled (:mod:`designcalc.chain.kernels`): each
+linear segment is stepped with the matrix exponential of the mode (A, B and Aⁱ/i! computed once
+per mode and cached), the events are detected and located on the exact Taylor polynomial of every
+event function, the output is sampled on the way, and the mode decisions above (stage, velocity
+zero, KKT stick consistency, contact side) are the kernels' :func:`~designcalc.chain.kernels.apply_event`
+and :func:`~designcalc.chain.kernels.make_consistent`. The scipy path below is the reference.
+
 Energy bookkeeping: the input work W (loads and prescribed motions) and the dissipation D
 (viscous, contact damping, stage damping, hysteresis) are integrated as two extra states, so that
 KE + V − (KE + V)(0) = W − D can be checked to the integration tolerance.
@@ -33,7 +40,8 @@ from scipy.optimize import brentq
 
 from ..errors import InputError, SimulationError
 from ..timegrid import sample_times
-from .elements import AppliedTorque, ClutchDamperCoupling
+from . import kernels
+from .elements import AppliedTorque, ClearanceContact, ClutchDamperCoupling
 from .model import ChainModel
 from .metrics import chain_metrics
 from .results import ChainEvent, ChainResponse
@@ -46,43 +54,12 @@ from .results import ChainEvent, ChainResponse
 #: physical resolution
 EDGE_SNAP = 1e-9
 
-#: the expm fast path takes at most this many steps in one linear segment (bounded memory: the
-#: step states of a segment are kept for sampling)
+#: the expm fast path takes at most this many steps in one linear segment (a segment needing more
+#: is a time-scale disproportion, reported instead of stepping for minutes)
 MAX_SEGMENT_STEPS = 2_000_000
 
-
-# cubic Hermite basis at 7 interior points of a step (grazing double crossings of an event function)
-_S = np.linspace(0.0, 1.0, 9)[1:-1]
-_HERMITE = (2 * _S ** 3 - 3 * _S ** 2 + 1, _S ** 3 - 2 * _S ** 2 + _S, -2 * _S ** 3 + 3 * _S ** 2, _S ** 3 - _S ** 2)
-
-
-class _Segment:
-    """The exact solution of one linear segment of the fast path: step states z_k at ``steps_t``
-    and the Taylor matrices T[i] = Āⁱ/i!, so z(t_k + x) = Σ T[i] z_k xⁱ (exact to rounding)."""
-
-    def __init__(self, t0, steps_t, zs, T, n, c0, c1, c2):
-        self.t0, self.steps_t, self.zs, self.T, self.n = t0, steps_t, zs, T, n
-        self.c0, self.c1, self.c2 = c0, c1, c2
-        self.expo = np.arange(T.shape[0])
-
-    def _step(self, ts):
-        return np.clip(np.searchsorted(self.steps_t, ts, side="right") - 1, 0, len(self.zs) - 1)
-
-    def sol(self, tt):
-        """y = (q_f, q̇_f, 0, 0) at one time of the segment (the energy slots are not tracked)."""
-        kk = int(self._step(tt))
-        P = np.tensordot((tt - self.steps_t[kk]) ** self.expo, self.T, axes=1)
-        zz = P @ self.zs[kk]
-        return np.concatenate([zz[:self.n], [0.0, 0.0]])
-
-    def sol_many(self, ts):
-        """States y (len(ts), 2 nf) and inputs u (len(ts), n_u) at many times of the segment."""
-        kk = self._step(ts)
-        x = ts - self.steps_t[kk]
-        P = np.tensordot(x[:, None] ** self.expo, self.T, axes=1)       # Σ Āⁱ xⁱ/i!, (s, n+3, n+3)
-        zz = np.einsum("sjk,sk->sj", P, self.zs[kk])
-        tau = (ts - self.t0)[:, None]
-        return zz[:, :self.n], self.c0[None, :] + self.c1[None, :] * tau + self.c2[None, :] * tau * tau
+#: modes kept in the fast path's mode cache (their A, B, forces and Taylor matrices)
+MODE_CACHE = 256
 
 
 class _Runner:
@@ -100,7 +77,6 @@ class _Runner:
         self.clutches = model.clutch_indices
         self.contacts = model.contact_indices
         self._fired_now = set()
-        self._wmax = {}
 
     # ---------------------------------------------------------------- helpers
     def delta(self, e, y, u):
@@ -188,39 +164,36 @@ class _Runner:
         uf = m.input_function(self._t0)
         self._uf = uf
 
-        if self.method != "expm":  # the exact fast path needs only A, B and the event rows
-            # z = (q_f, q̇_f, q_p, q̇_p, q̈_p, Q_f, 1) = (y, u); one matrix gives ẏ and the two
-            # quadratic forms of the input power and the dissipation
-            nu = m.n_inputs
-            nz = 2 * nf + nu
-            Sq = np.zeros((n_all, nz))
-            Sv = np.zeros((n_all, nz))
-            Sq[f, np.arange(nf)] = 1.0
-            Sv[f, nf + np.arange(nf)] = 1.0
-            Sq[p, 2 * nf + np.arange(np_)] = 1.0
-            Sv[p, 2 * nf + np_ + np.arange(np_)] = 1.0
-            Gq, Gv = G @ Sq, G @ Sv
-            Fz = np.hstack([F_y, F_u])
-            W_in = np.zeros((nz, nz))
-            W_in[nf + np.arange(nf), 2 * nf + 3 * np_ + np.arange(nf)] = 1.0  # Q_f · q̇_f
-            W_in += Sv[p].T @ G[:, p].T @ Fz                                   # driver power
-            W_d = (Gv.T * cvec) @ Gv
-            one = np.zeros(nz)
-            one[-1] = 1.0
-            for e, s, ha, hk in fric:  # s (h_a + h_k δ) δ̇
-                W_d += s * (ha * np.outer(one, Gv[e]) + hk * np.outer(Gq[e], Gv[e]))
-            R = np.vstack([np.hstack([A, B]), W_in, W_d]) if track else np.hstack([A, B])
-            n2 = 2 * nf
-            zero2 = np.zeros(2)
+        # z = (q_f, q̇_f, q_p, q̇_p, q̈_p, Q_f, 1) = (y, u); one matrix gives ẏ and the two
+        # quadratic forms of the input power and the dissipation
+        nu = m.n_inputs
+        nz = 2 * nf + nu
+        Sq = np.zeros((n_all, nz))
+        Sv = np.zeros((n_all, nz))
+        Sq[f, np.arange(nf)] = 1.0
+        Sv[f, nf + np.arange(nf)] = 1.0
+        Sq[p, 2 * nf + np.arange(np_)] = 1.0
+        Sv[p, 2 * nf + np_ + np.arange(np_)] = 1.0
+        Gq, Gv = G @ Sq, G @ Sv
+        Fz = np.hstack([F_y, F_u])
+        W_in = np.zeros((nz, nz))
+        W_in[nf + np.arange(nf), 2 * nf + 3 * np_ + np.arange(nf)] = 1.0  # Q_f · q̇_f
+        W_in += Sv[p].T @ G[:, p].T @ Fz                                   # driver power
+        W_d = (Gv.T * cvec) @ Gv
+        one = np.zeros(nz)
+        one[-1] = 1.0
+        for e, s, ha, hk in fric:  # s (h_a + h_k δ) δ̇
+            W_d += s * (ha * np.outer(one, Gv[e]) + hk * np.outer(Gq[e], Gv[e]))
+        R = np.vstack([np.hstack([A, B]), W_in, W_d]) if track else np.hstack([A, B])
+        n2 = 2 * nf
+        zero2 = np.zeros(2)
 
-            def rhs(t, yy):
-                z = np.concatenate((yy[:n2], uf(t)))
-                r = R @ z
-                if not track:
-                    return np.concatenate((r, zero2))
-                return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
-        else:
-            rhs = None
+        def rhs(t, yy):
+            z = np.concatenate((yy[:n2], uf(t)))
+            r = R @ z
+            if not track:
+                return np.concatenate((r, zero2))
+            return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
 
         # event specs: (quantity, index, offset, direction, tag); g = quantity − offset
         specs = []
@@ -297,7 +270,7 @@ class _Runner:
                     out[r] = L_y[i] @ Y[:2 * nf] + L_u[i] @ U - off
             return out
 
-        events = [make(sp) for sp in specs] if self.method != "expm" else []
+        events = [make(sp) for sp in specs]
         tags = [sp[4] for sp in specs]
         return sysm, rhs, events, tags, specs, values
 
@@ -353,157 +326,6 @@ class _Runner:
             return None
         return best
 
-    # ---------------------------------------------------------------- fast path
-    def expm_segment(self, sysm, specs, t0, t_lim, y):
-        """Exact propagation of one linear segment (the fast path, ``method='expm'``).
-
-        The inputs are a quadratic polynomial of τ = t − t0 between knots (torque tables, drags,
-        ground, driven inertias without firing fluctuation), so the augmented state
-        z = (y, 1, τ, τ²/2) obeys ż = Ā z exactly and z(τ) = expm(Ā τ) z(0). The segment is
-        stepped with h = T_min/12 (T_min the shortest period of the mode); every event function
-        is linear in z. A crossing is detected by the sign at the step ends, or inside a step by
-        the cubic Hermite interpolant of g and ġ (a grazing double crossing), and located by
-        Brent's method on the exact solution.
-        """
-        nf = self.nf
-        n = 2 * nf
-        H = t_lim - t0
-        uf = self._uf
-        # quadratic input coefficients from three exact evaluations (exact for the eligible inputs)
-        u0, um, u1 = uf(t0), uf(t0 + 0.5 * H), uf(t_lim)
-        c2 = 2.0 * (u1 - 2.0 * um + u0) / (H * H)
-        c1 = (u1 - u0) / H - c2 * H / 2.0
-        c0 = u0
-        Abar = np.zeros((n + 3, n + 3))
-        Abar[:n, :n] = sysm.A
-        Abar[:n, n] = sysm.B @ c0
-        Abar[:n, n + 1] = sysm.B @ c1
-        Abar[:n, n + 2] = 2.0 * sysm.B @ c2
-        Abar[n + 1, n] = 1.0
-        Abar[n + 2, n + 1] = 1.0
-        # event rows ḡ·z (g = a_y·y + a_u·u − offset)
-        np_ = self.np
-        nu = len(u0)
-        Gbar = np.zeros((len(specs), n + 3))
-        Au = np.zeros((len(specs), nu))
-        offs = np.empty(len(specs))
-        dirs = np.empty(len(specs))
-        tags = []
-        for r, (qty, i, off, direction, tag) in enumerate(specs):
-            if qty == "delta":
-                Gbar[r, :nf] = self.Gf[i]
-                Au[r, :np_] = self.Gp[i]
-            elif qty == "ddot":
-                Gbar[r, nf:n] = self.Gf[i]
-                Au[r, np_:2 * np_] = self.Gp[i]
-            else:
-                Gbar[r, :n] = sysm.L_y[i]
-                Au[r] = sysm.L_u[i]
-            offs[r] = off
-            dirs[r] = direction
-            tags.append(tag)
-        rows = specs
-        Gbar[:, n] = Au @ c0 - offs
-        Gbar[:, n + 1] = Au @ c1
-        Gbar[:, n + 2] = 2.0 * (Au @ c2)
-        cached = self._wmax.get(id(sysm))
-        if cached is not None and cached[0] is sysm:
-            wmax = cached[1]
-        else:  # the fastest mode of this piece (linear_system keeps one object per mode)
-            ev = np.abs(np.linalg.eigvals(sysm.A))
-            wmax = float(np.max(ev)) if ev.size and np.max(ev) > 0 else 0.0
-            self._wmax[id(sysm)] = (sysm, wmax)
-        h = min(H, 2 * np.pi / wmax / 12.0 if wmax > 0 else H, 1e-3)
-        if H / h > MAX_SEGMENT_STEPS:
-            raise SimulationError(f"chain solver: a segment of {H:.3g} s needs {H / h:.3g} steps of its fastest mode "
-                                  f"({wmax / (2 * np.pi):.3g} Hz), more than {MAX_SEGMENT_STEPS:.0e}")
-        nsteps = max(1, int(np.ceil(H / h)))
-        h = H / nsteps
-        K = 16  # Taylor terms inside one step: (h ρ)^K/K! < 2e-18 for h ρ ≤ π/6
-        T = np.empty((K + 1, n + 3, n + 3))  # T[i] = Āⁱ/i!
-        T[0] = np.eye(n + 3)
-        for ii in range(1, K + 1):
-            T[ii] = Abar @ T[ii - 1] / ii
-        Tstack = T.reshape((K + 1) * (n + 3), n + 3)
-        expo = np.arange(K + 1)
-        Phi = np.tensordot(h ** expo, T, axes=1)  # expm(Ā h) by its Taylor series (h ρ ≤ π/6)
-        npow = min(32, nsteps)
-        Pw = np.empty((npow, n + 3, n + 3))  # Φ, Φ², …: npow steps in one product
-        Pw[0] = Phi
-        for j in range(1, npow):
-            Pw[j] = Phi @ Pw[j - 1]
-
-        def taylor(zk):
-            """V[i] = Āⁱ z_k / i!, so z(t_k + x) = Σ V[i] xⁱ on the step (exact to rounding)."""
-            return (Tstack @ zk).reshape(K + 1, n + 3)
-
-        # step states in chunks (a linear recursion), every event function on every step
-        Z = np.empty((nsteps + 1, n + 3))
-        Z[0] = np.concatenate([y[:n], [1.0, 0.0, 0.0]])
-        found = None
-        last = nsteps
-        if len(rows):
-            GAb = Gbar @ Abar
-            h00, h10, h01, h11 = _HERMITE
-        done = 0
-        chunk = 64
-        while done < nsteps and found is None:
-            end = min(nsteps, done + chunk)
-            kstep = done
-            while kstep < end:  # up to npow steps at once from the powers of Φ
-                mm = min(npow, end - kstep)
-                Z[kstep + 1:kstep + 1 + mm] = Pw[:mm] @ Z[kstep]
-                kstep += mm
-            if len(rows):
-                Zc = Z[done:end + 1]
-                Gv = dirs[:, None] * (Gbar @ Zc.T)                 # (n_events, steps + 1)
-                Dv = dirs[:, None] * (GAb @ Zc.T) * h
-                g0, g1, d0, d1 = Gv[:, :-1, None], Gv[:, 1:, None], Dv[:, :-1, None], Dv[:, 1:, None]
-                interior = np.max(g0 * h00 + d0 * h10 + g1 * h01 + d1 * h11, axis=2)
-                flag = (Gv[:, 1:] > 0) | (interior > 0)          # (n_events, steps)
-                for kk in np.nonzero(np.any(flag, axis=0))[0]:
-                    kstep = done + int(kk)
-                    V = taylor(Z[kstep])
-                    best = None
-                    for r in np.nonzero(flag[:, kk])[0]:
-                        coef = dirs[r] * (V @ Gbar[r])  # g_r(x) as a polynomial in x
-                        rc = coef[::-1].tolist()
-
-                        def g(x, rc=rc):  # Horner on Python floats (called by brentq)
-                            acc = 0.0
-                            for cc in rc:
-                                acc = acc * x + cc
-                            return acc
-
-                        if Gv[r, kk + 1] > 0:
-                            lo, hi = 0.0, h
-                        else:  # bracket the interior crossing on the exact solution
-                            xs = np.linspace(0.0, h, 33)
-                            gs = np.polynomial.polynomial.polyval(xs, coef)
-                            pos = np.nonzero(gs > 0)[0]
-                            if len(pos) == 0:
-                                continue
-                            lo, hi = (xs[pos[0] - 1], xs[pos[0]]) if pos[0] > 0 else (0.0, 0.0)
-                        if g(lo) > 0:
-                            x = lo
-                        elif g(hi) <= 0:  # rounding of the polynomial at the bracket end: take the end
-                            x = hi
-                        else:
-                            x = brentq(g, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-                        if best is None or x < best[0]:
-                            best = (x, r)
-                    if best is not None:
-                        found = (t0 + kstep * h + best[0], [tags[best[1]]])
-                        last = kstep + 1
-                        break
-            done = end
-            chunk = min(4 * chunk, 4096)
-        seg = _Segment(t0, t0 + h * np.arange(last + 1), Z[:last + 1], T, n, c0, c1, c2)
-        if found is not None:
-            t1, fired = found
-            return seg, t1, fired
-        return seg, t_lim, []
-
     # ---------------------------------------------------------------- main loop
     def run(self, t_end, samples, max_events):
         m = self.m
@@ -534,38 +356,20 @@ class _Runner:
             t_lim = float(knots[np.searchsorted(knots, t, side="right")])
             self._t0, self._y0 = t, y
             sysm, rhs, evs, tags, specs, values = self.functions(mode)
-            if self.method == "expm":
-                sol, t1, fired = self.expm_segment(sysm, specs, t, t_lim, y)
-            else:
-                sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
-                                events=evs or None, dense_output=True)
-                if not sol.success:
-                    raise SimulationError(f"chain solver failed at t = {t:.6g} s: {sol.message}")
-                t1 = float(sol.t[-1])
-                fired = []
-                if sol.status == 1:  # stopped by a terminal event: every recorded root is at t1
-                    fired = [tag for tag, te in zip(tags, sol.t_events) if len(te)]
-                self._fired_now = set(fired)
-                missed = self.missed_event(sol, specs, values, t, t1)
-                if missed is not None:
-                    t1, tag = missed
-                    fired = [tag]
+            sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
+                            events=evs or None, dense_output=True)
+            if not sol.success:
+                raise SimulationError(f"chain solver failed at t = {t:.6g} s: {sol.message}")
+            t1 = float(sol.t[-1])
+            fired = []
+            if sol.status == 1:  # stopped by a terminal event: every recorded root is at t1
+                fired = [tag for tag, te in zip(tags, sol.t_events) if len(te)]
+            self._fired_now = set(fired)
+            missed = self.missed_event(sol, specs, values, t, t1)
+            if missed is not None:
+                t1, tag = missed
+                fired = [tag]
             final = not fired and t_lim >= t_end
-            if self.method == "expm":  # every sample of the segment at once
-                k_end = k
-                while k_end < ns and (samples[k_end] < t1 or (final and samples[k_end] <= t_end)):
-                    k_end += 1
-                if k_end > k:
-                    Y, U = sol.sol_many(samples[k:k_end])
-                    Y, U = Y.T, U.T
-                    theta[self.f, k:k_end], omega[self.f, k:k_end] = Y[:nf], Y[nf:2 * nf]
-                    theta[self.p, k:k_end] = U[:self.np]
-                    omega[self.p, k:k_end] = U[self.np:2 * self.np]
-                    acc = sysm.A @ Y + sysm.B @ U
-                    alpha[self.f, k:k_end] = acc[nf:]
-                    alpha[self.p, k:k_end] = U[2 * self.np:3 * self.np]
-                    force[:, k:k_end] = sysm.F_y @ Y + sysm.F_u @ U
-                    k = k_end
             while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
                 yy = sol.sol(samples[k])
                 u = self._uf(samples[k])
@@ -578,10 +382,7 @@ class _Runner:
                 force[:, k] = sysm.F_y @ yq + sysm.F_u @ u
                 energy[:, k] = yy[2 * nf:]
                 k += 1
-            if self.method == "expm":
-                y = sol.sol(t1)
-            else:
-                y = sol.sol(t1).copy() if fired and t1 < sol.t[-1] else sol.y[:, -1].copy()
+            y = sol.sol(t1).copy() if fired and t1 < sol.t[-1] else sol.y[:, -1].copy()
             stall = stall + 1 if t1 <= t else 0
             if stall > 50:
                 raise SimulationError(f"chain solver stalled at t = {t:.6g} s (events repeat without progress)")
@@ -631,6 +432,145 @@ class _Runner:
         return theta, omega, alpha, force, energy, raw_events, (theta0, omega0)
 
 
+def _tables(model: ChainModel):
+    """The chain as the compiled kernels see it (:mod:`designcalc.chain.kernels`): element kinds,
+    laws and segment tables (``tab``), geometry for the event offsets (``geo``) and an empty mode
+    cache (``cache``); all SI."""
+    G = model.kinematics
+    f, p = model.free, model.prescribed
+    nf, np_ = len(f), len(p)
+    nu = model.n_inputs
+    cs = model.couplings
+    ne = len(cs)
+    kind = np.zeros(ne, dtype=np.int64)
+    par = np.zeros((ne, 3))
+    nedge = np.zeros(ne, dtype=np.int64)
+    npre = np.zeros(ne, dtype=np.int64)
+    clutch = [e for e, c in enumerate(cs) if isinstance(c, ClutchDamperCoupling)]
+    smax = max([len(cs[e].damper.segments.edges) for e in clutch], default=0) + 1
+    pmax = max([len(cs[e].preload_angles) for e in clutch], default=0) + 1
+    seg = np.zeros((ne, 5, smax))
+    pre = np.zeros((ne, pmax))
+    radix = 1
+    for e, c in enumerate(cs):
+        if isinstance(c, ClutchDamperCoupling):
+            sg = c.damper.segments
+            kind[e] = kernels.K_CLUTCH
+            par[e, 2] = c.damper.stage_damping
+            n = len(sg.edges)
+            nedge[e] = n
+            seg[e, 0, :n + 1], seg[e, 1, :n + 1] = sg.tk_a, sg.tk_k
+            seg[e, 2, :n + 1], seg[e, 3, :n + 1] = sg.h_a, sg.h_k
+            seg[e, 4, :n] = sg.edges
+            pa = c.preload_angles
+            npre[e] = len(pa)
+            pre[e, :len(pa)] = pa
+            radix *= 3 * (n + 1)
+        elif isinstance(c, ClearanceContact):
+            kind[e] = kernels.K_CONTACT
+            par[e] = (c.stiffness, c.damping, c.half_gap)
+            radix *= 3
+        else:
+            law = c.law(0)
+            par[e, 0], par[e, 1] = law.k, law.c
+    M = np.ascontiguousarray(np.diag(model.mass_matrix))
+    tab = (kind, par, seg, nedge, pre, npre, np.ascontiguousarray(G[:, f]), np.ascontiguousarray(G[:, p]), M)
+    names = model.names
+    geo = (np.array([names.index(c.a) for c in cs], dtype=np.int64),
+           np.array([names.index(c.b) for c in cs], dtype=np.int64),
+           np.array([max(c.radius_a, c.radius_b) for c in cs], dtype=float),
+           np.asarray(f, dtype=np.int64), np.asarray(p, dtype=np.int64))
+    cap = int(min(radix, MODE_CACHE))
+    n = 2 * nf
+    cache = (np.zeros(cap, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((cap, n, n)),
+             np.zeros((cap, n, nu)), np.zeros((cap, ne, n)), np.zeros((cap, ne, nu)),
+             np.zeros((cap, kernels.TAYLOR_TERMS + 1, n, n)), np.zeros(cap))
+    return tab, geo, cache
+
+
+def _input_pieces(model: ChainModel, breaks: np.ndarray) -> np.ndarray:
+    """Quadratic pieces of u(t) between the breakpoints: UC[i] = (C0, C1, C2) with
+    u = C0 + C1 τ + C2 τ², τ = t − breaks[i], from u at τ = H/4, H/2, 3H/4 of each piece (exact for
+    the fast path's inputs: piecewise-linear torque tables, drags, ground, driven inertias without
+    firing fluctuation, whose angle is piecewise quadratic)."""
+    t0, H = breaks[:-1], np.diff(breaks)
+    d = H / 4.0
+    U = model.inputs_many(np.concatenate([t0 + d, t0 + 2 * d, t0 + 3 * d]))  # (nu, 3 n)
+    n = len(t0)
+    ua, ub, uc = U[:, :n].T, U[:, n:2 * n].T, U[:, 2 * n:].T
+    tb = (2 * d)[:, None]
+    c2 = (ua - 2.0 * ub + uc) / (2.0 * (d * d)[:, None])
+    c1 = (uc - ua) / (2.0 * d[:, None]) - 2.0 * c2 * tb
+    c0 = ub - c1 * tb - c2 * tb * tb
+    return np.ascontiguousarray(np.stack([c0, c1, c2], axis=1))
+
+
+def _stage_names(model: ChainModel, e: int, deltas: np.ndarray, above: np.ndarray) -> list[str]:
+    """``stage_at(δ, above).short`` of clutch damper e at many δ [rad]."""
+    stages = [st for st in model.couplings[e].damper.stages if not st.preload]
+    lo = np.array([st.lower for st in stages])
+    hi = np.array([st.upper for st in stages])
+    d, a = deltas[:, None], above[:, None]
+    inside = ((lo < d) & (d < hi)) | (a & (d == lo)) | (~a & (d == hi))
+    return [stages[int(i)].short for i in np.argmax(inside, axis=1)]
+
+
+def _integrate_expm(model: ChainModel, samples: np.ndarray, t_end: float, v_snap: float, max_events: int):
+    """The exact fast path: the compiled event loop :func:`designcalc.chain.kernels.run_expm`."""
+    nf = len(model.free)
+    theta0, omega0 = model.initial_state()
+    f = model.free
+    y = np.ascontiguousarray(np.concatenate([theta0[f], omega0[f]]))
+    mode = model.initial_mode(theta0, omega0)
+    ne = len(model.couplings)
+    mj = np.zeros(ne, dtype=np.int64)
+    ms = np.zeros(ne, dtype=np.int64)
+    for e, md in enumerate(mode):
+        if isinstance(md, tuple):
+            mj[e], ms[e] = md
+        else:
+            ms[e] = md
+    tab, geo, cache = _tables(model)
+    knots = model.knots
+    breaks = np.unique(np.concatenate([[0.0], knots[(knots > 0) & (knots < t_end)], [t_end]]))
+    UC = _input_pieces(model, breaks)
+    ns = len(samples)
+    n_all = len(model.inertias)
+    theta, omega = np.zeros((n_all, ns)), np.zeros((n_all, ns))
+    alpha, force = np.zeros((n_all, ns)), np.zeros((ne, ns))
+    cap = max_events + 8 * ne + 16
+    evf = np.empty((cap, 2))
+    evi = np.empty((cap, 3), dtype=np.int64)
+    status, tt, k, nev = kernels.run_expm(y, mj, ms, np.zeros(ne, dtype=np.bool_), tab, cache, geo, breaks, UC,
+                                          float(t_end), samples, EDGE_SNAP, v_snap, max_events,
+                                          MAX_SEGMENT_STEPS, theta, omega, alpha, force, evf, evi, 0)
+    if status == kernels.TOO_MANY_EVENTS:
+        raise SimulationError(f"more than {max_events} events before t = {tt:.6g} s")
+    if status == kernels.TOO_MANY_STEPS:
+        raise SimulationError(f"chain solver: a linear segment needs {tt:.3g} steps of its fastest mode, more "
+                              f"than {MAX_SEGMENT_STEPS:.0e}")
+    if status == kernels.STALLED:
+        raise SimulationError(f"chain solver stalled at t = {tt:.6g} s (events repeat without progress)")
+    if k < ns:  # samples after t_end: the final state
+        U = model.inputs_many(samples[k:])
+        for kk in range(k, ns):
+            q, v = model.full_state(y, U[:, kk - k])
+            theta[:, kk], omega[:, kk] = q, v
+    evf, evi = evf[:nev], evi[:nev]
+    state = [""] * nev
+    for e in set(evi[:, 1].tolist()):
+        sel = np.nonzero(evi[:, 1] == e)[0]
+        if isinstance(model.couplings[e], ClutchDamperCoupling):
+            names = _stage_names(model, e, evf[sel, 1], evi[sel, 2] > 0)
+        else:
+            names = ["drive" if a > 0 else "coast" for a in evi[sel, 2]]
+        for i, nm in zip(sel, names):
+            state[i] = nm
+    raw = [(float(t), kernels.EVENT_KINDS[int(kd)], int(e), float(d), st)
+           for (t, d), (kd, e, _), st in zip(evf.tolist(), evi.tolist(), state)]
+    return theta, omega, alpha, force, np.zeros((2, ns)), raw, (theta0, omega0)
+
+
 def integrate_at(model: ChainModel, samples: np.ndarray, t_end: float, *, method: str = "expm",
                  rtol: float = 1e-10, atol: float = 1e-12, v_snap: float = 1e-9, max_events: int = 200_000,
                  track_energy: bool = False):
@@ -645,8 +585,11 @@ def integrate_at(model: ChainModel, samples: np.ndarray, t_end: float, *, method
         θ, θ̇, θ̈ (n_inertias, n), coupling forces (n_couplings, n), energy accumulators (2, n),
         raw events, and the initial state (θ(0), θ̇(0)).
     """
+    samples = np.ascontiguousarray(samples, dtype=float)
+    if method == "expm":
+        return _integrate_expm(model, samples, t_end, v_snap, max_events)
     runner = _Runner(model, rtol, atol, method, v_snap, track_energy)
-    return runner.run(t_end, np.asarray(samples, dtype=float), max_events)
+    return runner.run(t_end, samples, max_events)
 
 
 def simulate_chain(model: ChainModel, duration: float, sample_period: float, rtol: float = 1e-10,
