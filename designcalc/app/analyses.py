@@ -16,8 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from ..errors import InputError
-from .results import (ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult, runup_row,
-                      step_row)
+from .results import ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult, runup_row
 
 
 def _simulate_step(case, method: str | None = None):
@@ -30,14 +29,13 @@ def _simulate_step(case, method: str | None = None):
                              sim.displacement_regularization, sim.velocity_regularization)
 
 
-def _step_row(case) -> dict:
+def _step_summary(case):
     sim = case.validated.simulation
     if sim.solver != "exact":
-        return run(case).sweep_row()
-    from ..sdof.response import exact_step_metrics
+        return None
+    from ..sdof.response import step_summary
 
-    metrics, n_events = exact_step_metrics(case.model, sim.duration, sim.sample_period)
-    return step_row(metrics, n_events)
+    return step_summary(case.model, sim.duration, sim.sample_period)
 
 
 def _simulate_chain(case, method: str | None = None):
@@ -88,9 +86,10 @@ class Analysis:
     compute: dict[str, Callable[..., Any]]
     result: dict[str, type[Result]]
     description: str
-    #: model kind -> a function computing ``run(case, name).sweep_row()`` directly (the same row,
-    #: without the time series and documents); kinds not listed go through :func:`run`
-    row: dict[str, Callable[..., dict]] = field(default_factory=dict)
+    #: model kind -> a function computing the analysis' output without its time series (what the
+    #: metrics document and the sweep row need; None when it cannot for this case):
+    #: ``run(case, name, summary=True)``
+    summary: dict[str, Callable[..., Any]] = field(default_factory=dict)
     #: model kind -> a function computing the rows of a list of cases at once (one compiled batch
     #: call), each the row of :attr:`row` or an exception; kinds not listed are done case by case
     batch: dict[str, Callable[[list], list]] = field(default_factory=dict)
@@ -105,7 +104,7 @@ ANALYSES: dict[str, Analysis] = {
     "simulate": Analysis("simulate", {"sdof-step": _simulate_step, "chain": _simulate_chain},
                          {"sdof-step": StepResult, "chain": ChainResult},
                          "time series, events and metrics of a step response or a chain",
-                         row={"sdof-step": _step_row}),
+                         summary={"sdof-step": _step_summary}),
     "runup": Analysis("runup", {"runup-sdof": _runup}, {"runup-sdof": RunupResult},
                       "run-up transient, envelope, Emax/Omega_p and the formula",
                       batch={"runup-sdof": _runup_rows}),
@@ -127,7 +126,7 @@ def analyses_for(kind: str) -> list[str]:
     return sorted(names, key=lambda n: n != default)
 
 
-def run(case, analysis: str | None = None, **options) -> Result:
+def run(case, analysis: str | None = None, summary: bool = False, **options) -> Result:
     """Run an analysis of a case and return its :class:`~designcalc.app.results.Result`.
 
     Parameters
@@ -137,6 +136,10 @@ def run(case, analysis: str | None = None, **options) -> Result:
     analysis : str, optional
         ``"simulate"``, ``"runup"``, ``"size"`` or ``"modal"``; default: the model kind's own
         (:data:`DEFAULT_ANALYSIS`).
+    summary : bool
+        Compute only what the metrics document and the sweep row need (no time series) where the
+        analysis has such a path (the exact step solver); the result's ``metrics`` and
+        ``sweep_row()`` are those of the full result, its time-series methods are absent.
     **options
         Options of the analysis: ``method`` for ``simulate`` (``exact``, ``reference``,
         ``regularized`` for a single-inertia case; ``exact``, ``reference`` for a chain) and for
@@ -155,7 +158,12 @@ def run(case, analysis: str | None = None, **options) -> Result:
     if kind not in spec.compute:
         raise InputError("case.model", kind, f"the '{name}' analysis needs a case with model = "
                          + " or ".join(f'"{k}"' for k in spec.kinds))
-    output = spec.compute[kind](case, **{k: v for k, v in options.items() if v is not None})
+    options = {k: v for k, v in options.items() if v is not None}
+    output = None
+    if summary and not options and kind in spec.summary:
+        output = spec.summary[kind](case)
+    if output is None:
+        output = spec.compute[kind](case, **options)
     return spec.result[kind](case=case, analysis=name, output=output)
 
 
@@ -166,12 +174,11 @@ def _sweep_analysis(kind: str) -> Analysis:
 
 
 def sweep_row(case) -> dict:
-    """The sweep row of a case: the scalar metrics of its default analysis, exactly
-    ``run(case).sweep_row()``, computed by the analysis' direct row function when it has one
-    (the exact step solver: metrics without time series, about a third of the cost)."""
-    kind = case.info.model
-    direct = _sweep_analysis(kind).row.get(kind)
-    return direct(case) if direct is not None else run(case).sweep_row()
+    """The sweep row of a case: the scalar metrics of its default analysis,
+    ``run(case, summary=True).sweep_row()`` (the exact step solver without time series: about a
+    third of the cost of the full result, the same row)."""
+    _sweep_analysis(case.info.model)
+    return run(case, summary=True).sweep_row()
 
 
 def has_batch(kind: str) -> bool:

@@ -146,7 +146,7 @@ class StepResult(Result):
         doc = {"method": r.method}
         doc.update(r.metrics.to_dict())
         doc["stick_intervals"] = r.stick_intervals
-        doc["n_events"] = len(r.events)
+        doc["n_events"] = r.n_events
         return doc
 
     @property
@@ -169,7 +169,7 @@ class StepResult(Result):
 
     def sweep_row(self) -> dict:
         """:func:`step_row` of the metrics and the event count."""
-        return step_row(self.output.metrics, len(self.output.events))
+        return step_row(self.output.metrics, self.output.n_events)
 
     def summary(self) -> str:
         r, m = self.output, self.output.metrics

@@ -103,6 +103,10 @@ class ChainResponse:
                             columns=["time", "kind", "element", "delta", "state"])
 
     @property
+    def n_events(self) -> int:
+        return len(self.events)
+
+    @property
     def stick_intervals(self) -> list[dict]:
         """Intervals in which a clutch damper is stuck: {element, start, end} [s]."""
         out, start = [], {}

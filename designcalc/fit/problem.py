@@ -74,7 +74,7 @@ class Evaluator:
         """Run the case at ``values`` [SI]."""
         try:
             case = case_from_document(self.document_at(values))
-            docs = {name: run(case, name).metrics for name in {t.analysis for t in self.targets}}
+            docs = {name: run(case, name, summary=True).metrics for name in {t.analysis for t in self.targets}}
         except DesignCalcError as exc:
             return Outcome(tuple(None for _ in self.targets), str(exc))
         return Outcome(tuple(metric_value(docs[t.analysis], t.metric, t.index) for t in self.targets))

@@ -20,7 +20,7 @@ from ..elements.damper import ClutchDamper
 from ..elements.excitation import forcing_at
 from ..errors import InputError
 from .metrics import contact_angles, normalization, step_metrics
-from .results import Event, StepResponse
+from .results import Event, StepResponse, StepSummary, stick_intervals
 from .model import SdofStepModel
 from . import exact
 from .events import EVENT_NAMES
@@ -140,10 +140,11 @@ def _metrics(model: SdofStepModel, t, theta, alpha, torque):
     return step_metrics(t, theta, alpha, torque, norm, contacts)
 
 
-def exact_step_metrics(model: SdofStepModel, duration: float, sample_period: float):
-    """The metrics of :func:`run_step_response` (method ``"exact"``) without the time series and
-    the event objects: what a sweep, a fit or a Monte Carlo point needs, at about a tenth of the
-    cost (the solver, the damper torque and the metrics are compiled kernels).
+def step_summary(model: SdofStepModel, duration: float, sample_period: float) -> StepSummary:
+    """The metrics of :func:`run_step_response` (method ``"exact"``), its event count and intervals
+    at rest, without the time series and the event objects: what a sweep, a fit or a Monte Carlo
+    point needs, at about a third of the cost (the solver, the damper torque and the metrics are
+    compiled kernels).
 
     Parameters
     ----------
@@ -156,11 +157,13 @@ def exact_step_metrics(model: SdofStepModel, duration: float, sample_period: flo
 
     Returns
     -------
-    (StepMetrics, int)
-        The metrics, identical to ``run_step_response(...).metrics``, and the number of events.
+    StepSummary
+        ``metrics``, ``n_events`` and ``stick_intervals`` identical to those of
+        ``run_step_response(model, duration, sample_period)``.
     """
     t = sample_times(duration, sample_period)
     out, raw_events = exact.run(model, t, duration)
     theta, omega, alpha, slip = out.T
     torque = damper_torque(model, t, theta, omega, slip)
-    return _metrics(model, t, theta, alpha, torque), len(raw_events)
+    rests = stick_intervals([(float(time), EVENT_NAMES[int(kind)]) for time, kind, _, _ in raw_events], float(t[-1]))
+    return StepSummary("exact", _metrics(model, t, theta, alpha, torque), len(raw_events), rests)

@@ -70,15 +70,37 @@ class StepResponse:
         return pd.DataFrame([e.__dict__ for e in self.events], columns=["time", "kind", "theta", "stage"])
 
     @property
+    def n_events(self) -> int:
+        return len(self.events)
+
+    @property
     def stick_intervals(self) -> list[tuple[float, float]]:
         """(start, end) [s] of each interval at rest (end = final time if it never releases)."""
-        out, start = [], None
-        for e in self.events:
-            if e.kind == "stick" and start is None:
-                start = e.time
-            elif e.kind == "release" and start is not None:
-                out.append((start, e.time))
-                start = None
-        if start is not None:
-            out.append((start, float(self.t[-1])))
-        return out
+        return stick_intervals([(e.time, e.kind) for e in self.events], float(self.t[-1]))
+
+
+@dataclass(frozen=True)
+class StepSummary:
+    """What a step response's metrics document and sweep row need, without the time series and
+    the event objects (:func:`designcalc.sdof.response.step_summary`): the method, the metrics, the
+    event count and the intervals at rest."""
+
+    method: str
+    metrics: StepMetrics
+    n_events: int
+    stick_intervals: list[tuple[float, float]]
+
+
+def stick_intervals(events, t_end: float) -> list[tuple[float, float]]:
+    """(start, end) [s] of each interval at rest from ``(time [s], kind)`` events: from a
+    'stick' to the next 'release', the last one to ``t_end`` if it never releases."""
+    out, start = [], None
+    for time, kind in events:
+        if kind == "stick" and start is None:
+            start = time
+        elif kind == "release" and start is not None:
+            out.append((start, time))
+            start = None
+    if start is not None:
+        out.append((start, t_end))
+    return out
