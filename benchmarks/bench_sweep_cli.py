@@ -82,12 +82,13 @@ def runup_kernel_seconds(case, vary: str, n: int, repeat: int = 3) -> float:
     return statistics.median(times)
 
 
-def sweep_seconds(case_path: str, vary: str, n: int, jobs: int) -> float:
+def sweep_seconds(case_path: str, vary: str, n: int, jobs: int, env: dict | None = None) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "designcalc", "sweep", case_path, "--vary",
                f"{vary}:{n}", "--out", str(Path(tmp) / "out"), "--jobs", str(jobs)]
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env=None if env is None else {**os.environ, **env})
         return time.perf_counter() - t0
 
 
@@ -103,7 +104,8 @@ def main(argv=None) -> int:
 
     runup = "runup-sdof" in Path(args.case).read_text()
     vary = args.vary or ("runup.hysteresis=0.02:0.08" if runup else "damper.hysteresis_scale=0.5:2.0")
-    sweep_seconds(args.case, vary, 50, args.jobs)  # warm the kernel cache of the child processes
+    # fill the kernel cache (compiled at the first call): the measured sweeps load it, as a user's do
+    sweep_seconds(args.case, vary, 20, 1, env={"DESIGNCALC_JIT": "eager"})
     bare = bare_solver_seconds(args.case, vary, args.points[1])
     seconds = {n: sweep_seconds(args.case, vary, n, args.jobs) for n in args.points}
     n1, n2 = args.points

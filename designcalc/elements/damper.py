@@ -197,12 +197,20 @@ class ClutchDamper:
         return cls(e[:, 0], e[:, 1], h[:, 0], h[:, 1], stage_damping)
 
     def scaled(self, elastic_scale: float = 1.0, hysteresis_scale: float = 1.0) -> "ClutchDamper":
-        """A copy with T_K multiplied by ``elastic_scale`` and H by ``hysteresis_scale`` [-]."""
-        return dataclasses.replace(
-            self,
-            elastic_torques=self.elastic_torques * elastic_scale,
-            hysteresis_torques=self.hysteresis_torques * hysteresis_scale,
-        )
+        """A copy with T_K multiplied by ``elastic_scale`` > 0 and H by ``hysteresis_scale`` ≥ 0 [-]
+        (finite). The scaled curves of a valid damper are valid (the same angles, T_K still
+        non-decreasing, H still ≥ 0), so they are not checked and sorted again: a sweep or a fit
+        scales a damper at every point."""
+        if not (math.isfinite(elastic_scale) and elastic_scale > 0):
+            raise InputError(f"{self.field_prefix}.elastic_scale", elastic_scale, "must be a finite factor > 0")
+        if not (math.isfinite(hysteresis_scale) and hysteresis_scale >= 0):
+            raise InputError(f"{self.field_prefix}.hysteresis_scale", hysteresis_scale, "must be a finite factor >= 0")
+        out = object.__new__(type(self))
+        for f in dataclasses.fields(self):
+            object.__setattr__(out, f.name, getattr(self, f.name))
+        object.__setattr__(out, "elastic_torques", self.elastic_torques * elastic_scale)
+        object.__setattr__(out, "hysteresis_torques", self.hysteresis_torques * hysteresis_scale)
+        return out
 
     def with_friction(self, torque: float) -> "ClutchDamper":
         """A copy with a constant dry-friction torque T_c [N·m] ≥ 0 in parallel (bearings, seals
