@@ -31,6 +31,7 @@ import os
 import sys
 import threading
 import time
+import types
 
 #: Python seconds after which a kernel is promoted when its compiled code is in the disk cache
 WARM_SECONDS = 0.2
@@ -64,7 +65,7 @@ def _load_numba():
         return _numba
     try:
         import numba
-        from numba.core import types
+        from numba.core import types as nbtypes
         from numba.extending import typeof_impl
     except ImportError:  # pragma: no cover - a broken installation: stay Python
         COMPILED = False
@@ -72,7 +73,7 @@ def _load_numba():
 
     @typeof_impl.register(Kernel)
     def _typeof_kernel(val, c):
-        return types.Dispatcher(val.dispatcher())
+        return nbtypes.Dispatcher(val.dispatcher())
 
     _numba = numba
     return numba
@@ -115,18 +116,29 @@ class Kernel:
         self._call = fn
 
     def dispatcher(self):
-        """numba's dispatcher of this kernel (created, not compiled, on first use)."""
+        """numba's dispatcher of this kernel (created, not compiled, on first use).
+
+        numba compiles a copy of the function whose globals are a snapshot of its module's with
+        every other kernel replaced by that kernel's dispatcher and this module's ``prange`` by
+        numba's: so that numba sees its own dispatchers (``inline="always"`` works, calls are
+        direct) and a ``prange`` loop is parallel, while the module itself, and every kernel still
+        running as Python, keep the Python objects."""
         with _lock:
             if self._dispatcher is None:
                 numba = _load_numba()
-                if self._options.get("parallel"):
-                    # the module bound ``prange`` from this module before numba was imported:
-                    # point it at numba's so that the compiled loop is parallel
-                    g = self.py_func.__globals__
-                    for name, value in list(g.items()):
-                        if value is prange:
-                            g[name] = numba.prange
-                self._dispatcher = numba.njit(cache=True, **self._options)(self.py_func)
+                self._dispatcher = "creating"  # a cycle of kernels falls back to numba's typeof
+                fn = self.py_func
+                g = dict(fn.__globals__)
+                for name in _global_names(fn.__code__):
+                    value = g.get(name)
+                    if value is prange:
+                        g[name] = numba.prange
+                    elif isinstance(value, Kernel) and value is not self and value._dispatcher != "creating":
+                        g[name] = value.dispatcher()
+                twin = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+                twin.__qualname__, twin.__module__, twin.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
+                twin.__kwdefaults__ = fn.__kwdefaults__
+                self._dispatcher = numba.njit(cache=True, **self._options)(twin)
             return self._dispatcher
 
     def in_cache(self) -> bool:
@@ -168,6 +180,15 @@ class Kernel:
 
     def __repr__(self) -> str:
         return f"<designcalc kernel {self.__qualname__} ({'compiled' if self.compiled else 'python'})>"
+
+
+def _global_names(code) -> set[str]:
+    """The global names a code object (and the functions defined in it) refers to."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names |= _global_names(const)
+    return names
 
 
 def njit(fn=None, *, eager: bool = False, **options):

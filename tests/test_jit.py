@@ -56,8 +56,10 @@ def test_a_kernel_starts_as_python_and_is_promoted_when_hot(kernels, monkeypatch
     monkeypatch.setattr(_jit, "COLD_SECONDS", 0.0)
     kernels.outer(a)  # this call's time crosses the threshold: later calls are compiled
     assert kernels.outer.compiled
-    # the compiled caller calls the callee's dispatcher (numba types a Kernel as its dispatcher)
+    # the compiled caller calls the callee's dispatcher (its globals hold numba's dispatcher)
     assert kernels.outer(a) == pytest.approx(expected, rel=1e-15)
+    assert kernels.outer.dispatcher().py_func.__globals__["inner"] is kernels.inner.dispatcher()
+    assert kernels.inner is kernels.outer.py_func.__globals__["inner"]  # the module is unchanged
     assert "compiled" in repr(kernels.outer)
 
 
@@ -69,9 +71,8 @@ def test_parallel_kernels_are_compiled_at_their_first_call(kernels):
     kernels.batch(a, out)
     assert kernels.batch.compiled
     assert np.array_equal(out, 0.5 * a * a + 1.0)
-    import numba
-
-    assert kernels.prange is numba.prange  # the module's prange now is numba's (a parallel loop)
+    assert kernels.prange is _jit.prange  # the module keeps Python's; the compiled copy has numba's
+    assert kernels.batch.dispatcher().py_func.__globals__["prange"] is not _jit.prange
 
 
 SCRIPT = """
