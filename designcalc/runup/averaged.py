@@ -21,7 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .formula import backbone, friction_force
+from .._jit import njit
+
+from .formula import backbone_table
 from .model import RunupParams
 
 
@@ -35,48 +37,100 @@ class AveragedEstimate:
 
 
 def _tables(params: RunupParams, a_max: float):
+    """The (NSF) coefficient tables on 120 log-spaced amplitudes A ∈ [1e-3, a_max] [-]: log A,
+    ω_e(A)² (step 3 of :mod:`.formula`) and F_h(A) (step 4), by the compiled
+    :func:`.formula.backbone_table`."""
     A = np.geomspace(1e-3, a_max, 120)
-    w = np.empty_like(A)
-    f = np.empty_like(A)
-    for i, a in enumerate(A):
-        bb = backbone(params, float(a))
-        w[i] = bb.frequency
-        f[i] = friction_force(params, bb)
+    w, f = backbone_table(params, A)
     return np.log(A), w * w, f
 
 
-def _nsf_rhs(t, br, bi, ph, logA, wt, fh, za, ga, w0, q):
-    amp = math.sqrt(br * br + bi * bi)
-    la = math.log(min(max(amp, math.exp(logA[0])), math.exp(logA[-1])))
-    w = np.interp(la, logA, wt)
-    F = np.interp(la, logA, fh)
-    d = w0 * t + q * t * t - ph
-    c, sn = math.cos(d), math.sin(d)
-    dbr = -za * br + 0.5 * ga / w * sn
-    dbi = -za * bi - 0.5 * ga / w * c
-    if amp > 1e-12:
-        dbr -= F / (2 * w) * br / amp
-        dbi -= F / (2 * w) * bi / amp
-    return dbr, dbi, w
+@njit
+def _slopes(xp, fp):
+    """(fp[j+1] − fp[j]) / (xp[j+1] − xp[j]) for every interval j: the slopes numpy.interp
+    computes on the fly (the same expression, so the same values)."""
+    out = np.empty(xp.size - 1)
+    for j in range(xp.size - 1):
+        out[j] = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return out
 
 
+@njit
 def _nsf_rk4(logA, wt, fh, za, ga, w0, q, T, n, br, bi):
-    """Fixed-step RK4 of (NSF); returns (max |b|, time of the maximum)."""
+    """Fixed-step RK4 of (NSF) over [0, T] in n steps from b(0) = br + i bi [-].
+
+    (NSF) is the first-order averaged equation of the module docstring (Li 2015 [RECON] model,
+    notes §5 for ω_e = 1, F_h = 0); ω_e and F_h are interpolated linearly in log |b| on the
+    tables (``logA``, ``wt``, ``fh``) with |b| clipped to the table, which is valid for any state.
+    Returns (max |b|, time of the maximum) [-]; the maximum is refined by the parabola through
+    the three grid values around it.
+    """
     h = T / n
     ph = 0.0
     t = 0.0
+    na = logA.size
+    a_lo = math.exp(logA[0])
+    a_hi = math.exp(logA[-1])
+    inv_step = (na - 1) / (logA[-1] - logA[0])
+    slope_w = _slopes(logA, wt)
+    slope_f = _slopes(logA, fh)
+
+    def interp(x, fp, slope, j):
+        # numpy.interp(x, logA, fp) inside the interval j (logA[j] < x < logA[j+1]): numpy's
+        # arithmetic, including its retry from the right end when the left one gives NaN
+        res = slope[j] * (x - logA[j]) + fp[j]
+        if res != res:
+            res = slope[j] * (x - logA[j + 1]) + fp[j + 1]
+            if res != res and fp[j] == fp[j + 1]:
+                res = fp[j]
+        return res
+
+    def lookup(la):
+        # (numpy.interp(la, logA, wt), numpy.interp(la, logA, fh)) with one interval search:
+        # logA is the log of a geometric grid (nearly uniform), so the interval is guessed from
+        # the mean spacing and corrected to numpy's (the last j with logA[j] <= la)
+        if la != la:
+            return la, la
+        if la < logA[0]:
+            return wt[0], fh[0]
+        if la > logA[na - 1]:
+            return wt[na - 1], fh[na - 1]
+        j = int((la - logA[0]) * inv_step)
+        if j > na - 1:
+            j = na - 1
+        if j < 0:
+            j = 0
+        while j > 0 and logA[j] > la:
+            j -= 1
+        while j < na - 1 and logA[j + 1] <= la:
+            j += 1
+        if j == na - 1 or logA[j] == la:
+            return wt[j], fh[j]
+        return interp(la, wt, slope_w, j), interp(la, fh, slope_f, j)
+
+    def rhs(t, br, bi, ph):
+        # right-hand side of (NSF): (d Re b/dt, d Im b/dt, dφ/dt = ω_e)
+        amp = math.sqrt(br * br + bi * bi)
+        la = math.log(min(max(amp, a_lo), a_hi))
+        w, F = lookup(la)
+        d = w0 * t + q * t * t - ph
+        c, sn = math.cos(d), math.sin(d)
+        dbr = -za * br + 0.5 * ga / w * sn
+        dbi = -za * bi - 0.5 * ga / w * c
+        if amp > 1e-12:
+            dbr -= F / (2 * w) * br / amp
+            dbi -= F / (2 * w) * bi / amp
+        return dbr, dbi, w
+
     best = math.sqrt(br * br + bi * bi)
     tbest = 0.0
     m_prev2 = best
     m_prev = best
     for i in range(n):
-        k1r, k1i, k1p = _nsf_rhs(t, br, bi, ph, logA, wt, fh, za, ga, w0, q)
-        k2r, k2i, k2p = _nsf_rhs(t + 0.5 * h, br + 0.5 * h * k1r, bi + 0.5 * h * k1i, ph + 0.5 * h * k1p,
-                                 logA, wt, fh, za, ga, w0, q)
-        k3r, k3i, k3p = _nsf_rhs(t + 0.5 * h, br + 0.5 * h * k2r, bi + 0.5 * h * k2i, ph + 0.5 * h * k2p,
-                                 logA, wt, fh, za, ga, w0, q)
-        k4r, k4i, k4p = _nsf_rhs(t + h, br + h * k3r, bi + h * k3i, ph + h * k3p,
-                                 logA, wt, fh, za, ga, w0, q)
+        k1r, k1i, k1p = rhs(t, br, bi, ph)
+        k2r, k2i, k2p = rhs(t + 0.5 * h, br + 0.5 * h * k1r, bi + 0.5 * h * k1i, ph + 0.5 * h * k1p)
+        k3r, k3i, k3p = rhs(t + 0.5 * h, br + 0.5 * h * k2r, bi + 0.5 * h * k2i, ph + 0.5 * h * k2p)
+        k4r, k4i, k4p = rhs(t + h, br + h * k3r, bi + h * k3i, ph + h * k3p)
         br += h / 6.0 * (k1r + 2 * k2r + 2 * k3r + k4r)
         bi += h / 6.0 * (k1i + 2 * k2i + 2 * k3i + k4i)
         ph += h / 6.0 * (k1p + 2 * k2p + 2 * k3p + k4p)
@@ -93,15 +147,6 @@ def _nsf_rk4(logA, wt, fh, za, ga, w0, q, T, n, br, bi):
         m_prev2 = m_prev
         m_prev = m
     return best, tbest
-
-
-try:  # pragma: no cover - environment dependent
-    import numba
-
-    _nsf_rhs = numba.njit(cache=True)(_nsf_rhs)
-    _nsf_rk4 = numba.njit(cache=True)(_nsf_rk4)
-except ImportError:
-    pass
 
 
 def averaged_estimate(params: RunupParams, step: float = 0.1) -> AveragedEstimate:

@@ -79,11 +79,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import brentq
 
-from ..elements.damper import SegmentTable
+from .._jit import njit
 from .model import RunupParams
-from .slowflow import D_of_x, G_of_x
+from .slowflow import _d_value, _g_value, curve_tables
 
 #: Second-order sweep correction k_dir = 1 + c √ᾱ (fitted to direct integration, linear model).
 SWEEP_CORRECTION = {"up": -0.20, "down": 0.25}
@@ -99,10 +98,47 @@ KAPPA_X = 1.0
 BACKBONE_DRIFT_C = 3.0
 
 
+@njit
+def _pymax(a, b):
+    """max(a, b) with Python's rule (the first argument unless the second is larger)."""
+    return b if b > a else a
+
+
+@njit
+def _pymin(a, b):
+    """min(a, b) with Python's rule (the first argument unless the second is smaller)."""
+    return b if b < a else a
+
+
+@njit
+def _pow2(x):
+    """x ** 2 as CPython and numpy evaluate it for a scalar: libm ``pow(x, 2.0)``, not x·x.
+
+    The two differ in the last bit for about one x in a thousand, and the orbit period of
+    :func:`_orbit` (arcsines near ±1) amplifies one bit of V to ~1e-8 in ω_e; the backbone is
+    therefore computed with the squares of its original numpy implementation. The exponent is
+    written 2 + 0·x so that the compiler cannot fold pow(x, 2) into x·x (it is NaN for x = ±∞,
+    which are then squared directly).
+    """
+    y = math.pow(x, 2.0 + 0.0 * x)
+    if y != y and x == x:
+        return x * x
+    return y
+
+
+@njit
+def _kappa(x, kappa_a, kappa_x):
+    """κ(x) = 1 − κ_a exp(−x/κ_x) of step 4b [-] (kernel of :func:`friction_efficiency`)."""
+    return 1.0 - kappa_a * math.exp(-x / kappa_x)
+
+
 def friction_efficiency(x: float) -> float:
     """κ(x) of step 4b: the share of the steady-state friction reduction γa → γa − F_h that acts
-    during a passage at x = ζ/√ᾱ (1 for slow sweeps, ≈ 0.91 for x → 0)."""
-    return 1.0 - KAPPA_A * math.exp(-x / KAPPA_X)
+    during a passage at x = ζ/√ᾱ (1 for slow sweeps, ≈ 0.91 for x → 0).
+
+    This project's fit (module docstring, step 4b; |error| < 0.5 % for r = F_h/γa ≤ 0.6, x ≥ 0)
+    [-]."""
+    return _kappa(float(x), KAPPA_A, KAPPA_X)
 
 
 def _load_regions() -> list[dict]:
@@ -118,28 +154,192 @@ def _load_regions() -> list[dict]:
 FAILURE_REGIONS: list[dict] = _load_regions()
 
 
-def _potential_pieces(seg: SegmentTable, mean_torque: float):
+#: scipy.optimize.brentq's defaults, kept by :func:`_orbit_low_end`: rtol = 4 eps, 100 iterations
+BRENT_RTOL = 4.0 * float(np.finfo(float).eps)
+BRENT_MAXITER = 100
+
+
+@njit
+def _segment_index(edges, theta):
+    """Segment holding θ: the number of edges ≤ θ (``numpy.searchsorted(edges, θ, 'right')``)."""
+    j = 0
+    while j < edges.size and edges[j] <= theta:
+        j += 1
+    return j
+
+
+@njit
+def _pieces(edges, tk_k, tk_a, mean_torque):
     """Per segment: equilibrium e_j and constant c_j of V(θ) = ½ k_j (θ − e_j)² + c_j, with V
-    continuous and V(0) = 0 (V = ∫_0^θ (k x + a − γm) dx)."""
-    n = seg.tk_k.size
-    e = (mean_torque - seg.tk_a) / seg.tk_k
+    continuous and V(0) = 0 (V = ∫_0^θ (k x + a − γm) dx; step 3 of the module docstring) [-].
+
+    ``edges, tk_k, tk_a``: the arrays of the case's segment table
+    (:class:`designcalc.elements.damper.SegmentTable`); ``mean_torque``: γm.
+    """
+    n = tk_k.size
+    e = np.empty(n)
+    for j in range(n):
+        e[j] = (mean_torque - tk_a[j]) / tk_k[j]
     c = np.zeros(n)
-    j0 = int(np.searchsorted(seg.edges, 0.0, side="right"))
-    c[j0] = -0.5 * seg.tk_k[j0] * e[j0] ** 2
+    j0 = _segment_index(edges, 0.0)
+    c[j0] = -0.5 * tk_k[j0] * _pow2(e[j0])
     for j in range(j0 + 1, n):  # continuity at edges[j-1]
-        b = seg.edges[j - 1]
-        vb = 0.5 * seg.tk_k[j - 1] * (b - e[j - 1]) ** 2 + c[j - 1]
-        c[j] = vb - 0.5 * seg.tk_k[j] * (b - e[j]) ** 2
+        b = edges[j - 1]
+        vb = 0.5 * tk_k[j - 1] * _pow2(b - e[j - 1]) + c[j - 1]
+        c[j] = vb - 0.5 * tk_k[j] * _pow2(b - e[j])
     for j in range(j0 - 1, -1, -1):
-        b = seg.edges[j]
-        vb = 0.5 * seg.tk_k[j + 1] * (b - e[j + 1]) ** 2 + c[j + 1]
-        c[j] = vb - 0.5 * seg.tk_k[j] * (b - e[j]) ** 2
+        b = edges[j]
+        vb = 0.5 * tk_k[j + 1] * _pow2(b - e[j + 1]) + c[j + 1]
+        c[j] = vb - 0.5 * tk_k[j] * _pow2(b - e[j])
     return e, c
 
 
-def _V(theta, seg, e, c):
-    j = np.searchsorted(seg.edges, theta, side="right")
-    return 0.5 * seg.tk_k[j] * (theta - e[j]) ** 2 + c[j]
+@njit
+def _potential(theta, edges, tk_k, e, c):
+    """V(θ) = ½ k_j (θ − e_j)² + c_j on the segment j holding θ (step 3) [-]."""
+    j = _segment_index(edges, theta)
+    return 0.5 * tk_k[j] * _pow2(theta - e[j]) + c[j]
+
+
+@njit
+def _orbit_gap(lo, two_a, edges, tk_k, e, c):
+    """V(θ− + 2A) − V(θ−): zero at the low end θ− of the orbit of amplitude A (step 3) [-]."""
+    return _potential(lo + two_a, edges, tk_k, e, c) - _potential(lo, edges, tk_k, e, c)
+
+
+@njit
+def _orbit_low_end(xa, xb, fpre, fcur, xtol, rtol, maxiter, two_a, edges, tk_k, e, c):
+    """Root of :func:`_orbit_gap` in [xa, xb] (values fpre, fcur there, of opposite signs).
+
+    Brent's method (Brent 1973, ch. 4) step for step as ``scipy.optimize.brentq`` (its C
+    implementation, Zeros/brentq.c): the same iterates, so the same root for the same ``xtol``,
+    ``rtol`` and ``maxiter``. Raises RuntimeError when it does not converge in ``maxiter``
+    iterations and ValueError on a NaN value, as brentq does.
+    """
+    xpre, xcur = xa, xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    if fpre == 0:
+        return xpre
+    if fcur == 0:
+        return xcur
+    for _ in range(maxiter):
+        if fpre != 0 and fcur != 0 and ((fpre < 0) != (fcur < 0)):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2
+        sbis = (xblk - xcur) / 2
+        if fcur == 0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:  # interpolate
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # extrapolate (inverse quadratic)
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            lim = abs(spre)
+            alt = 3 * abs(sbis) - delta
+            if alt < lim:
+                lim = alt
+            if 2 * abs(stry) < lim:  # good short step
+                spre = scur
+                scur = stry
+            else:  # bisect
+                spre = sbis
+                scur = sbis
+        else:  # bisect
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = _orbit_gap(xcur, two_a, edges, tk_k, e, c)
+        if fcur != fcur:
+            raise ValueError("backbone: the potential difference is NaN")
+    raise RuntimeError("backbone: the orbit end did not converge (Brent, 100 iterations)")
+
+
+@njit
+def _orbit(edges, tk_k, e, c, x_eq, amplitude):
+    """(θ−, θ+, ω_e) of the free undamped orbit of half peak-to-peak A (step 3) [-].
+
+    Exact for the conservative piecewise-linear oscillator (V of :func:`_potential`): the ends
+    satisfy V(θ−) = V(θ− + 2A) (found by :func:`_orbit_low_end` to xtol = 1e-13 max(1, A) in
+    [x_eq − 2A, x_eq]) and the period is the sum of the harmonic arcs of the segments crossed.
+    Valid for every A > 0; a flat potential (preload gap, no sign change) gives the symmetric
+    orbit about x_eq, a period below the resolution of V the small-amplitude limit √k(x_eq).
+    """
+    A = amplitude
+    two_a = 2 * A
+    a, b = x_eq - two_a, x_eq
+    fa = _orbit_gap(a, two_a, edges, tk_k, e, c)
+    fb = _orbit_gap(b, two_a, edges, tk_k, e, c)
+    if fa != fa or fb != fb:
+        raise ValueError("backbone: the potential difference is NaN")
+    if fa * fb > 0 or (fa != 0 and fb != 0 and (fa < 0) == (fb < 0)):
+        lo = x_eq - A  # flat potential (preload gap): fall back to the symmetric orbit
+    else:
+        lo = _orbit_low_end(a, b, fa, fb, 1e-13 * _pymax(1.0, A), BRENT_RTOL, BRENT_MAXITER,
+                            two_a, edges, tk_k, e, c)
+    hi = lo + two_a
+    v_top = _potential(hi, edges, tk_k, e, c)
+    # period: sum of harmonic arcs in each segment crossed, between lo, the edges inside, hi
+    T = 0.0
+    p = lo
+    for m in range(edges.size + 1):
+        if m < edges.size:
+            q = edges[m]
+            if not (lo < q < hi):
+                continue
+        else:
+            q = hi
+        j = _segment_index(edges, 0.5 * (p + q))
+        kj = tk_k[j]
+        R = math.sqrt(_pymax(2.0 * (v_top - c[j]) / kj, 0.0))
+        if R != 0:
+            s1 = _pymin(_pymax((q - e[j]) / R, -1.0), 1.0)
+            s0 = _pymin(_pymax((p - e[j]) / R, -1.0), 1.0)
+            T += (math.asin(s1) - math.asin(s0)) / math.sqrt(kj)
+        p = q
+    T *= 2.0
+    if not T > 0:  # an amplitude below the resolution of the potential: the small-amplitude limit
+        return lo, hi, math.sqrt(tk_k[_segment_index(edges, x_eq)])
+    return lo, hi, 2 * math.pi / T
+
+
+@njit
+def _friction(lo, hi, amplitude, phi, th):
+    """F_h(A) = W_h/(πA) of step 4, W_h = 2 Th · |[θ−, θ+] ∩ {|θ| > φ}| [-]."""
+    length = _pymax(0.0, hi - _pymax(lo, phi)) + _pymax(0.0, _pymin(hi, -phi) - lo)
+    return 2.0 * th * length / (math.pi * amplitude)
+
+
+@njit
+def _backbone_table(edges, tk_k, e, c, x_eq, phi, th, amplitudes):
+    """ω_e(A) and F_h(A) (steps 3–4) at every amplitude of the 1-D array ``amplitudes`` [-]."""
+    n = amplitudes.size
+    w = np.empty(n)
+    f = np.empty(n)
+    for i in range(n):
+        lo, hi, wi = _orbit(edges, tk_k, e, c, x_eq, amplitudes[i])
+        w[i] = wi
+        f[i] = _friction(lo, hi, amplitudes[i], phi, th)
+    return w, f
 
 
 @dataclass(frozen=True)
@@ -152,6 +352,16 @@ class Backbone:
     frequency: float
 
 
+def _segment_arrays(params: RunupParams):
+    """(edges, tk_k, e, c, x_eq) of the case: its segment table, potential pieces and the static
+    angle under γm (step 3)."""
+    seg = params.segments
+    edges = np.ascontiguousarray(seg.edges, dtype=float)
+    tk_k = np.ascontiguousarray(seg.tk_k, dtype=float)
+    e, c = _pieces(edges, tk_k, np.ascontiguousarray(seg.tk_a, dtype=float), float(params.mean_torque))
+    return edges, tk_k, e, c, float(params.static_angle())
+
+
 def backbone(params: RunupParams, amplitude: float) -> Backbone:
     """ω_e(A) of step 3 (exact for the conservative piecewise-linear oscillator).
 
@@ -160,48 +370,30 @@ def backbone(params: RunupParams, amplitude: float) -> Backbone:
     params : RunupParams
     amplitude : float
         Half peak-to-peak A [-] (> 0).
+
+    Returns
+    -------
+    Backbone
+        The orbit ends θ−, θ+ [-] and the frequency ω_e [-] (module docstring, step 3).
     """
-    seg = params.segments
-    e, c = _potential_pieces(seg, params.mean_torque)
-    x_eq = params.static_angle()
     A = float(amplitude)
+    lo, hi, w = _orbit(*_segment_arrays(params), A)
+    return Backbone(amplitude=A, theta_min=float(lo), theta_max=float(hi), frequency=float(w))
 
-    def f(lo):
-        return _V(lo + 2 * A, seg, e, c) - _V(lo, seg, e, c)
 
-    a, b = x_eq - 2 * A, x_eq
-    fa, fb = f(a), f(b)
-    if fa * fb > 0:  # flat potential (preload gap): fall back to the symmetric orbit
-        lo = x_eq - A
-    else:
-        lo = brentq(f, a, b, xtol=1e-13 * max(1.0, A))
-    hi = lo + 2 * A
-    Vtop = _V(hi, seg, e, c)
-    # period: sum of harmonic arcs in each segment crossed
-    pts = [lo] + [float(x) for x in seg.edges if lo < x < hi] + [hi]
-    T = 0.0
-    for p, q in zip(pts[:-1], pts[1:]):
-        j = int(np.searchsorted(seg.edges, 0.5 * (p + q), side="right"))
-        kj = seg.tk_k[j]
-        R = math.sqrt(max(2.0 * (Vtop - c[j]) / kj, 0.0))
-        if R == 0:
-            continue
-        s1 = min(max((q - e[j]) / R, -1.0), 1.0)
-        s0 = min(max((p - e[j]) / R, -1.0), 1.0)
-        T += (math.asin(s1) - math.asin(s0)) / math.sqrt(kj)
-    T *= 2.0
-    if not T > 0:  # an amplitude below the resolution of the potential: the small-amplitude limit
-        k0 = float(seg.tk_k[int(np.searchsorted(seg.edges, x_eq, side="right"))])
-        return Backbone(amplitude=A, theta_min=lo, theta_max=hi, frequency=math.sqrt(k0))
-    return Backbone(amplitude=A, theta_min=lo, theta_max=hi, frequency=2 * math.pi / T)
+def backbone_table(params: RunupParams, amplitudes) -> tuple[np.ndarray, np.ndarray]:
+    """ω_e(A) [-] (step 3) and F_h(A) [-] (step 4) at each amplitude of ``amplitudes`` (> 0):
+    ``backbone(params, A).frequency`` and ``friction_force(params, backbone(params, A))`` in one
+    compiled loop."""
+    amps = np.ascontiguousarray(amplitudes, dtype=float).ravel()
+    return _backbone_table(*_segment_arrays(params), float(params.transition),
+                           float(params.hysteresis), amps)
 
 
 def friction_force(params: RunupParams, bb: Backbone) -> float:
     """F_h(A) = W_h/(πA) of step 4, W_h = 2 Th · |[θ−, θ+] ∩ {|θ| > φ}| [-]."""
-    phi = params.transition
-    lo, hi = bb.theta_min, bb.theta_max
-    length = max(0.0, hi - max(lo, phi)) + max(0.0, min(hi, -phi) - lo)
-    return 2.0 * params.hysteresis * length / (math.pi * bb.amplitude)
+    return _friction(float(bb.theta_min), float(bb.theta_max), float(bb.amplitude),
+                     float(params.transition), float(params.hysteresis))
 
 
 @dataclass(frozen=True)
@@ -233,16 +425,78 @@ def in_failure_region(params: RunupParams, regions: list[dict] | None = None) ->
             "sweep_rate": params.sweep_rate, "zeta": params.zeta, "direction": params.direction}
     out = []
     for reg in regions:
-        ok = True
-        for key, rng in reg.get("ranges", {}).items():
+        for key, rng in reg.get("ranges", {}).items():  # stop at the first range that excludes it
             v = vals.get(key)
             if isinstance(rng, str):
-                ok &= v == rng
-            else:
-                ok &= v is not None and rng[0] <= v <= rng[1]
-        if ok:
+                if v != rng:
+                    break
+            elif v is None or not rng[0] <= v <= rng[1]:
+                break
+        else:
             out.append(reg["message"])
     return out
+
+
+@njit
+def _formula_kernel(edges, tk_k, e, c, x_eq, k_mean, phi, th, za, ga, ab, sign, c_dir, kappa_a,
+                    kappa_x, drift_c, max_iter, x0, x1, x_top, g0, g1, g_tail, d0, d1, d_tail,
+                    breaks, coef_g, coef_d):
+    """Steps 1–6 of the module docstring (the fixed point in A) on the case's arrays.
+
+    ``edges, tk_k, e, c, x_eq``: segment table, potential pieces and static angle
+    (:func:`_segment_arrays`); ``k_mean`` the stiffness at the mean, ``phi`` φ, ``th`` Th, ``za``
+    ζ, ``ga`` γa, ``ab`` ᾱ, ``sign`` ±1 (run-up / run-down), ``c_dir`` the step-2 coefficient,
+    ``kappa_a, kappa_x`` the step-4b fit, ``drift_c`` the step-5 constant (all [-]); the rest
+    the tables of :func:`designcalc.runup.slowflow.curve_tables`.  Valid for the model's
+    parameter domain (ζ ≥ 0, ᾱ > 0, γa > 0); the error goal holds on the mapped grid only.
+
+    Returns
+    -------
+    tuple
+        (Emax, Ωp, x_e, G(x_e), D(x_e), ω_e, κF_h, k_dir, iterations) [-].
+    """
+    sq = math.sqrt(ab)
+    x = za / sq
+    G = _g_value(x, x0, x1, x_top, g0, g1, g_tail, breaks, coef_g)
+    kdir = 1.0 + c_dir * sq
+    # start from the linear estimate with the stiffness at the mean
+    w0 = math.sqrt(k_mean)
+    A = kdir * G * ga / (w0 * sq)
+    it = 0
+    # ω_e at vanishing amplitude
+    a_small = _orbit(edges, tk_k, e, c, x_eq, 1e-3 * _pymax(A, 1e-6))[2]
+    x_eff, sq_eff = x, sq
+    for it in range(1, max_iter + 1):
+        lo, hi, w = _orbit(edges, tk_k, e, c, x_eq, A)
+        # step 5: backbone drift during the passage -> effective sweep rate
+        drift = sign * (w - a_small) / (drift_c * sq)
+        ratio = math.exp(-_pymin(_pymax(drift, -5.0), 5.0))
+        sq_eff = sq * math.sqrt(ratio)
+        x_eff = za / sq_eff
+        Fh = _kappa(x_eff, kappa_a, kappa_x) * _friction(lo, hi, A, phi, th)
+        G = _g_value(x_eff, x0, x1, x_top, g0, g1, g_tail, breaks, coef_g)
+        A_new = kdir * G * _pymax(ga - Fh, 0.0) / (w * sq_eff)
+        ze = za / w
+        # without viscous damping the steady-state peak is unbounded (friction alone limits it)
+        if za > 0:
+            A_ss = _pymax(ga - Fh, 0.0) / (2.0 * za * w * math.sqrt(_pymax(1.0 - ze * ze, 1e-12)))
+        else:
+            A_ss = math.inf
+        A_new = _pymin(A_new, A_ss)  # never above the steady-state peak on the backbone
+        if A_new <= 0:
+            A_new = 1e-3 * A
+        if abs(A_new - A) <= 1e-10 * A:
+            A = A_new
+            break
+        A = 0.5 * (A + A_new)
+    lo, hi, we = _orbit(edges, tk_k, e, c, x_eq, A)
+    Fh = _kappa(x_eff, kappa_a, kappa_x) * _friction(lo, hi, A, phi, th)
+    G = _g_value(x_eff, x0, x1, x_top, g0, g1, g_tail, breaks, coef_g)
+    D = _d_value(x_eff, x0, x1, x_top, d0, d1, d_tail, breaks, coef_d)
+    zeta_e = za / we
+    r = math.sqrt(_pymax(1.0 - 2.0 * _pow2(zeta_e), 0.0))
+    Wp = we * r + sign * D * sq_eff
+    return A, Wp, x_eff, G, D, we, Fh, kdir, it
 
 
 def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
@@ -261,52 +515,17 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
         Emax [-] and Ωp [-] with warnings: the case is outside the mapped grid, inside a
         published failure region, or friction exceeds the forcing (F_h ≥ γa: no resonant growth).
     """
-    za, ga = params.zeta, params.alternating_torque
-    ab = params.sweep_rate
-    sq = math.sqrt(ab)
-    x = za / sq
-    G = float(G_of_x(x))
-    kdir = 1.0 + SWEEP_CORRECTION[params.direction] * sq
+    za, ga = float(params.zeta), float(params.alternating_torque)
+    edges, tk_k, e, c, x_eq = _segment_arrays(params)
+    A, Wp, x_eff, G, D, we, Fh, kdir, it = _formula_kernel(
+        edges, tk_k, e, c, x_eq, float(params.linear_stiffness_at_mean()),
+        float(params.transition), float(params.hysteresis), za, ga, float(params.sweep_rate),
+        float(params.sign), float(SWEEP_CORRECTION[params.direction]), float(KAPPA_A),
+        float(KAPPA_X), float(BACKBONE_DRIFT_C), int(max_iter), *curve_tables())
     warns: list[str] = []
-    # start from the linear estimate with the stiffness at the mean
-    w0 = math.sqrt(params.linear_stiffness_at_mean())
-    A = kdir * G * ga / (w0 * sq)
-    it = 0
-    bb = backbone(params, A)
-    Fh = friction_force(params, bb)
-    a_small = backbone(params, 1e-3 * max(A, 1e-6)).frequency  # ω_e at vanishing amplitude
-    x_eff, sq_eff = x, sq
-    for it in range(1, max_iter + 1):
-        bb = backbone(params, A)
-        # step 6: backbone drift during the passage -> effective sweep rate
-        drift = params.sign * (bb.frequency - a_small) / (BACKBONE_DRIFT_C * sq)
-        ratio = math.exp(-min(max(drift, -5.0), 5.0))
-        sq_eff = sq * math.sqrt(ratio)
-        x_eff = za / sq_eff
-        Fh = friction_efficiency(x_eff) * friction_force(params, bb)
-        A_new = kdir * float(G_of_x(x_eff)) * max(ga - Fh, 0.0) / (bb.frequency * sq_eff)
-        ze = za / bb.frequency
-        # without viscous damping the steady-state peak is unbounded (friction alone limits it)
-        A_ss = (max(ga - Fh, 0.0) / (2.0 * za * bb.frequency * math.sqrt(max(1.0 - ze * ze, 1e-12)))
-                if za > 0 else math.inf)
-        A_new = min(A_new, A_ss)  # never above the steady-state peak on the backbone
-        if A_new <= 0:
-            A_new = 1e-3 * A
-        if abs(A_new - A) <= 1e-10 * A:
-            A = A_new
-            break
-        A = 0.5 * (A + A_new)
-    bb = backbone(params, A)
-    Fh = friction_efficiency(x_eff) * friction_force(params, bb)
-    G = float(G_of_x(x_eff))
-    D = float(D_of_x(x_eff))
     if Fh >= ga:
         warns.append(f"hysteresis force F_h = {Fh:.4g} >= gamma_a = {ga:.4g}: friction stops the "
                      "resonant growth; the estimate is not meaningful")
-    we = bb.frequency
-    zeta_e = za / we
-    r = math.sqrt(max(1.0 - 2.0 * zeta_e ** 2, 0.0))
-    Wp = we * r + params.sign * D * sq_eff
     grid = {"stiffness_ratio": (0.1, 1.0), "hysteresis": (0.0, 0.1), "sweep_rate": (1e-4, 3e-2),
             "zeta": (0.01, 0.1)}
     for key, (lo, hi) in grid.items():
@@ -318,5 +537,6 @@ def formula(params: RunupParams, max_iter: int = 60) -> FormulaResult:
         warns.append("the error map covers gamma_a = 0.2, gamma_m = eta*phi, Tp = 0 only; the "
                      "formula is applied outside it")
     warns.extend(in_failure_region(params))
-    return FormulaResult(Emax=A, Omega_p=Wp, x=x_eff, G=G, D=D, omega_e=we, friction_force=Fh,
-                         sweep_factor=kdir, iterations=it, warnings=tuple(warns))
+    return FormulaResult(Emax=float(A), Omega_p=float(Wp), x=float(x_eff), G=float(G), D=float(D),
+                         omega_e=float(we), friction_force=float(Fh), sweep_factor=float(kdir),
+                         iterations=int(it), warnings=tuple(warns))

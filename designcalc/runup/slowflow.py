@@ -38,6 +38,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 from scipy.optimize import minimize_scalar
 
+from .._jit import njit
 from ..errors import InputError
 
 #: Undamped limits of the universal curves (Fresnel integrals; checked by the tests).
@@ -164,23 +165,166 @@ def universal_curves():
     return xs.copy(), G.copy(), D.copy()
 
 
-def G_of_x(x):
-    """Emax·√ᾱ/γa of the linear oscillator, from (SF) (interpolated; exact limits outside)."""
-    xs, G, _ = _table()
-    x = np.asarray(x, dtype=float)
-    big = x > xs[-1]
-    f = PchipInterpolator(np.log(xs[1:]), np.log(G[1:]))
-    out = np.where(x <= xs[1], np.interp(x, xs[:2], G[:2]), np.exp(f(np.log(np.clip(x, xs[1], xs[-1])))))
-    out = np.where(big, 0.5 / np.maximum(x, 1e-300) * (G[-1] * 2 * xs[-1]), out)
+@lru_cache(maxsize=1)
+def curve_tables():
+    """The interpolation data of :func:`G_of_x` and :func:`D_of_x`, built once per process.
+
+    The curves are monotone cubic (PCHIP, Fritsch–Carlson) interpolants of the tabulated (SF)
+    maxima :func:`universal_curves`: log G and D against log x on the 121 points
+    x ∈ [1e-3, 30], linear in x on [0, 1e-3], and the slow-sweep limits G ∝ 1/x, D ∝ 1/x
+    (:func:`slow_sweep_limit`, scaled to be continuous) beyond x = 30 (notes §5).
+
+    Returns
+    -------
+    tuple
+        ``(x0, x1, x_top, g0, g1, g_tail, d0, d1, d_tail, breaks, coef_G, coef_D)``: the two
+        first abscissae and values of the linear piece, the last abscissa x_top = 30 [-], the tail
+        constants G(x_top)·2x_top and D(x_top)·x_top [-], the PCHIP breakpoints log x [-] and the
+        piecewise-polynomial coefficients (scipy ``PPoly`` layout, shape (4, 120)) of log G and
+        of D in the local variable log x − breaks[i].
+    """
+    xs, G, D = _table()
+    lx = np.log(xs[1:])
+    fg = PchipInterpolator(lx, np.log(G[1:]))
+    fd = PchipInterpolator(lx, D[1:])
+    breaks, coef_g, coef_d = (np.array(a, dtype=float, order="C") for a in (fg.x, fg.c, fd.c))
+    for a in (breaks, coef_g, coef_d):
+        a.flags.writeable = False  # shared by every call (cached)
+    return (float(xs[0]), float(xs[1]), float(xs[-1]), float(G[0]), float(G[1]),
+            float(G[-1] * 2 * xs[-1]), float(D[0]), float(D[1]), float(D[-1] * xs[-1]),
+            breaks, coef_g, coef_d)
+
+
+@njit
+def _ppoly_value(breaks, coef, s):
+    """Value at s of the cubic piecewise polynomial (breaks, coef), extrapolating the end pieces.
+
+    The same arithmetic as scipy's ``PPoly.__call__`` (interval i with breaks[i] ≤ s <
+    breaks[i+1], the last one closed on the right; Σ_k coef[3−k, i] (s − breaks[i])^k summed
+    from k = 0 with the powers built by repeated multiplication).
+    """
+    n = breaks.size
+    if s >= breaks[n - 1]:
+        i = n - 2
+    elif s < breaks[0]:
+        i = 0
+    else:
+        lo, hi = 0, n - 2
+        while lo < hi:  # breaks[lo] <= s < breaks[hi + 1]
+            mid = (lo + hi) // 2
+            if s < breaks[mid]:
+                hi = mid
+            elif s >= breaks[mid + 1]:
+                lo = mid + 1
+            else:
+                lo = mid
+                break
+        i = lo
+    d = s - breaks[i]
+    res = 0.0
+    z = 1.0
+    for k in range(3, -1, -1):
+        res = res + coef[k, i] * z
+        if k > 0:
+            z *= d
+    return res
+
+
+@njit
+def _linear_piece(x, x0, x1, v0, v1):
+    """numpy.interp(x, [x0, x1], [v0, v1]) for x ≤ x1 (same arithmetic and end values)."""
+    if x < x0 or x == x0:
+        return v0
+    if x == x1:
+        return v1
+    slope = (v1 - v0) / (x1 - x0)
+    return slope * (x - x0) + v0
+
+
+@njit
+def _g_value(x, x0, x1, x_top, g0, g1, g_tail, breaks, coef):
+    """G(x) = Emax·√ᾱ/γa of the linear passage, (SF) of notes §5, for one x = ζ/√ᾱ [-] (≥ 0).
+
+    Valid for every x ≥ 0: interpolated on the tabulated range, G = G(x_top)·x_top/x (the
+    slow-sweep limit 1/(2x) of :func:`slow_sweep_limit`, continuous at x_top) beyond it.
+    """
+    if x > x_top:
+        return 0.5 / x * g_tail
+    if x <= x1:
+        return _linear_piece(x, x0, x1, g0, g1)
+    return math.exp(_ppoly_value(breaks, coef, math.log(x)))
+
+
+@njit
+def _d_value(x, x0, x1, x_top, d0, d1, d_tail, breaks, coef):
+    """D(x) = (Ωp/ω_n − 1)/√ᾱ of the linear run-up, (SF) of notes §5, for one x = ζ/√ᾱ [-] (≥ 0).
+
+    Valid for every x ≥ 0: interpolated on the tabulated range, D = D(x_top)·x_top/x (the delay
+    limit 2/x of :func:`slow_sweep_limit`, continuous at x_top) beyond it.
+    """
+    if x > x_top:
+        return d_tail / x
+    if x <= x1:
+        return _linear_piece(x, x0, x1, d0, d1)
+    return _ppoly_value(breaks, coef, math.log(x))
+
+
+@njit
+def _curve_values(x, out, which, x0, x1, x_top, v0, v1, tail, breaks, coef):
+    """G (``which`` = 0) or D (1) of (SF) at every element of the 1-D array x, into ``out``."""
+    for i in range(x.size):
+        if which == 0:
+            out[i] = _g_value(x[i], x0, x1, x_top, v0, v1, tail, breaks, coef)
+        else:
+            out[i] = _d_value(x[i], x0, x1, x_top, v0, v1, tail, breaks, coef)
+    return out
+
+
+def _curve(x, which):
+    """G (``which`` = 0) or D (1) at x: a float for a Python or numpy float, else an array."""
+    x0, x1, x_top, g0, g1, g_tail, d0, d1, d_tail, breaks, cg, cd = curve_tables()
+    args = ((x0, x1, x_top, g0, g1, g_tail, breaks, cg) if which == 0
+            else (x0, x1, x_top, d0, d1, d_tail, breaks, cd))
+    if isinstance(x, (float, int)) and not isinstance(x, bool):
+        return (_g_value if which == 0 else _d_value)(float(x), *args)
+    arr = np.asarray(x, dtype=float)
+    flat = np.ascontiguousarray(arr).ravel()
+    out = _curve_values(flat, np.empty_like(flat), which, *args)
+    out = out.reshape(arr.shape)
     return out if out.ndim else float(out)
+
+
+def G_of_x(x):
+    """Emax·√ᾱ/γa of the linear oscillator, from (SF) (notes §5) [-].
+
+    Interpolated (:func:`curve_tables`) for x = ζ/√ᾱ ∈ [0, 30], the slow-sweep limit beyond.
+
+    Parameters
+    ----------
+    x : float or array_like
+        ζ/√ᾱ [-] (≥ 0).
+
+    Returns
+    -------
+    float or ndarray
+        G(x) [-], a float for a scalar x.
+    """
+    return _curve(x, 0)
 
 
 def D_of_x(x):
-    """(Ωp/ω_n − 1)/√ᾱ of the linear oscillator for a run-up, from (SF) (run-down: −D)."""
-    xs, _, D = _table()
-    x = np.asarray(x, dtype=float)
-    big = x > xs[-1]
-    f = PchipInterpolator(np.log(xs[1:]), D[1:])
-    out = np.where(x <= xs[1], np.interp(x, xs[:2], D[:2]), f(np.log(np.clip(x, xs[1], xs[-1]))))
-    out = np.where(big, D[-1] * xs[-1] / np.maximum(x, 1e-300), out)
-    return out if out.ndim else float(out)
+    """(Ωp/ω_n − 1)/√ᾱ of the linear oscillator for a run-up, from (SF) (notes §5; run-down: −D).
+
+    Interpolated (:func:`curve_tables`) for x = ζ/√ᾱ ∈ [0, 30], the slow-sweep limit beyond.
+
+    Parameters
+    ----------
+    x : float or array_like
+        ζ/√ᾱ [-] (≥ 0).
+
+    Returns
+    -------
+    float or ndarray
+        D(x) [-], a float for a scalar x.
+    """
+    return _curve(x, 1)
