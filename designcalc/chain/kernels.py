@@ -1,21 +1,30 @@
-"""Compiled core of the chain solver's exact fast path (``method = "expm"``).
+"""Compiled core of the chain solver: the model's mode logic, and the exact fast path (``method = "expm"``).
 
 The chain between events is linear, ẏ = A y + B u(t) (Saleh 2015, Eq. 1 and Li 2015, Eqs. 1–4 in
 the [RECON] forms of ``equations.md`` §3–4; a stuck clutch damper a rigid link with the KKT
 constraint torque of Krak 2016, Eq. 16), and the inputs are quadratic in time between knots, so
 the augmented state z = (y, 1, τ, τ²/2) obeys ż = Ā z and z(t_k + x) = Σ Āⁱ z_k xⁱ/i! exactly.
-Everything the solver does per step and per event runs here, on plain arrays:
+Everything the solver does per step and per event runs here, on plain arrays (the tables of
+``designcalc.chain.solver._tables``).
+
+The mode logic, shared by both integration paths (the fast path below and the scipy/DOP853
+reference ``designcalc.chain.solver._Runner``, which integrates the same segments differently):
 
 * :func:`mode_system`: A, B and the element forces F = F_y y + F_u u of one mode (the KKT system
-  of :mod:`designcalc.chain.model`), computed once per mode and kept in a mode cache
-  (:func:`mode_slot`) with the Taylor matrices Aⁱ/i! and the fastest rate of the mode;
-* :func:`event_rows`: the event functions of a mode (stage edges, velocity zero, stick band,
-  contact closing and opening), each linear in z;
-* :func:`run_expm`: the event loop, stepping each linear segment with Φ = expm(Ā h), detecting
-  crossings at the step ends and inside steps (cubic Hermite of g and ġ), locating them by Brent's
-  method on the exact Taylor polynomial, sampling the output on the way, and deciding the next
-  mode (:func:`apply_event`, :func:`make_consistent`: the multi-DOF form of the SDOF rest decision
-  of :mod:`designcalc.sdof.exact`).
+  of the stuck clutch dampers, the only construction of a mode's linear system), computed once
+  per mode and kept in a mode cache (:func:`mode_slot`) with the Taylor matrices Aⁱ/i! and the
+  fastest rate of the mode;
+* :func:`event_rows`, :func:`event_vectors`: the event functions of a mode (stage edges, velocity
+  zero, stick band, contact closing and opening), each linear in the state;
+* :func:`start_mode`, :func:`next_mode`: the mode at t = 0 and after a segment: the located events
+  applied (:func:`apply_event`) and the stuck set made consistent (:func:`make_consistent`, with
+  :func:`band` and :func:`project`: the multi-DOF form of the SDOF rest decision of
+  :mod:`designcalc.sdof.exact`).
+
+The fast path: :func:`run_expm`, the event loop, stepping each linear segment with
+Φ = expm(Ā h) (:func:`segment`), detecting crossings at the step ends and inside steps (cubic
+Hermite of g and ġ), locating them by Brent's method on the exact Taylor polynomial, sampling the
+output on the way, and deciding the next mode with :func:`next_mode`.
 
 Modes are explicit state: ``mj[e]`` the segment of a clutch damper, ``ms[e]`` its slip direction
 s ∈ {−1, 0, +1} (0 stuck) or a contact's side (−1 coast, 0 open, +1 drive). Units are SI
@@ -295,7 +304,6 @@ def project(mj, ms, y, u, tab, nf, npres):
     projection of q̇_f, M⁻¹ G_sᵀ (G_s M⁻¹ G_sᵀ)⁻¹ G_s q̇; the located velocity zero is exact only
     to the event tolerance)."""
     kind, par, seg, nedge, pre, npre, Gf, Gp, mass = tab
-    nu = 3 * Gp.shape[1] + Gf.shape[1] + 1
     ne = kind.shape[0]
     ns = 0
     for e in range(ne):
@@ -406,7 +414,6 @@ def event_rows(mj, ms, y, u, snap, tab, geo, nf, npres, rows, rowf):
     left at zero by the previous event would otherwise fire again on rounding noise): 1e-12 of
     the element's coordinate and speed scales."""
     kind, par, seg, nedge, pre, npre, Gf, Gp, mass = tab
-    nu = 3 * Gp.shape[1] + Gf.shape[1] + 1
     ia, ib, rad, free, pres = geo
     ne = kind.shape[0]
     nall = free.shape[0] + pres.shape[0]
@@ -469,6 +476,35 @@ def event_rows(mj, ms, y, u, snap, tab, geo, nf, npres, rows, rowf):
 
 
 @njit
+def event_vectors(rows, nr, Fy, Fu, Gf, Gp, nf, npres):
+    """The event quantities of rows[:nr] as linear maps of the state: quantity_r = gy[r]·y + gu[r]·u
+    (δ_e and δ̇_e from the kinematics, Li 2015, Eqs. 1–4; a stuck torque λ_e from the mode's force
+    rows F_y, F_u); the event function is g_r = quantity_r − rowf[r], signed by rows[r, 2]."""
+    n = 2 * nf
+    nu = Fu.shape[1]
+    gy = np.zeros((nr, n))
+    gu = np.zeros((nr, nu))
+    for r in range(nr):
+        qty, e = rows[r, 0], rows[r, 1]
+        if qty == Q_DELTA:
+            for i in range(nf):
+                gy[r, i] = Gf[e, i]
+            for i in range(npres):
+                gu[r, i] = Gp[e, i]
+        elif qty == Q_DDOT:
+            for i in range(nf):
+                gy[r, nf + i] = Gf[e, i]
+            for i in range(npres):
+                gu[r, npres + i] = Gp[e, i]
+        else:
+            for i in range(n):
+                gy[r, i] = Fy[e, i]
+            for c in range(nu):
+                gu[r, c] = Fu[e, c]
+    return gy, gu
+
+
+@njit
 def apply_event(t, tag, e, side, y, u, mj, ms, was_stuck, v_snap, tab, nf, npres, evf, evi, nev):
     """The mode after a located event of element e (returns the event count):
     a stage change moves the clutch damper to the next segment (a rest on a preload edge reached
@@ -476,7 +512,6 @@ def apply_event(t, tag, e, side, y, u, mj, ms, was_stuck, v_snap, tab, nf, npres
     (decided by :func:`make_consistent`), a release sets the slip direction, a contact closes or
     opens (a zero-gap contact opening on one side closes on the other)."""
     kind, par, seg, nedge, pre, npre, Gf, Gp, mass = tab
-    nu = 3 * Gp.shape[1] + Gf.shape[1] + 1
     d = relative(e, Gf, Gp, y, u, nf, npres, 0)
     if tag == T_STAGE:
         j = mj[e]
@@ -507,6 +542,42 @@ def apply_event(t, tag, e, side, y, u, mj, ms, was_stuck, v_snap, tab, nf, npres
             ms[e] = -side
             nev = record(evf, evi, nev, t, E_CLOSE, e, d, -side)
     return nev
+
+
+@njit
+def start_mode(y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev):
+    """The mode at t = 0 (returns the event count): every clutch damper at rest is tentatively
+    stuck and :func:`make_consistent` decides; only the sticks are recorded (a release at t = 0
+    is the initial slip direction, not an event)."""
+    first = nev
+    nev = make_consistent(0.0, y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
+    kept = first
+    for m in range(first, nev):
+        if evi[m, 0] == E_STICK:
+            evf[kept] = evf[m]
+            evi[kept] = evi[m]
+            kept += 1
+    return kept
+
+
+@njit
+def next_mode(t, t_end, fired, nfired, rows, y, u, mj, ms, was_stuck, snap, v_snap, tab, cache, nf, npres,
+              evf, evi, nev):
+    """The mode after a segment that ended at t [s] (returns the event count), in place on the
+    mode and on y (the stuck relative velocities projected to zero). ``fired[:nfired]`` are the
+    event rows located at t (:func:`event_rows` of the segment's mode): each is applied
+    (:func:`apply_event`) and the stuck set is made consistent (:func:`make_consistent`). Without
+    a located event the segment ended at an input knot (a jump of the prescribed acceleration or of
+    a load) and only the consistency is checked, unless t is the end of the run."""
+    if nfired == 0:
+        if t < t_end:
+            nev = make_consistent(t, y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
+        return nev
+    for i in range(nfired):
+        r = fired[i]
+        nev = apply_event(t, rows[r, 3], rows[r, 4], rows[r, 5], y, u, mj, ms, was_stuck, v_snap, tab, nf,
+                          npres, evf, evi, nev)
+    return make_consistent(t, y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
 
 
 @njit
@@ -714,31 +785,16 @@ def segment(t0, t_lim, final, t_end, y, c0, c1, c2, A, B, Fy, Fu, Ta, wmax, rows
     # event rows ḡ·z and their derivatives ḡ·Ā z (g = a_y·y + a_u·u − offset), signed by direction
     Gb = np.zeros((nr, nz))
     GA = np.zeros((nr, nz))
-    au = np.zeros(nu)
+    gy, gu = event_vectors(rows, nr, Fy, Fu, Gf, Gp, nf, npres)
     for r in range(nr):
-        qty, e, direction = rows[r, 0], rows[r, 1], rows[r, 2]
-        for c in range(nu):
-            au[c] = 0.0
-        if qty == Q_DELTA:
-            for i in range(nf):
-                Gb[r, i] = Gf[e, i]
-            for i in range(npres):
-                au[i] = Gp[e, i]
-        elif qty == Q_DDOT:
-            for i in range(nf):
-                Gb[r, nf + i] = Gf[e, i]
-            for i in range(npres):
-                au[npres + i] = Gp[e, i]
-        else:
-            for i in range(n):
-                Gb[r, i] = Fy[e, i]
-            for c in range(nu):
-                au[c] = Fu[e, c]
+        direction = rows[r, 2]
+        for c in range(n):
+            Gb[r, c] = gy[r, c]
         a0 = a1 = a2 = 0.0
         for c in range(nu):
-            a0 += au[c] * c0[c]
-            a1 += au[c] * c1[c]
-            a2 += au[c] * c2[c]
+            a0 += gu[r, c] * c0[c]
+            a1 += gu[r, c] * c1[c]
+            a2 += gu[r, c] * c2[c]
         Gb[r, n] = a0 - rowf[r]
         Gb[r, n + 1] = a1
         Gb[r, n + 2] = 2.0 * a2
@@ -778,7 +834,7 @@ def segment(t0, t_lim, final, t_end, y, c0, c1, c2, A, B, Fy, Fu, Ta, wmax, rows
     yy = np.empty(n)
     u = np.empty(nu)
     ns = samples.shape[0]
-    found_x, found_r, found_k = -1.0, -1, -1
+    found_x, found_r = -1.0, -1
     kstep = 0
     while kstep < nsteps:
         for r in range(nz):
@@ -840,8 +896,6 @@ def segment(t0, t_lim, final, t_end, y, c0, c1, c2, A, B, Fy, Fu, Ta, wmax, rows
                     x = brent(coef, lo, hi, 1e-15, 4 * 2.220446049250313e-16)
                 if found_r < 0 or x < found_x:
                     found_x, found_r = x, r
-            if found_r >= 0:
-                found_k = kstep
         t_next = t0 + (kstep + 1) * h
         t_stop = t0 + kstep * h + found_x if found_r >= 0 else t_next
         # samples of this step: before the event, or before the next step's start
@@ -897,15 +951,8 @@ def run_expm(y, mj, ms, was_stuck, tab, cache, geo, knots, UC, t_end, samples, s
     y1 = np.empty(2 * nf)
     # clutch dampers at rest start tentatively stuck (only their sticks are events)
     inputs_at(0.0, knots, UC, u)
-    first = nev
-    nev = make_consistent(0.0, y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
-    kept = first
-    for m in range(first, nev):
-        if evi[m, 0] == E_STICK:
-            evf[kept] = evf[m]
-            evi[kept] = evi[m]
-            kept += 1
-    nev = kept
+    nev = start_mode(y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
+    fired = np.zeros(1, dtype=np.int64)
     k = 0
     t = 0.0
     stall = 0
@@ -936,11 +983,7 @@ def run_expm(y, mj, ms, was_stuck, tab, cache, geo, knots, UC, t_end, samples, s
             return STALLED, t, k, nev
         t = t1
         inputs_at(t, knots, UC, u)
-        if r < 0:
-            if t < t_end:  # an input knot: a jump of the prescribed acceleration or of a load
-                nev = make_consistent(t, y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
-            continue
-        nev = apply_event(t, rows[r, 3], rows[r, 4], rows[r, 5], y, u, mj, ms, was_stuck, v_snap, tab, nf,
-                          npres, evf, evi, nev)
-        nev = make_consistent(t, y, u, mj, ms, was_stuck, snap, tab, cache, nf, npres, evf, evi, nev)
+        fired[0] = r
+        nev = next_mode(t, t_end, fired, 0 if r < 0 else 1, rows, y, u, mj, ms, was_stuck, snap, v_snap, tab,
+                        cache, nf, npres, evf, evi, nev)
     return OK, t, k, nev

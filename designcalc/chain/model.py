@@ -16,8 +16,9 @@ rigid link: its relative velocity stays zero and its torque λ is the constraint
 
 released when λ leaves the admissible band [T_K − H, T_K + H] (Krak 2016, Eq. 16; set-valued
 friction). Between events the system is linear: ẏ = A y + B u(t) with y = (q_f, q̇_f) and
-u = (q_p, q̇_p, q̈_p, Q_f, 1); :meth:`ChainModel.linear_system` returns A, B and the constraint-
-torque maps, cached per mode.
+u = (q_p, q̇_p, q̈_p, Q_f, 1); A, B, the element forces and the constraint-torque maps of a mode
+are built in one place, :func:`designcalc.chain.kernels.mode_system`, from the tables of this
+model (``designcalc.chain.solver._tables``), for both integration paths.
 """
 
 from __future__ import annotations
@@ -33,18 +34,6 @@ from ..errors import InputError
 from ..sdof.model import static_equilibrium
 from .elements import (AppliedTorque, ClearanceContact, ClutchDamperCoupling, DragTorque, Inertia, Spring,
                        ViscousDamper)
-
-
-@dataclass(frozen=True)
-class LinearSystem:
-    """ẏ = A y + B u; stuck-element torques λ = L_y y + L_u u; element forces F = Fy y + Fu u."""
-
-    A: np.ndarray
-    B: np.ndarray
-    L_y: np.ndarray
-    L_u: np.ndarray
-    F_y: np.ndarray
-    F_u: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -178,10 +167,6 @@ class ChainModel:
     def clutch_indices(self) -> list[int]:
         return [e for e, c in enumerate(self.couplings) if isinstance(c, ClutchDamperCoupling)]
 
-    @property
-    def contact_indices(self) -> list[int]:
-        return [e for e, c in enumerate(self.couplings) if isinstance(c, ClearanceContact)]
-
     # ------------------------------------------------------------------ inputs
     @property
     def n_inputs(self) -> int:
@@ -259,66 +244,6 @@ class ChainModel:
             for k, tt in enumerate(t):
                 out[:, m, k] = self.inertias[n].state(float(tt))
         return out
-
-    # ------------------------------------------------------------------ modes and linear pieces
-    def laws(self, mode: tuple) -> list:
-        return [c.law(m) for c, m in zip(self.couplings, mode)]
-
-    def linear_system(self, mode: tuple) -> LinearSystem:
-        """The linear system of one mode (cached)."""
-        cache = self.__dict__.setdefault("_lin_cache", {})
-        if mode in cache:
-            return cache[mode]
-        laws = self.laws(mode)
-        G = self.kinematics
-        f, p = self.free, self.prescribed
-        nf, np_ = len(f), len(p)
-        nu = self.n_inputs
-        stuck = [e for e, (c, m) in enumerate(zip(self.couplings, mode))
-                 if isinstance(c, ClutchDamperCoupling) and m[1] == 0]
-        kk = np.array([lw.k + lw.s * lw.h_k for lw in laws])
-        cc = np.array([lw.c for lw in laws])
-        ff = np.array([lw.f0 + lw.s * lw.h_a for lw in laws])
-        for e in stuck:
-            kk[e] = cc[e] = ff[e] = 0.0
-        # element force F = Fy y + Fu u (non-stuck elements)
-        ne = len(self.couplings)
-        F_y = np.zeros((ne, 2 * nf))
-        F_u = np.zeros((ne, nu))
-        F_y[:, :nf] = kk[:, None] * G[:, f]
-        F_y[:, nf:] = cc[:, None] * G[:, f]
-        F_u[:, :np_] = kk[:, None] * G[:, p]
-        F_u[:, np_:2 * np_] = cc[:, None] * G[:, p]
-        F_u[:, -1] = ff
-        # r = −G_fᵀ F + Q_f
-        R_y = -G[:, f].T @ F_y
-        R_u = -G[:, f].T @ F_u
-        R_u[:, 3 * np_:3 * np_ + nf] += np.eye(nf)
-        M = self.mass_matrix
-        ns = len(stuck)
-        Gs = G[stuck]
-        kkt = np.zeros((nf + ns, nf + ns))
-        kkt[:nf, :nf] = M
-        kkt[:nf, nf:] = Gs[:, f].T
-        kkt[nf:, :nf] = Gs[:, f]
-        rhs_y = np.zeros((nf + ns, 2 * nf))
-        rhs_u = np.zeros((nf + ns, nu))
-        rhs_y[:nf] = R_y
-        rhs_u[:nf] = R_u
-        rhs_u[nf:, 2 * np_:3 * np_] = -Gs[:, p]
-        sol_y = np.linalg.solve(kkt, rhs_y)
-        sol_u = np.linalg.solve(kkt, rhs_u)
-        A = np.zeros((2 * nf, 2 * nf))
-        A[:nf, nf:] = np.eye(nf)
-        A[nf:] = sol_y[:nf]
-        B = np.zeros((2 * nf, nu))
-        B[nf:] = sol_u[:nf]
-        L_y, L_u = sol_y[nf:], sol_u[nf:]
-        for m, e in enumerate(stuck):
-            F_y[e], F_u[e] = L_y[m], L_u[m]
-        sysm = LinearSystem(A=A, B=B, L_y=L_y, L_u=L_u, F_y=F_y, F_u=F_u)
-        cache[mode] = sysm
-        return sysm
 
     # ------------------------------------------------------------------ full coordinates
     def full_state(self, y: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -616,4 +541,4 @@ def reduce_rigid(model: ChainModel, rigid: list[str], keep: str | None = None) -
                       backlash_side=model.backlash_side)
 
 
-__all__ = ["ChainModel", "LinearSystem", "reduce_rigid"]
+__all__ = ["ChainModel", "reduce_rigid"]

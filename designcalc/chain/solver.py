@@ -1,8 +1,8 @@
-"""Event-segmented integration of a torsional chain (the reference solver).
+"""Event-segmented integration of a torsional chain: the exact fast path and the DOP853 reference.
 
 Between events every element stays in one mode, so the chain is linear, ẏ = A y + B u(t)
-(:meth:`designcalc.chain.model.ChainModel.linear_system`), and scipy's DOP853 integrates it at a
-tight tolerance. The events of every active nonlinearity are located by scipy's event finder:
+(:func:`designcalc.chain.kernels.mode_system`). The events of every active nonlinearity end a
+segment (:func:`designcalc.chain.kernels.event_rows`):
 
 * clutch damper slipping (s = ±1): the relative angle reaches the lower or upper edge of its
   segment (a stage change, Krak 2016, Eq. 17), or the relative velocity reaches zero (reversal
@@ -19,16 +19,23 @@ remaining stuck elements are inside their bands (the multi-DOF form of the SDOF 
 :mod:`designcalc.sdof.exact`). A bounce on a preload edge whose relative speed has fallen
 below ``v_snap`` [rad/s] is treated as a rest on the edge (it would otherwise accumulate events).
 
-The exact fast path (``method = "expm"``) runs compiled (:mod:`designcalc.chain.kernels`): each
-linear segment is stepped with the matrix exponential of the mode (A, B and Aⁱ/i! computed once
-per mode and cached), the events are detected and located on the exact Taylor polynomial of every
-event function, the output is sampled on the way, and the mode decisions above (stage, velocity
-zero, KKT stick consistency, contact side) are the kernels' :func:`~designcalc.chain.kernels.apply_event`
-and :func:`~designcalc.chain.kernels.make_consistent`. The scipy path below is the reference.
+The model tables (:func:`_tables`), the mode's linear system, the event functions and these mode
+decisions (:func:`~designcalc.chain.kernels.start_mode`, :func:`~designcalc.chain.kernels.next_mode`:
+:func:`~designcalc.chain.kernels.apply_event` and :func:`~designcalc.chain.kernels.make_consistent`)
+live once, in :mod:`designcalc.chain.kernels`, and both integration paths call them, as the
+single-inertia exact and reference solvers share :mod:`designcalc.sdof.events`. The paths differ
+only in how a linear segment is integrated:
 
-Energy bookkeeping: the input work W (loads and prescribed motions) and the dissipation D
-(viscous, contact damping, stage damping, hysteresis) are integrated as two extra states, so that
-KE + V − (KE + V)(0) = W − D can be checked to the integration tolerance.
+* the exact fast path (``method = "expm"``, :func:`designcalc.chain.kernels.run_expm`, compiled)
+  steps it with the matrix exponential of the mode (A, B and Aⁱ/i! computed once per mode and
+  cached), detects and locates the events on the exact Taylor polynomial of every event function
+  and samples the output on the way;
+* the reference (:class:`_Runner`, ``method = "DOP853"`` or another scipy method) integrates it
+  with scipy's ``solve_ivp`` at a tight tolerance and its event finder, plus a search for the
+  crossings inside a step that the endpoint sign test missed. Energy bookkeeping: the input work W
+  (loads and prescribed motions) and the dissipation D (viscous, contact damping, stage damping,
+  hysteresis) are integrated as two extra states, so that KE + V − (KE + V)(0) = W − D can be
+  checked to the integration tolerance.
 """
 
 from __future__ import annotations
@@ -63,6 +70,17 @@ MODE_CACHE = 256
 
 
 class _Runner:
+    """The DOP853 reference path (any scipy ``solve_ivp`` method): the model, the mode's linear
+    system and every mode decision are the fast path's (:mod:`designcalc.chain.kernels` on the
+    tables of :func:`_tables`: :func:`~designcalc.chain.kernels.mode_slot` for A, B and the element
+    forces, :func:`~designcalc.chain.kernels.event_rows` and
+    :func:`~designcalc.chain.kernels.event_vectors` for the event functions,
+    :func:`~designcalc.chain.kernels.start_mode` and :func:`~designcalc.chain.kernels.next_mode`
+    after every segment); only the integration is this class's own: scipy integrates each
+    segment with its event functions, a crossing inside a step that the endpoint sign test missed
+    is searched for (:meth:`missed_event`), and the input work W and dissipation D ride along as
+    two extra states."""
+
     def __init__(self, model: ChainModel, rtol: float, atol: float, method: str, v_snap: float,
                  track_energy: bool):
         self.m = model
@@ -72,91 +90,46 @@ class _Runner:
         self.G = model.kinematics
         self.f, self.p = model.free, model.prescribed
         self.nf, self.np = len(self.f), len(self.p)
-        self.Gf = self.G[:, self.f]
-        self.Gp = self.G[:, self.p]
-        self.clutches = model.clutch_indices
-        self.contacts = model.contact_indices
+        self.tab, self.geo, self.cache = _tables(model)
+        ne = len(model.couplings)
+        self.ne = ne
+        self.rows = np.zeros((3 * ne + 2, 6), dtype=np.int64)
+        self.rowf = np.zeros(3 * ne + 2)
+        self.evf = np.empty((64, 2))
+        self.evi = np.empty((64, 3), dtype=np.int64)
+        self.nev = 0
         self._fired_now = set()
 
-    # ---------------------------------------------------------------- helpers
-    def delta(self, e, y, u):
-        return float(self.Gf[e] @ y[:self.nf] + self.Gp[e] @ u[:self.np])
-
-    def delta_dot(self, e, y, u):
-        return float(self.Gf[e] @ y[self.nf:2 * self.nf] + self.Gp[e] @ u[self.np:2 * self.np])
-
-    def stuck_list(self, mode):
-        return [e for e in self.clutches if mode[e][1] == 0]
-
-    def slip_mode(self, e, delta, s):
-        seg = self.m.couplings[e].damper.segments
-        j = int(np.searchsorted(seg.edges, delta, side="right" if s >= 0 else "left"))
-        return (j, s)
-
-    def make_consistent(self, t, y, mode, events):
-        """Release stuck clutch dampers whose constraint torque is outside its band."""
-        mode = list(mode)
-        u = self.m.inputs(t)
-        for _ in range(4 * len(self.clutches) + 4):
-            stuck = self.stuck_list(mode)
-            if not stuck:
-                break
-            sysm = self.m.linear_system(tuple(mode))
-            lam = sysm.L_y @ y[:2 * self.nf] + sysm.L_u @ u
-            worst, excess, direction = None, 0.0, 0
-            for k, e in enumerate(stuck):
-                lo, hi = self.m.couplings[e].band(self.delta(e, y, u), EDGE_SNAP)
-                scale = max(abs(lo), abs(hi), 1.0) * 1e-12
-                if lam[k] > hi + scale and lam[k] - hi > excess:
-                    worst, excess, direction = e, lam[k] - hi, 1
-                elif lam[k] < lo - scale and lo - lam[k] > excess:
-                    worst, excess, direction = e, lo - lam[k], -1
-            if worst is None:
-                break
-            mode[worst] = self.slip_mode(worst, self.delta(worst, y, u), direction)
-            events.append(self.record(t, "release" if self._was_stuck.get(worst, False) else "reversal",
-                                      worst, y, u))
-            self._was_stuck[worst] = False
-        new = [e for e in self.stuck_list(mode) if not self._was_stuck.get(e, False)]
-        for e in new:
-            events.append(self.record(t, "stick", e, y, u))
-            self._was_stuck[e] = True
-        if self.stuck_list(mode):  # zero relative velocity exactly (also removes drift at knots)
-            self.project(tuple(mode), y, u)
-        return tuple(mode)
-
-    def record(self, t, kind, e, y, u, state=None):
-        d = self.delta(e, y, u)
-        c = self.m.couplings[e]
-        if state is None:
-            state = c.damper.stage_at(d, above=True).short if isinstance(c, ClutchDamperCoupling) else ""
-        return (t, kind, e, d, state)
-
-    def project(self, mode, y, u):
-        """Set the relative velocity of every stuck element exactly to zero (M-orthogonal
-        projection of q̇_f; the located velocity zero is exact only to the event tolerance)."""
-        stuck = self.stuck_list(mode)
-        nf, np_ = self.nf, self.np
-        Gs = self.Gf[stuck]
-        rhs = Gs @ y[nf:2 * nf] + self.Gp[stuck] @ u[np_:2 * np_]
-        Minv = np.linalg.inv(self.m.mass_matrix)
-        S = Gs @ Minv @ Gs.T
-        try:
-            y[nf:2 * nf] -= Minv @ Gs.T @ np.linalg.solve(S, rhs)
-        except np.linalg.LinAlgError:
-            pass
+    def reserve(self):
+        """Room in the event buffers for one more mode decision (at most 11 events per element)."""
+        need = self.nev + 16 * self.ne + 16
+        if need > len(self.evf):
+            cap = 2 * need
+            evf, evi = np.empty((cap, 2)), np.empty((cap, 3), dtype=np.int64)
+            evf[:self.nev], evi[:self.nev] = self.evf[:self.nev], self.evi[:self.nev]
+            self.evf, self.evi = evf, evi
 
     # ---------------------------------------------------------------- one segment
-    def functions(self, mode):
-        sysm = self.m.linear_system(mode)
-        A, B = sysm.A, sysm.B
+    def functions(self):
+        """The current mode's segment: A, B, F_y, F_u, the right-hand side (with W and D), the
+        event functions, their specs (quantity, offset, direction, row) and a vectorized
+        evaluator of all event functions."""
+        mj, ms, tab = self.mj, self.ms, self.tab
+        kind, par, seg = tab[0], tab[1], tab[2]
+        slot = kernels.mode_slot(mj, ms, tab, self.cache)
+        A, B, F_y, F_u = (self.cache[i][slot].copy() for i in (2, 3, 4, 5))
         nf, np_ = self.nf, self.np
         m = self.m
-        F_y, F_u = sysm.F_y, sysm.F_u
-        laws = m.laws(mode)
-        stuck = set(self.stuck_list(mode))
-        cvec = np.array([0.0 if e in stuck else lw.c for e, lw in enumerate(laws)])
-        fric = [(e, lw.s, lw.h_a, lw.h_k) for e, lw in enumerate(laws) if lw.s != 0 and e not in stuck]
+        ne = self.ne
+        cvec = np.zeros(ne)
+        fric = []
+        for e in range(ne):
+            if kind[e] == kernels.K_CLUTCH and ms[e] == 0:
+                continue  # a stuck clutch damper dissipates nothing (a rigid link)
+            _, c, _, s, ha, hk = kernels.element_law(e, mj, ms, kind, par, seg)
+            cvec[e] = c
+            if s != 0:
+                fric.append((e, s, ha, hk))
         G, f, p = self.G, self.f, self.p
         track = self.track
         n_all = len(m.inertias)
@@ -195,89 +168,34 @@ class _Runner:
                 return np.concatenate((r, zero2))
             return np.concatenate((r[:n2], r[n2:].reshape(2, nz) @ z))
 
-        # event specs: (quantity, index, offset, direction, tag); g = quantity − offset
-        specs = []
-        stuck_sorted = sorted(stuck)
-        u0 = uf(self._t0)
-        q0, v0 = m.full_state(self._y0[:2 * nf], u0)
+        # the event functions g = quantity − offset of the mode (the kernels' rows)
+        rows, rowf = self.rows, self.rowf
+        nr = kernels.event_rows(mj, ms, self._y0, uf(self._t0), EDGE_SNAP, tab, self.geo, nf, np_, rows, rowf)
+        gy, gu = kernels.event_vectors(rows, nr, F_y, F_u, tab[6], tab[7], nf, np_)
+        offs = rowf[:nr].copy()
+        specs = [(int(rows[r, 0]), float(offs[r]), int(rows[r, 2]), r) for r in range(nr)]
 
-        def eps(e):
-            """Offset that puts every event function strictly on its pre-event side at the
-            segment start (a function left at zero by the previous event would otherwise fire
-            again on rounding noise): 1e-12 of the element's coordinate and speed scales."""
-            r = max(m.couplings[e].radius_a, m.couplings[e].radius_b)
-            ia, ib = m.names.index(m.couplings[e].a), m.names.index(m.couplings[e].b)
-            return (1e-12 * r * (1.0 + max(abs(q0[ia]), abs(q0[ib]))),
-                    1e-12 * r * (1.0 + max(abs(v0[ia]), abs(v0[ib]))))
+        def make(r):
+            g_y, g_u, off = gy[r], gu[r], float(offs[r])
 
-        for e in self.clutches:
-            j, s = mode[e]
-            c = m.couplings[e]
-            if s == 0:
-                k = stuck_sorted.index(e)
-                lo, hi = c.band(self.delta(e, self._y0, u0), EDGE_SNAP)
-                margin = 2e-12 * max(abs(lo), abs(hi), 1.0)  # make_consistent tolerates 1e-12
-                specs.append(("lam", k, hi + margin, 1, ("release", e, 1)))
-                specs.append(("lam", k, lo - margin, -1, ("release", e, -1)))
-                continue
-            edges = c.damper.segments.edges
-            ed, ev = eps(e)
-            if j < len(edges):
-                specs.append(("delta", e, float(edges[j]) + ed, 1, ("stage", e, 1)))
-            if j > 0:
-                specs.append(("delta", e, float(edges[j - 1]) - ed, -1, ("stage", e, -1)))
-            specs.append(("ddot", e, -s * ev, -s, ("velocity", e, -s)))
-        for e in self.contacts:
-            h = m.couplings[e].half_gap
-            ed, _ = eps(e)
-            md = mode[e]
-            if md == 0:
-                specs.append(("delta", e, h + ed, 1, ("close", e, 1)))
-                specs.append(("delta", e, -h - ed, -1, ("close", e, -1)))
-            elif md == 1:
-                specs.append(("delta", e, h - ed, -1, ("open", e, 1)))
-            else:
-                specs.append(("delta", e, -h + ed, 1, ("open", e, -1)))
-        Gf, Gp = self.Gf, self.Gp
-        L_y, L_u = sysm.L_y, sysm.L_u
+            def fun(t, yy):
+                return float(g_y @ yy[:n2] + g_u @ uf(t)) - off
 
-        def make(spec):
-            qty, i, off, direction, _ = spec
-            if qty == "delta":
-                def fun(t, yy):
-                    u = uf(t)
-                    return float(Gf[i] @ yy[:nf] + Gp[i] @ u[:np_]) - off
-            elif qty == "ddot":
-                def fun(t, yy):
-                    u = uf(t)
-                    return float(Gf[i] @ yy[nf:2 * nf] + Gp[i] @ u[np_:2 * np_]) - off
-            else:
-                def fun(t, yy):
-                    return float(L_y[i] @ yy[:2 * nf] + L_u[i] @ uf(t)) - off
             fun.terminal = True
-            fun.direction = direction
+            fun.direction = int(rows[r, 2])
             return fun
 
         def values(Y, U):
             """Event functions at many points: Y (2nf+2, n), U (n_u, n) -> (n_events, n)."""
-            out = np.empty((len(specs), Y.shape[1]))
-            for r, (qty, i, off, direction, _) in enumerate(specs):
-                if qty == "delta":
-                    out[r] = Gf[i] @ Y[:nf] + Gp[i] @ U[:np_] - off
-                elif qty == "ddot":
-                    out[r] = Gf[i] @ Y[nf:2 * nf] + Gp[i] @ U[np_:2 * np_] - off
-                else:
-                    out[r] = L_y[i] @ Y[:2 * nf] + L_u[i] @ U - off
-            return out
+            return gy @ Y[:n2] + gu @ U - offs[:, None]
 
-        events = [make(sp) for sp in specs]
-        tags = [sp[4] for sp in specs]
-        return sysm, rhs, events, tags, specs, values
+        events = [make(r) for r in range(nr)]
+        return (A, B, F_y, F_u), rhs, events, specs, values
 
     def missed_event(self, sol, specs, values, t0, t1):
         """A crossing that scipy's endpoint sign test missed (a double crossing inside one step,
         e.g. a contact that opens and closes again within a step): the event functions are
-        evaluated at three interior points of every step. Returns (time, tag) or None."""
+        evaluated at three interior points of every step. Returns (time, event row) or None."""
         if not specs:
             return None
         ts = sol.t
@@ -293,8 +211,8 @@ class _Runner:
         U = self.m.inputs_many(pts)
         vals = values(Y, U)
         best = None
-        for r, (qty, i, off, direction, tag) in enumerate(specs):
-            tol = 1e-10 * (abs(off) + 1e-3) if qty != "ddot" else 1e-9 + 10 * abs(off)
+        for r, (qty, off, direction, tag) in enumerate(specs):
+            tol = 1e-10 * (abs(off) + 1e-3) if qty != kernels.Q_DDOT else 1e-9 + 10 * abs(off)
             bad = np.nonzero(direction * vals[r] > tol)[0]
             if len(bad) == 0:
                 continue
@@ -329,15 +247,16 @@ class _Runner:
     # ---------------------------------------------------------------- main loop
     def run(self, t_end, samples, max_events):
         m = self.m
-        nf = self.nf
-        theta0, omega0 = m.initial_state()
-        y = np.concatenate([theta0[self.f], omega0[self.f], [0.0, 0.0]])
-        mode = list(m.initial_mode(theta0, omega0))
-        self._was_stuck = {}
-        raw_events = []
-        # clutch dampers at rest start tentatively stuck
-        mode = self.make_consistent(0.0, y, tuple(mode), raw_events)
-        raw_events = [ev for ev in raw_events if ev[1] == "stick"]
+        nf, np_ = self.nf, self.np
+        tab, cache = self.tab, self.cache
+        theta0, omega0, y0, self.mj, self.ms = _initial(m)
+        mj, ms = self.mj, self.ms
+        was_stuck = np.zeros(self.ne, dtype=np.bool_)
+        y = np.concatenate([y0, [0.0, 0.0]])
+        # clutch dampers at rest start tentatively stuck (only their sticks are events)
+        self.reserve()
+        self.nev = kernels.start_mode(y, m.inputs(0.0), mj, ms, was_stuck, EDGE_SNAP, tab, cache, nf, np_,
+                                      self.evf, self.evi, 0)
         knots = np.unique(np.concatenate([m.knots[(m.knots > 0) & (m.knots < t_end)], [t_end]]))
         ns = len(samples)
         n_all = len(m.inertias)
@@ -351,11 +270,11 @@ class _Runner:
         stall = 0
         scale = np.concatenate([np.full(nf, self.atol), np.full(nf, self.atol * 1e3), [1e-9, 1e-9]])
         while t < t_end:
-            if len(raw_events) > max_events:
+            if self.nev > max_events:
                 raise SimulationError(f"more than {max_events} events before t = {t:.6g} s")
             t_lim = float(knots[np.searchsorted(knots, t, side="right")])
             self._t0, self._y0 = t, y
-            sysm, rhs, evs, tags, specs, values = self.functions(mode)
+            (A, B, F_y, F_u), rhs, evs, specs, values = self.functions()
             sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
                             events=evs or None, dense_output=True)
             if not sol.success:
@@ -363,12 +282,12 @@ class _Runner:
             t1 = float(sol.t[-1])
             fired = []
             if sol.status == 1:  # stopped by a terminal event: every recorded root is at t1
-                fired = [tag for tag, te in zip(tags, sol.t_events) if len(te)]
+                fired = [r for r, te in enumerate(sol.t_events) if len(te)]
             self._fired_now = set(fired)
             missed = self.missed_event(sol, specs, values, t, t1)
             if missed is not None:
-                t1, tag = missed
-                fired = [tag]
+                t1, r = missed
+                fired = [r]
             final = not fired and t_lim >= t_end
             while k < ns and (samples[k] < t1 or (final and samples[k] <= t_end)):
                 yy = sol.sol(samples[k])
@@ -376,10 +295,10 @@ class _Runner:
                 yq = yy[:2 * nf]
                 q, v = m.full_state(yq, u)
                 theta[:, k], omega[:, k] = q, v
-                acc = sysm.A @ yq + sysm.B @ u
+                acc = A @ yq + B @ u
                 alpha[self.f, k] = acc[nf:]
-                alpha[self.p, k] = u[2 * self.np:3 * self.np]
-                force[:, k] = sysm.F_y @ yq + sysm.F_u @ u
+                alpha[self.p, k] = u[2 * np_:3 * np_]
+                force[:, k] = F_y @ yq + F_u @ u
                 energy[:, k] = yy[2 * nf:]
                 k += 1
             y = sol.sol(t1).copy() if fired and t1 < sol.t[-1] else sol.y[:, -1].copy()
@@ -387,49 +306,18 @@ class _Runner:
             if stall > 50:
                 raise SimulationError(f"chain solver stalled at t = {t:.6g} s (events repeat without progress)")
             t = t1 if fired else t_lim
-            if not fired:
-                if t < t_end:  # an input knot: a jump of the prescribed acceleration or of a load
-                    mode = self.make_consistent(t, y, tuple(mode), raw_events)  # may release a stick
-                continue
-            mode = list(mode)
-            u = m.inputs(t)
-            for kind, e, side in fired:
-                c = m.couplings[e]
-                if kind == "stage":
-                    j, s = mode[e]
-                    mode[e] = (j + side, s)
-                    raw_events.append(self.record(t, "stage", e, y, u, c.damper.stage_at(
-                        self.delta(e, y, u), above=side > 0).short))
-                    tkl, _, tkr, _ = c.damper.limits_at(float(c.damper.segments.edges[j if side > 0 else j - 1]))
-                    if tkl != tkr and abs(self.delta_dot(e, y, u)) < self.v_snap:
-                        mode[e] = (mode[e][0], 0)
-                        self._was_stuck[e] = False
-                elif kind == "velocity":
-                    j, s = mode[e]
-                    mode[e] = (j, 0)
-                    self._was_stuck[e] = False
-                    # pin the relative velocity exactly at zero is not possible for a general
-                    # chain state; the decision below uses the located state
-                elif kind == "release":
-                    mode[e] = self.slip_mode(e, self.delta(e, y, u), side)
-                    raw_events.append(self.record(t, "release", e, y, u))
-                    self._was_stuck[e] = False
-                elif kind == "close":
-                    mode[e] = side
-                    raw_events.append(self.record(t, "close", e, y, u, "drive" if side > 0 else "coast"))
-                elif kind == "open":
-                    mode[e] = 0
-                    raw_events.append(self.record(t, "open", e, y, u, "drive" if side > 0 else "coast"))
-                    if c.half_gap == 0.0:
-                        mode[e] = -side
-                        raw_events.append(self.record(t, "close", e, y, u, "coast" if side > 0 else "drive"))
-            mode = self.make_consistent(t, y, tuple(mode), raw_events)
+            # the mode after the located events, or after an input knot (may release a stick)
+            self.reserve()
+            self.nev = kernels.next_mode(t, t_end, np.array(fired, dtype=np.int64), len(fired), self.rows, y,
+                                         m.inputs(t), mj, ms, was_stuck, EDGE_SNAP, self.v_snap, tab, cache,
+                                         nf, np_, self.evf, self.evi, self.nev)
         while k < ns:
             u = m.inputs(samples[k])
             q, v = m.full_state(y[:2 * nf], u)
             theta[:, k], omega[:, k] = q, v
             k += 1
-        return theta, omega, alpha, force, energy, raw_events, (theta0, omega0)
+        raw = _raw_events(m, self.evf[:self.nev], self.evi[:self.nev])
+        return theta, omega, alpha, force, energy, raw, (theta0, omega0)
 
 
 def _tables(model: ChainModel):
@@ -438,7 +326,7 @@ def _tables(model: ChainModel):
     cache (``cache``); all SI."""
     G = model.kinematics
     f, p = model.free, model.prescribed
-    nf, np_ = len(f), len(p)
+    nf = len(f)
     nu = model.n_inputs
     cs = model.couplings
     ne = len(cs)
@@ -515,9 +403,9 @@ def _stage_names(model: ChainModel, e: int, deltas: np.ndarray, above: np.ndarra
     return [stages[int(i)].short for i in np.argmax(inside, axis=1)]
 
 
-def _integrate_expm(model: ChainModel, samples: np.ndarray, t_end: float, v_snap: float, max_events: int):
-    """The exact fast path: the compiled event loop :func:`designcalc.chain.kernels.run_expm`."""
-    nf = len(model.free)
+def _initial(model: ChainModel):
+    """θ(0), θ̇(0) of all inertias, y(0) = (q_f, q̇_f) and the initial mode as the kernels' arrays
+    (``mj`` the segment of a clutch damper, ``ms`` its slip direction or a contact's side)."""
     theta0, omega0 = model.initial_state()
     f = model.free
     y = np.ascontiguousarray(np.concatenate([theta0[f], omega0[f]]))
@@ -530,6 +418,31 @@ def _integrate_expm(model: ChainModel, samples: np.ndarray, t_end: float, v_snap
             mj[e], ms[e] = md
         else:
             ms[e] = md
+    return theta0, omega0, y, mj, ms
+
+
+def _raw_events(model: ChainModel, evf: np.ndarray, evi: np.ndarray) -> list[tuple]:
+    """The recorded events (the kernels' ``record``: time, δ; kind, element, aux) as
+    (time [s], kind, element, δ, state) with the stage name of a clutch damper (above the angle
+    for aux > 0) or the side of a contact."""
+    nev = len(evf)
+    state = [""] * nev
+    for e in set(evi[:, 1].tolist()):
+        sel = np.nonzero(evi[:, 1] == e)[0]
+        if isinstance(model.couplings[e], ClutchDamperCoupling):
+            names = _stage_names(model, e, evf[sel, 1], evi[sel, 2] > 0)
+        else:
+            names = ["drive" if a > 0 else "coast" for a in evi[sel, 2]]
+        for i, nm in zip(sel, names):
+            state[i] = nm
+    return [(float(t), kernels.EVENT_KINDS[int(kd)], int(e), float(d), st)
+            for (t, d), (kd, e, _), st in zip(evf.tolist(), evi.tolist(), state)]
+
+
+def _integrate_expm(model: ChainModel, samples: np.ndarray, t_end: float, v_snap: float, max_events: int):
+    """The exact fast path: the compiled event loop :func:`designcalc.chain.kernels.run_expm`."""
+    theta0, omega0, y, mj, ms = _initial(model)
+    ne = len(model.couplings)
     tab, geo, cache = _tables(model)
     knots = model.knots
     breaks = np.unique(np.concatenate([[0.0], knots[(knots > 0) & (knots < t_end)], [t_end]]))
@@ -556,18 +469,7 @@ def _integrate_expm(model: ChainModel, samples: np.ndarray, t_end: float, v_snap
         for kk in range(k, ns):
             q, v = model.full_state(y, U[:, kk - k])
             theta[:, kk], omega[:, kk] = q, v
-    evf, evi = evf[:nev], evi[:nev]
-    state = [""] * nev
-    for e in set(evi[:, 1].tolist()):
-        sel = np.nonzero(evi[:, 1] == e)[0]
-        if isinstance(model.couplings[e], ClutchDamperCoupling):
-            names = _stage_names(model, e, evf[sel, 1], evi[sel, 2] > 0)
-        else:
-            names = ["drive" if a > 0 else "coast" for a in evi[sel, 2]]
-        for i, nm in zip(sel, names):
-            state[i] = nm
-    raw = [(float(t), kernels.EVENT_KINDS[int(kd)], int(e), float(d), st)
-           for (t, d), (kd, e, _), st in zip(evf.tolist(), evi.tolist(), state)]
+    raw = _raw_events(model, evf[:nev], evi[:nev])
     return theta, omega, alpha, force, np.zeros((2, ns)), raw, (theta0, omega0)
 
 
