@@ -196,6 +196,35 @@ class ClutchDamper:
         h = np.asarray(hysteresis, dtype=float).reshape(-1, 2)
         return cls(e[:, 0], e[:, 1], h[:, 0], h[:, 1], stage_damping)
 
+    @classmethod
+    def from_stages(cls, clearance: tuple[float, float], drive, coast, clearance_hysteresis: float = 0.0,
+                    stage_damping: float = 0.0, field_prefix: str = "damper") -> "ClutchDamper":
+        """Build from datasheet stages (:mod:`designcalc.elements.damper_stages`).
+
+        Parameters
+        ----------
+        clearance : (float, float)
+            Coast and drive ends of the clearance [rad] (θ_c− ≤ 0 ≤ θ_c+; equal: no clearance).
+        drive, coast : sequence of DamperStage
+            Stages outward from the clearance: stiffness [N·m/rad], end angle [rad], hysteresis
+            amplitude H [N·m], preload [N·m].
+        clearance_hysteresis : float
+            H inside the clearance [N·m].
+        stage_damping : float
+            c_s [s] (see the class docstring).
+        field_prefix : str
+            Name of the damper's table in error messages.
+
+        Notes
+        -----
+        T_K (Krak 2016, Eq. 17) piecewise linear with slope K_j on stage j, zero in the clearance,
+        jumps at preloads; H (Krak 2016, Eq. 18, corrected) constant on each stage.
+        """
+        from .damper_stages import stage_curves
+
+        curves = stage_curves(clearance, drive, coast, clearance_hysteresis, field_prefix)
+        return cls.from_breakpoints(curves.elastic, curves.hysteresis, stage_damping)
+
     def scaled(self, elastic_scale: float = 1.0, hysteresis_scale: float = 1.0) -> "ClutchDamper":
         """A copy with T_K multiplied by ``elastic_scale`` > 0 and H by ``hysteresis_scale`` ≥ 0 [-]
         (finite). The scaled curves of a valid damper are valid (the same angles, T_K still

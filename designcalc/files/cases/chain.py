@@ -24,7 +24,8 @@ from ...elements.excitation import TorqueTable
 from ..units import parse_quantity
 from . import register_model
 from .common import Angle, AngularVelocity, CaseInfo, Dimensionless, Inertia as InertiaQ, Table, Time, Torque
-from .sdof import DamperTable, damper_from_table
+from .sdof import Damper, damper_from_table
+from .stages import is_stage_form
 
 
 
@@ -58,7 +59,7 @@ class CouplingEntry(Table):
     backlash: Any = None
     radius_a: Any = None
     radius_b: Any = None
-    damper: Optional[DamperTable] = None
+    damper: Optional[Damper] = None
     beta: Optional[Dimensionless] = None
     beta_stage: Optional[str] = None
     coulomb_torque: Optional[Torque] = None
@@ -329,7 +330,8 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
         c = model.couplings[e]
         m = [x.name for x in doc.couplings].index(c.name)
         if isinstance(c, ClutchDamperCoupling):
-            field, value = f"couplings[{m}].damper.elastic", c.name
+            stages = is_stage_form(doc.couplings[m].damper)  # the stage form has no elastic curve
+            field, value = f"couplings[{m}].damper" + ("" if stages else ".elastic"), c.name
         elif getattr(c, "stiffness", 0.0) * 1.0 >= getattr(c, "damping", 0.0) * rate:
             field, value = f"couplings[{m}].stiffness", c.stiffness
         else:

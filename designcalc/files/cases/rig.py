@@ -30,7 +30,8 @@ from ...sizing.problem import ArmChoice, CylinderChoice, Material, Requirements,
 from ...sizing.stages import stage_points
 from . import register_model
 from .common import CaseInfo, Dimensionless, Frequency, Inertia, Length, Quantity, Table, Time
-from .sdof import DamperTable, damper_from_table
+from .sdof import Damper, damper_from_table
+from .stages import is_stage_form
 
 Pressure = Quantity("pressure")
 Modulus = Quantity("modulus")
@@ -86,7 +87,7 @@ class RigTable(Table):
 
 class RigSizingDocument(Table):
     case: CaseInfo
-    damper: DamperTable
+    damper: Damper
     rig: RigTable
 
 
@@ -95,7 +96,8 @@ def build(doc: RigSizingDocument) -> RigProblem:
     """Build the :class:`~designcalc.sizing.design.RigProblem` of a validated document."""
     rig = doc.rig
     damper = damper_from_table(doc.damper)
-    stages = stage_points(damper, rig.parallel_dampers, rig.damper_curve)
+    stages = stage_points(damper, rig.parallel_dampers, rig.damper_curve,
+                          "damper.drive" if is_stage_form(doc.damper) else "damper.elastic")
     req = rig.requirements
     cyl = rig.cylinder
     return RigProblem(

@@ -7,9 +7,9 @@ example.
 from __future__ import annotations
 
 import math
-from typing import Literal, Optional
+from typing import Annotated, Literal, Optional
 
-from pydantic import model_validator
+from pydantic import AfterValidator, field_validator, model_validator
 
 from ...elements.damper import ClutchDamper
 from ...errors import InputError
@@ -17,6 +17,8 @@ from ...timegrid import check_time_grid
 from ...elements.excitation import TorqueTable
 from ...sdof.model import MIN_PERIOD, SdofStepModel, check_time_scales, static_equilibrium
 from . import register_model
+from .stages import (STAGE_KEYS, DamperStageTable, StageDamperTable, check_convention, check_form, curves_of,
+                     stage_field, stage_table)
 from .common import Angle, AngularVelocity, CaseInfo, Damping, Dimensionless, Inertia, Table, Time, Torque
 
 
@@ -36,7 +38,10 @@ class DampingTable(Table):
         return self
 
 
-class DamperTable(Table):
+class BreakpointDamperTable(Table):
+    """A ``[damper]`` table in the breakpoint form, as validated: T_K(θ) and H(θ) (Krak 2016,
+    Eqs. 17-18) as [angle [rad], torque [N·m]] points; no hysteresis: H = 0."""
+
     elastic: list[tuple[Angle, Torque]]
     hysteresis: list[tuple[Angle, Torque]] = [(0.0, 0.0)]
     stage_damping: Time = 0.0
@@ -44,6 +49,53 @@ class DamperTable(Table):
     hysteresis_scale: Dimensionless = 1.0
     # stiffness errors: [[stage label, factor], ...] (designcalc.elements.variants)
     stage_stiffness_scale: list[tuple[str, Dimensionless]] = []
+
+
+class DamperTable(Table):
+    """The ``[damper]`` table as read, in one of two forms (``docs/case-format.md``): breakpoints
+    (``elastic``, ``hysteresis``) or datasheet stages (``clearance``, ``clearance_hysteresis``,
+    ``hysteresis_convention``, ``[[drive]]``, ``[[coast]]``). A document field of type
+    :data:`Damper` holds the table of the form the file uses (:class:`BreakpointDamperTable` or
+    :class:`.stages.StageDamperTable`), so that its inputs and parameter paths are those of that
+    form; a table that gives both forms or neither stays a ``DamperTable`` and
+    :func:`damper_from_table` refuses it, naming the fields."""
+
+    # breakpoint form
+    elastic: Optional[list[tuple[Angle, Torque]]] = None
+    hysteresis: Optional[list[tuple[Angle, Torque]]] = None
+    # stage form (designcalc.files.cases.stages)
+    clearance: Optional[tuple[Angle, Angle]] = None
+    clearance_hysteresis: Optional[Torque] = None
+    hysteresis_convention: Optional[str] = None
+    drive: Optional[list[DamperStageTable]] = None
+    coast: Optional[list[DamperStageTable]] = None
+    # both forms
+    stage_damping: Time = 0.0
+    elastic_scale: Dimensionless = 1.0
+    hysteresis_scale: Dimensionless = 1.0
+    stage_stiffness_scale: list[tuple[str, Dimensionless]] = []
+
+    @field_validator("hysteresis_convention")
+    @classmethod
+    def _convention(cls, v):
+        return check_convention(v)
+
+
+def _one_form(table: DamperTable):
+    """The table of the form a ``[damper]`` table uses (see :class:`DamperTable`)."""
+    stages = stage_table(table)
+    if stages is not None:
+        return stages
+    keys = set(table.model_fields_set)
+    if "elastic" in keys and not keys & set(STAGE_KEYS):
+        fields = BreakpointDamperTable.model_fields
+        return BreakpointDamperTable.model_construct(_fields_set=keys & set(fields),
+                                                     **{k: getattr(table, k) for k in fields if k in keys})
+    return table
+
+
+#: the type of a document's ``damper`` field: a ``[damper]`` table in either form
+Damper = Annotated[DamperTable, AfterValidator(_one_form)]
 
 
 class FrictionTable(Table):
@@ -74,22 +126,40 @@ class SdofStepDocument(Table):
     case: CaseInfo
     inertia: InertiaTable
     damping: DampingTable
-    damper: DamperTable
+    damper: Damper
     excitation: RampExcitation
     simulation: SimulationTable
     friction: FrictionTable = FrictionTable()
     initial: InitialTable = InitialTable()
 
 
-def damper_from_table(t: DamperTable, prefix: str = "damper") -> ClutchDamper:
-    """Build the clutch damper of a ``[damper]`` table (scale factors applied)."""
+def damper_from_table(t: BreakpointDamperTable | StageDamperTable | DamperTable,
+                      prefix: str = "damper") -> ClutchDamper:
+    """Build the clutch damper of a ``[damper]`` table, either form (scale factors applied).
+
+    The stage form is converted to breakpoints first (:func:`.stages.curves_of`: T_K and H of
+    Krak 2016, Eqs. 17-18, angles [rad], torques [N·m]); the scale factors act on the breakpoints
+    as for the breakpoint form."""
     for name in ("elastic_scale", "hysteresis_scale"):
         value = getattr(t, name)
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"{prefix}.{name}", value, "must be a finite factor >= 0")
     if t.elastic_scale == 0:
         raise InputError(f"{prefix}.elastic_scale", 0.0, "must be > 0")
-    damper = ClutchDamper.from_breakpoints(t.elastic, t.hysteresis, t.stage_damping)
+    if isinstance(t, DamperTable):  # both forms, neither, or an incomplete stage form
+        check_form(t, prefix)
+    if isinstance(t, StageDamperTable):
+        curves = curves_of(t, prefix)
+        elastic, hysteresis = curves.elastic, curves.hysteresis
+    else:
+        elastic, hysteresis = t.elastic, t.hysteresis
+    try:
+        damper = ClutchDamper.from_breakpoints(elastic, hysteresis, t.stage_damping)
+    except InputError as exc:
+        if isinstance(t, StageDamperTable) and exc.field.startswith("damper."):
+            # named by the stage-form field that sets the breakpoint (ClutchDamper names "damper.")
+            exc = stage_field(InputError(prefix + exc.field[len("damper"):], exc.value, exc.allowed), t, prefix)
+        raise exc from None
     if t.elastic_scale != 1.0 or t.hysteresis_scale != 1.0:
         damper = damper.scaled(t.elastic_scale, t.hysteresis_scale)
     if t.stage_stiffness_scale:
@@ -103,11 +173,11 @@ def damper_from_table(t: DamperTable, prefix: str = "damper") -> ClutchDamper:
     return damper
 
 
-def _damper_field(exc: InputError, table: DamperTable, prefix: str = "damper") -> InputError:
+def _damper_field(exc: InputError, table, prefix: str = "damper") -> InputError:
     """An error about the damper's curve names the scale factor when the case scales the curve."""
     if exc.field.startswith(f"{prefix}.elastic") and table.elastic_scale != 1.0:
         return InputError(f"{prefix}.elastic_scale", table.elastic_scale, exc.allowed)
-    return exc
+    return stage_field(exc, table, prefix)
 
 
 @register_model("sdof-step", SdofStepDocument)
