@@ -128,6 +128,7 @@ def _register_verbs() -> None:
     from . import sweep  # noqa: F401
     from . import diagnose  # noqa: F401
     from . import fit  # noqa: F401
+    from . import damper  # noqa: F401
 
 
 if __name__ == "__main__":  # pragma: no cover
