@@ -5,7 +5,7 @@ import pytest
 
 from designcalc.runup.model import RunupParams
 from designcalc.runup.simulate import run_runup
-from designcalc.runup.batch import _ar_extend, _fft, _twiddles, sweep_emax
+from designcalc.runup.batch import _ar_extend, _bitrev, _fft, _hilbert_imag, _twiddles, sweep_emax
 from designcalc.signals.envelope import _ar_extend as ar_extend_np
 
 BASE = dict(zeta=0.03, stiffness_ratio=1.0, transition=1.0, preload=0.0, hysteresis=0.05,
@@ -36,6 +36,22 @@ def test_fft_matches_numpy():
         assert np.allclose(re + 1j * im, np.fft.fft(z), rtol=0, atol=1e-11 * n)
         _fft(re, im, twr, twi, nmax, True)
         assert np.allclose((re + 1j * im) / n, z, rtol=0, atol=1e-12 * n)
+
+
+def test_hilbert_matches_scipy():
+    """The real-input Hilbert transform (two half-length FFTs, bit-reversed packing) is
+    scipy.signal.hilbert's imaginary part to rounding."""
+    from scipy.signal import hilbert
+
+    rng = np.random.default_rng(2)
+    nmax = 1 << 13
+    twr, twi = _twiddles(nmax)
+    rev = _bitrev(nmax)
+    for n in (4, 8, 32, 512, 2048, 8192):
+        y = rng.normal(size=n)
+        out = np.empty(n)
+        _hilbert_imag(y, twr, twi, rev, nmax, out)
+        assert np.allclose(out, hilbert(y).imag, rtol=0, atol=1e-13 * np.sqrt(n))
 
 
 def test_ar_extension_matches_numpy():
