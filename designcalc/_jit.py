@@ -8,8 +8,9 @@ compiled by ``numba.njit(cache=True, nogil=True)``, with identical arithmetic (t
   cold cache and loading numba costs about 0.5 s even on a warm one, while one Python run of the
   flagship step case takes about 20 ms; a command that simulates a case once is fastest without
   numba at all.
-* When a kernel has spent :data:`WARM_SECONDS` in Python, numba is imported and the kernel is
-  promoted if its compiled code is in numba's on-disk cache (loading is cheap). With a cold cache
+* When a kernel has spent :data:`WARM_SECONDS` in Python (:data:`WARM_SECONDS_LOADED` once numba
+  is imported), numba is imported and the kernel is promoted if its compiled code is in numba's
+  on-disk cache (loading is cheap). With a cold cache
   it stays Python until :data:`COLD_SECONDS`, then it is compiled (a one-line notice on a
   terminal, :func:`notice`) and runs compiled for the rest of the process, and for every later
   process from the cache. Sweeps, fits and diagnoses, which call a kernel thousands of times,
@@ -34,8 +35,14 @@ import time
 import types
 
 #: Python seconds after which a kernel is promoted when its compiled code is in the disk cache
+#: (before numba is imported: the import costs ~0.5 s)
 WARM_SECONDS = 0.2
-#: Python seconds after which a kernel is compiled when the disk cache does not hold it
+#: the same once numba is imported (loading a cached kernel costs milliseconds)
+WARM_SECONDS_LOADED = 0.02
+#: Python seconds after which a kernel is compiled when the disk cache does not hold it: at most
+#: COLD_SECONDS, less for a small kernel (its compile time, estimated from its bytecode and that of
+#: the kernels it calls: ~0.5 s for a 300-byte loop, 15-30 s for the step solver), so that a kernel
+#: that is cheap to compile but called thousands of times per run does not stay Python forever
 COLD_SECONDS = 2.0
 
 POLICIES = ("tiered", "eager", "off")
@@ -113,6 +120,7 @@ class Kernel:
         self._eager = eager or POLICY == "eager" or bool(options.get("parallel"))
         self._dispatcher = None
         self._cached: bool | None = None
+        self._cold: float | None = None
         self._call = fn
 
     def dispatcher(self):
@@ -174,9 +182,27 @@ class Kernel:
             return self.py_func(*args, **kwargs)
         finally:
             self.python_seconds += time.perf_counter() - t0
-            if COMPILED and self.python_seconds >= WARM_SECONDS:
-                if self.python_seconds >= COLD_SECONDS or self.in_cache():
+            if COMPILED and self.python_seconds >= (WARM_SECONDS if _numba is None else WARM_SECONDS_LOADED):
+                if self.python_seconds >= self.cold_seconds() or self.in_cache():
                     self.promote()
+
+    def cold_seconds(self) -> float:
+        """Python seconds after which this kernel is compiled on a cold cache (:data:`COLD_SECONDS`)."""
+        if self._cold is None:
+            self._cold = min(COLD_SECONDS, 0.25 + 1.5e-3 * self._bytecode(set()))
+        return self._cold
+
+    def _bytecode(self, seen: set) -> int:
+        if id(self) in seen:
+            return 0
+        seen.add(id(self))
+        code = self.py_func.__code__
+        n = len(code.co_code)
+        for name in _global_names(code):
+            value = self.py_func.__globals__.get(name)
+            if isinstance(value, Kernel):
+                n += value._bytecode(seen)
+        return n
 
     def __repr__(self) -> str:
         return f"<designcalc kernel {self.__qualname__} ({'compiled' if self.compiled else 'python'})>"

@@ -105,3 +105,12 @@ def test_a_single_simulation_does_not_import_numba():
     proc = subprocess.run([sys.executable, "-c", code, str(ROOT / "cases" / "krak2016-single.toml")],
                           capture_output=True, text=True, check=True, env=dict(base, PYTHONPATH=str(ROOT)))
     assert proc.stdout.strip() == "False"
+
+
+def test_small_kernels_compile_sooner_on_a_cold_cache(kernels):
+    """The cold-cache threshold follows the compile cost: a small loop compiles after well under a
+    second of Python, the step solver (and its callees) after COLD_SECONDS."""
+    from designcalc.sdof import exact
+
+    assert 0.25 < kernels.inner.cold_seconds() < kernels.outer.cold_seconds() < 1.0
+    assert exact.solve.cold_seconds() == _jit.COLD_SECONDS

@@ -32,7 +32,23 @@ import pint
 
 from ..errors import InputError
 
-ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+def _registry() -> pint.UnitRegistry:
+    """pint's registry, with its parsed definitions cached in
+    ``$XDG_CACHE_HOME/designcalc/pint`` (``~/.cache`` by default): building it from the definition
+    files takes ~0.4 s at every start, loading the cache ~0.1 s. Without a writable cache (or if the
+    cache cannot be read) the registry is built from the definitions."""
+    import os
+    from pathlib import Path
+
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "designcalc" / "pint"
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=str(base))
+    except Exception:  # a read-only home, a cache written by another version: no cache
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+ureg = _registry()
 Q_ = ureg.Quantity
 
 #: kind -> (SI unit string, description used in error messages)
