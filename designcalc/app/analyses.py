@@ -19,12 +19,39 @@ from ..errors import InputError
 from .results import ChainResult, ModalResult, Result, RunupResult, SizingResult, StepResult, runup_row
 
 
+#: model kind -> the methods of its ``simulate`` analysis (``--method``; default: the case's
+#: ``[simulation] solver``) and what each is
+SIMULATE_METHODS = {
+    "sdof-step": {"exact": "piecewise closed-form solution", "reference": "event-located ODE integration",
+                  "regularized": "Krak 2016, Eq. 19"},
+    "chain": {"exact": "matrix-exponential fast path: exact between events, no energy balance, polynomial "
+                       "inputs only", "reference": "event-located DOP853 with the energy balance"},
+}
+
+
+def check_method(case, method: str | None) -> None:
+    """Refuse a ``simulate`` method that does not apply to the case (:data:`SIMULATE_METHODS`; a
+    chain's ``exact`` needs polynomial inputs), naming ``--method``; called before anything is
+    computed or written."""
+    if method is None or case.info.model not in SIMULATE_METHODS:
+        return
+    kind = case.info.model
+    allowed = SIMULATE_METHODS[kind]
+    if method not in allowed:
+        others = "; ".join(f"{k} cases take {' | '.join(v)}" for k, v in SIMULATE_METHODS.items() if k != kind)
+        raise InputError("--method", method, f"a {kind} case takes --method {' | '.join(allowed)}, or none "
+                                             f"(the case's [simulation] solver); {others}")
+    if kind == "chain" and method == "exact" and not case.model.polynomial_inputs:
+        raise InputError("--method", method, "the chain's exact fast path (matrix exponential) needs polynomial "
+                                             "inputs; a driven inertia with a firing fluctuation needs "
+                                             "--method reference (DOP853), or omit --method")
+
+
 def _simulate_step(case, method: str | None = None):
     from ..sdof.response import run_step_response
 
     sim = case.validated.simulation
-    if method is not None and method not in ("exact", "reference", "regularized"):
-        raise InputError("--method", method, "must be exact, reference or regularized")
+    check_method(case, method)
     return run_step_response(case.model, sim.duration, sim.sample_period, method or sim.solver,
                              sim.displacement_regularization, sim.velocity_regularization)
 
@@ -42,9 +69,7 @@ def _simulate_chain(case, method: str | None = None):
     from ..chain.solver import simulate_chain
 
     sim = case.validated.simulation
-    if method not in (None, "reference", "exact"):
-        raise InputError("--method", method, "chain cases take --method reference (event-located DOP853 "
-                         "with energy bookkeeping) or exact (matrix-exponential fast path), or omit it")
+    check_method(case, method)
     solver = {"reference": "DOP853", "exact": "expm", None: sim.solver}[method]
     return simulate_chain(case.model, sim.duration, sim.sample_period, rtol=sim.rtol, atol=sim.atol,
                           method=solver, max_events=sim.max_events)

@@ -164,6 +164,13 @@ class ChainModel:
         return np.unique(np.concatenate(ks)) if ks else np.zeros(0)
 
     @property
+    def polynomial_inputs(self) -> bool:
+        """Whether every input is polynomial in time between knots (no driven inertia with a firing
+        fluctuation): what the exact matrix-exponential path can propagate."""
+        return not any(i.kind == "driven" and i.motion.order != 0 and np.any(i.motion.amplitudes != 0)
+                       for i in self.inertias)
+
+    @property
     def clutch_indices(self) -> list[int]:
         return [e for e, c in enumerate(self.couplings) if isinstance(c, ClutchDamperCoupling)]
 

@@ -528,15 +528,12 @@ def simulate_chain(model: ChainModel, duration: float, sample_period: float, rto
     """
     t = sample_times(duration, sample_period)
     if method == "auto":
-        method = "DOP853" if any(
-            i.kind == "driven" and i.motion.order != 0 and np.any(i.motion.amplitudes != 0)
-            for i in model.inertias) else "expm"
+        method = "expm" if model.polynomial_inputs else "DOP853"
     if method == "expm":
         track_energy = False  # the exact propagation carries no energy accumulators
-        for i in model.inertias:
-            if i.kind == "driven" and (i.motion.order != 0 and np.any(i.motion.amplitudes != 0)):
-                raise InputError("simulation.solver", "expm", "the exact fast path needs polynomial inputs: a driven "
-                                 "inertia with a firing fluctuation needs DOP853")
+        if not model.polynomial_inputs:
+            raise InputError("simulation.solver", "expm", "the exact fast path needs polynomial inputs: a driven "
+                             "inertia with a firing fluctuation needs DOP853")
     theta, omega, alpha, force, energy, raw, (theta0, omega0) = integrate_at(
         model, t, duration, method=method, rtol=rtol, atol=atol, v_snap=v_snap, max_events=max_events,
         track_energy=track_energy)

@@ -129,6 +129,8 @@ def _register_verbs() -> None:
     from . import diagnose  # noqa: F401
     from . import fit  # noqa: F401
     from . import damper  # noqa: F401
+    from . import cases  # noqa: F401
+    from . import new  # noqa: F401
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -22,7 +22,9 @@ FIT_OUTPUTS = ("damper.toml", "damper_fit.json", "damper_fit.svg")
 PLOT_OUTPUTS = ("damper.svg",)
 
 damper_app = typer.Typer(name="damper", help="Clutch dampers: fit a measured quasi-static loop, plot a case's "
-                                             "damper curves.", no_args_is_help=True)
+                                             "damper curves.\n\nExample: designcalc damper plot "
+                                             "cases/krak2016-single.toml --out out/krak2016-single",
+                         no_args_is_help=True)
 app.add_typer(damper_app, name="damper")
 
 
@@ -48,7 +50,9 @@ def fit(
     stages: str = typer.Option("auto", "--stages", metavar="N|auto",
                                help="Number of stages (linear pieces of T_K), or auto: chosen by BIC."),
 ) -> None:
-    """Fit T_K(θ) and H(θ) to a measured loop: writes damper.toml, damper_fit.json, damper_fit.svg."""
+    """Fit T_K(θ) and H(θ) to a measured loop: writes damper.toml, damper_fit.json, damper_fit.svg.
+
+    Example: designcalc damper fit loop.csv --out out/loop  (loop.csv: your measured loop; none is shipped)"""
     from ..app.damper import damper_toml, fit_document, fit_loop_file
     from ..files.outputs import atomic_write_bytes, atomic_write_text, prepare_output_dir, write_json
     from ..report.damper_plots import loop_fit_figure, svg_bytes
@@ -73,7 +77,9 @@ def plot(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file with a clutch damper."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
 ) -> None:
-    """Draw the quasi-static curves (T_K, T_K ± H) of the case's clutch dampers to damper.svg."""
+    """Draw the quasi-static curves (T_K, T_K ± H) of the case's clutch dampers to damper.svg.
+
+    Example: designcalc damper plot cases/krak2016-single.toml --out out/krak2016-single"""
     from ..app import load_case
     from ..app.damper import case_dampers
     from ..files.outputs import atomic_write_bytes, prepare_output_dir

@@ -49,7 +49,9 @@ def diagnose(
                                                      "torque, u_dot) from the file's CHANNEL, e.g. "
                                                      "omega=ArmVelocity; repeatable."),
 ) -> None:
-    """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it."""
+    """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it.
+
+    Example: designcalc diagnose cases/krak2016-table4.toml --measured-metrics cases/krak2016-table4-measured.toml --out out/diagnose-table4"""
     from ..app import load_case
     from ..app.diagnose import diagnose_case, diagnosis_model, read_runs, vibrometer_geometry
     from ..files.outputs import atomic_write_text, prepare_output_dir, remove_stale, write_json

@@ -33,7 +33,9 @@ def fit(
     dask_scheduler: str = typer.Option(None, "--dask-scheduler", metavar="ADDRESS",
                                        help="Evaluate on this dask.distributed scheduler instead."),
 ) -> None:
-    """Fit case parameters to metric targets (model correlation) or to limits (design to targets)."""
+    """Fit case parameters to metric targets (model correlation) or to limits (design to targets).
+
+    Example: designcalc fit cases/krak2016-table4.toml --targets cases/krak2016-table4-predicted.toml --out out/fit-table4"""
     from ..app import load_case
     from ..files.outputs import atomic_write_text, prepare_output_dir, write_json
     from ..fit import OUTPUTS, fit_file, load_targets

@@ -16,7 +16,9 @@ def modal(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML): chain or sdof-step."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
 ) -> None:
-    """Modal analysis per clutch-damper stage (drive and coast, backlash closed): writes modal.json."""
+    """Modal analysis per clutch-damper stage (drive and coast, backlash closed): writes modal.json.
+
+    Example: designcalc modal cases/li2015-truck-4dof.toml --out out/li2015-truck-4dof"""
     from ..app import load_case, run
     from ..files.outputs import prepare_output_dir, write_json
 

@@ -47,7 +47,9 @@ def report(
     """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out.
 
     With --measured the report includes the model-discrepancy diagnosis of the measured runs; with
-    --fit DIR the fit to targets of 'designcalc fit' (fit.json)."""
+    --fit DIR the fit to targets of 'designcalc fit' (fit.json).
+
+    Example: designcalc report cases/krak2016-single.toml --out out/report-krak2016-single"""
     from ..app import load_case
     from ..files.outputs import prepare_output_dir
     from ..report import REPORT_FILES, write_report

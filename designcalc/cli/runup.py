@@ -21,7 +21,9 @@ def runup(
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
     method: str = typer.Option("fast", "--method", help="Integrator: fast (RK4, located events) | reference (adaptive DOP853)."),
 ) -> None:
-    """Run-up/run-down transient: writes runup.json and timeseries.csv to --out."""
+    """Run-up/run-down transient: writes runup.json and timeseries.csv to --out.
+
+    Example: designcalc runup cases/li2015-fig7-th005.toml --out out/li2015-fig7-th005"""
     from ..app import load_case, run
     from ..errors import InputError
     from ..files.outputs import prepare_output_dir, write_csv, write_json

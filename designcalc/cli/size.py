@@ -44,7 +44,9 @@ def size(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML) with model = \"rig-sizing\"."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
 ) -> None:
-    """Size the step-response rig: writes sizing.json and sizing_grid.csv to --out."""
+    """Size the step-response rig: writes sizing.json and sizing_grid.csv to --out.
+
+    Example: designcalc size cases/krak2016-rig.toml --out out/krak2016-rig"""
     from ..app import load_case, run
     from ..files.cases.common import lookup, parse_loc
     from ..files.outputs import prepare_output_dir, write_csv, write_json

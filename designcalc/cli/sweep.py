@@ -27,7 +27,9 @@ def sweep(
     max_points: int = typer.Option(100_000, "--max-points", metavar="N",
                                    help="Refuse a grid of more points (at most 1,000,000)."),
 ) -> None:
-    """Sweep a case over a grid of values: writes sweep.xlsx and sweep.csv (one row per point) to --out."""
+    """Sweep a case over a grid of values: writes sweep.xlsx and sweep.csv (one row per point) to --out.
+
+    Example: designcalc sweep cases/krak2016-single.toml --vary damper.hysteresis_scale=0.5:2:7 --out out/sweep-friction"""
     from ..sweep import OUTPUTS, parse_vary, run_sweep
 
     if jobs is not None and jobs < 1:
