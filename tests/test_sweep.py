@@ -308,3 +308,29 @@ def test_runup_batch_rows_match_the_analysis():
                 assert abs(row[k] - v) <= tol, k
             else:
                 assert row[k] == v or (math.isnan(v) and math.isnan(row[k])), k
+
+
+def test_chunks_follow_the_cost_per_point():
+    """One point first; then about Chunker.TARGET seconds of work per chunk (the cost per point a
+    running mean), at most MAX_POINTS, and with several workers at most an even share of what is
+    left; every point exactly once."""
+    chunks = sw.Chunker(range(1000), workers=2, total=1000)
+    first = chunks.next()
+    assert first == [0]
+    chunks.record(1, 0.01)  # 10 ms per point -> 25 points per 0.25 s
+    assert len(chunks.next()) == 25
+    chunks.record(25, 25 * 1e-5)
+    assert chunks.size() == int(sw.Chunker.TARGET / (0.5 * (0.01 + 1e-5)))
+    seen = first + list(range(1, 26))
+    while chunk := chunks.next():
+        seen += chunk
+    assert seen == list(range(1000))
+    cheap = sw.Chunker(range(10_000))
+    cheap.record(1, 1e-7)
+    assert cheap.size() == sw.Chunker.MAX_POINTS
+    shared = sw.Chunker(range(100), workers=2, total=100)
+    shared.record(1, 1e-7)
+    assert shared.size() == 25  # 100 points left, 2 workers: at most a quarter per chunk
+    slow = sw.Chunker(range(10))
+    slow.record(1, 1.0)  # slower than the target: one point per chunk
+    assert slow.size() == 1
