@@ -1,7 +1,7 @@
 """Property tests over random valid damper curves (hypothesis)."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from designcalc.elements.damper import ClutchDamper
@@ -85,6 +85,12 @@ def test_no_nan_and_no_energy_created_after_the_ramp(model):
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models())
 def test_exact_and_reference_agree(model):
+    # Known limit of the reference (not of the exact solver): a torque step at the rounding level
+    # of the torque scale (seen: 2.2e-16 N*m on an undamped, frictionless linear spring at rest on
+    # a breakpoint) leaves an oscillation of ~1e-19 rad across the breakpoint that scipy's event
+    # finder cannot step past ("stalled", an honest SimulationError). Such steps are skipped here.
+    T = model.excitation.torques
+    assume(T[0] == T[-1] or abs(T[-1] - T[0]) > 1e-9 * max(abs(float(model.damper.elastic_torques[-1])), 1.0))
     a = run_step_response(model, 0.2, 5e-4)
     b = run_step_response(model, 0.2, 5e-4, method="reference")
     scale = max(np.ptp(a.theta), 1e-6)
