@@ -52,8 +52,8 @@ def test_a_kernel_starts_as_python_and_is_promoted_when_hot(kernels, monkeypatch
     expected = float(np.sum(0.5 * a * a + 1.0))
     assert kernels.outer(a) == pytest.approx(expected, rel=1e-15)
     assert not kernels.outer.compiled and kernels.outer.python_seconds > 0
-    monkeypatch.setattr(_jit, "WARM_SECONDS", 0.0)
-    monkeypatch.setattr(_jit, "COLD_SECONDS", 0.0)
+    for name in ("WARM_SECONDS", "WARM_SECONDS_LOADED", "COLD_SECONDS"):  # numba may be imported already
+        monkeypatch.setattr(_jit, name, 0.0)
     kernels.outer(a)  # this call's time crosses the threshold: later calls are compiled
     assert kernels.outer.compiled
     # the compiled caller calls the callee's dispatcher (its globals hold numba's dispatcher)
