@@ -5,29 +5,19 @@ its fit (:func:`loop_fit_figure`) and the quasi-static curves of a case's damper
 
 from __future__ import annotations
 
-import io
 import math
-import re
 
 import numpy as np
 
-from .figures import literal, pyplot
+from .figures import literal, pyplot, svg_text
 from .sections.damper import loop_range
 
 DEG = 180.0 / math.pi
 
 
 def svg_bytes(fig) -> bytes:
-    """The figure as a stand-alone SVG file (text as paths, no date: reproducible); closes it."""
-    plt = pyplot()
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, format="svg", bbox_inches="tight",
-                    metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
-    finally:
-        plt.close(fig)
-    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", buf.getvalue().decode("utf-8"), flags=re.S)
-    return svg.encode("utf-8")
+    """The figure as a stand-alone SVG file (:func:`.figures.svg_text`, UTF-8); closes it."""
+    return svg_text(fig).encode("utf-8")
 
 
 def _curves(ax, damper, lo: float, hi: float, label_prefix: str = "") -> None:

@@ -43,8 +43,9 @@ def literal(text) -> str:
     return str(text).replace("$", r"\$")
 
 
-def svg_data_uri(fig) -> str:
-    """Render a matplotlib figure to an SVG ``data:`` URI and close it."""
+def svg_text(fig) -> str:
+    """A matplotlib figure as SVG text without date, creator or metadata block (reproducible);
+    closes the figure."""
     plt = pyplot()
     buf = io.BytesIO()
     try:
@@ -52,11 +53,14 @@ def svg_data_uri(fig) -> str:
                     metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
     finally:
         plt.close(fig)
-    svg = buf.getvalue().decode("utf-8")
-    # drop the DOCTYPE (a DTD address) and any RDF metadata block: the SVG keeps only its
-    # namespace declarations, which are names, not resources to fetch
-    svg = re.sub(r"<!DOCTYPE[^>]*>\s*", "", svg)
-    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    return re.sub(r"<metadata>.*?</metadata>\s*", "", buf.getvalue().decode("utf-8"), flags=re.S)
+
+
+def svg_data_uri(fig) -> str:
+    """Render a matplotlib figure to an SVG ``data:`` URI and close it."""
+    # drop the DOCTYPE (a DTD address) as well: the SVG keeps only its namespace declarations,
+    # which are names, not resources to fetch
+    svg = re.sub(r"<!DOCTYPE[^>]*>\s*", "", svg_text(fig))
     return "data:image/svg+xml;base64," + base64.b64encode(svg.encode("utf-8")).decode("ascii")
 
 
