@@ -171,24 +171,26 @@ def test_tdms_time_channel_in_ms(tmp_path):
     assert np.max(np.abs(m.alpha - ref.alpha)) <= 2 * TOL32 * w / DT
 
 
-def test_mdf_channel_groups_on_other_time_bases_are_resampled_onto_the_velocity(tmp_path):
-    """ω at 2 kHz in one group, the torque ramp at 500 Hz in another: the torque is interpolated
+def test_mdf_motion_groups_on_other_time_bases_are_resampled_onto_the_velocity(tmp_path):
+    """ω at 2 kHz in one group, θ (a ramp 0.2 + 0.5 t [rad]) at 500 Hz in another: θ is interpolated
     onto ω's time base (exact for a ramp, to rounding), the samples past its last one cut off."""
     asammdf = pytest.importorskip("asammdf", reason="MDF files need asammdf (designcalc[records])")
     f = si_frame()
     t = f.t.to_numpy()
+    ramp = 0.2 + 0.5 * t
     mdf = asammdf.MDF()
     mdf.append([asammdf.Signal(f.omega.to_numpy(), t, unit="rad/s", name="ArmVelocity")])
-    mdf.append([asammdf.Signal(f.torque.to_numpy()[::4], t[::4], unit="N*m", name="Torque")])
+    mdf.append([asammdf.Signal(ramp[::4], t[::4], unit="rad", name="Angle")])
     mdf.save(tmp_path / "two.mf4", overwrite=True)
     mdf.close()
-    m = read_measured(tmp_path / "two.mf4", channels={"omega": "ArmVelocity", "torque": "Torque"})
-    assert any("resampled onto it by linear interpolation" in w and "torque" in w for w in m.warnings)
+    m = read_measured(tmp_path / "two.mf4", channels={"omega": "ArmVelocity", "theta": "Angle"})
+    assert any("resampled onto it by linear interpolation" in w and "theta" in w for w in m.warnings)
     assert any("trailing incomplete rows cut off" in w for w in m.warnings)
     n = len(m.t)
     assert n == N - 3 and np.array_equal(m.t, t[:n]) and np.array_equal(m.omega, f.omega.to_numpy()[:n])
-    # a ramp interpolated linearly: the roundings of the interpolation weights, a few ulp of 400 N·m
-    assert np.max(np.abs(m.torque - f.torque.to_numpy()[:n])) <= 64 * EPS * 400
+    # a ramp interpolated linearly: the roundings of the interpolation weights, a few ulp of 0.6 rad
+    assert np.max(np.abs(m.theta - ramp[:n])) <= 64 * EPS * 0.6
+    assert m.torque is None and m.torque_time is None
 
 
 def test_several_groups_on_one_time_base_are_not_resampled(tmp_path):
@@ -202,6 +204,7 @@ def test_several_groups_on_one_time_base_are_not_resampled(tmp_path):
     mdf.close()
     m = read_measured(tmp_path / "two.mf4", initial_angle=0.25)
     assert not m.warnings and np.array_equal(m.torque, f.torque.to_numpy())
+    assert m.torque_time is None and m.torque_t is m.t  # the torque shares the velocity's time base
 
 
 # ------------------------------------------------------------------ units in CSV headers
@@ -433,9 +436,9 @@ def test_a_damaged_binary_file_is_refused(tmp_path, name, data, what):
 
 @pytest.mark.parametrize("suffix", [".mf4", ".tdms"])
 @pytest.mark.parametrize("keep", [16, 100, 0.5, -10])
-def test_a_truncated_binary_file_is_refused_or_read_quietly(tmp_path, capsys, suffix, keep):
+def test_a_truncated_binary_file_is_refused_quietly(tmp_path, capsys, suffix, keep):
     """The libraries log (npTDMS) or print from a destructor (asammdf) on a damaged file: none of it
-    reaches stderr; it is a refusal in one line or a warning of the measurement."""
+    reaches stderr; it is a refusal in one line."""
     import gc
 
     f = si_frame()
@@ -447,11 +450,9 @@ def test_a_truncated_binary_file_is_refused_or_read_quietly(tmp_path, capsys, su
     data = path.read_bytes()
     cut = tmp_path / f"cut{suffix}"
     cut.write_bytes(data[:int(keep * len(data)) if isinstance(keep, float) else keep])
-    try:
-        m = read_measured(cut)
-        assert suffix == ".tdms" and any(w.startswith("TDMS reader: ") for w in m.warnings)
-    except InputError as e:
-        assert "\n" not in str(e) and str(cut) in str(e)
+    with pytest.raises(InputError) as e:
+        read_measured(cut)
+    assert "\n" not in str(e.value) and str(cut) in str(e.value) and "the file is truncated" in str(e.value)
     gc.collect()
     assert capsys.readouterr().err == ""
 
@@ -492,3 +493,340 @@ def test_diagnose_an_mdf_record_with_channel_options(tmp_path, capsys):
     lines = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and "it has: ArmVelocity, DriveTorque" in lines[0]
     assert not (tmp_path / "e").exists()
+
+
+# ------------------------------------------------------------------ European spreadsheet CSV
+def european(frame) -> str:
+    """``frame`` as a spreadsheet with a European locale writes it: ``;`` between the fields, a
+    decimal comma (each value the shortest repr of its float64, so it reads back exactly)."""
+    rows = [";".join(frame.columns)]
+    rows += [";".join(repr(float(v)).replace(".", ",") for v in row) for row in frame.itertuples(index=False)]
+    return "\n".join(rows) + "\n"
+
+
+@pytest.mark.parametrize("bom", [False, True])
+def test_a_european_spreadsheet_csv_reads_to_the_same_arrays(tmp_path, bom):
+    """The same record as a comma CSV, as ``;`` with a decimal comma (with and without a UTF-8 BOM,
+    the exponents of the small values written ``-3,2E-4`` style) and as ``;`` with decimal points:
+    identical arrays; the separator and the decimal mark are noted."""
+    f = si_frame().assign(torque=lambda d: 1e-7 * d.torque)  # values like 1,04e-05: a decimal comma and an exponent
+    f.columns = ["t [s]", "theta [rad]", "omega [deg/s]", "alpha", "torque [kN*m]"]
+    f["omega [deg/s]"] = f["omega [deg/s]"] / FACTOR["deg/s"]
+    ref = read_measured(write_csv(tmp_path, f, "comma.csv"))
+    assert not ref.warnings
+    text = european(f)
+    assert "\n-0,0095;" in text and ";4,158e-05\n" in text  # a decimal comma, an exponent
+    path = tmp_path / "euro.csv"
+    path.write_bytes(("\ufeff" if bom else "").encode() + text.replace("e-", "E-").encode())
+    before = digest(path)
+    m = read_measured(path)
+    assert_same(m, ref)
+    for name in ("t", "theta", "omega", "alpha", "torque"):
+        assert np.array_equal(getattr(m, name), getattr(ref, name)), name
+    assert m.warnings == (("CSV: ';' field separator and decimal comma detected (a spreadsheet with a European "
+                           "locale); the numbers were read with ',' as the decimal mark"),)
+    assert digest(path) == before
+    points = write_csv(tmp_path, f, "points.csv")
+    points.write_text(points.read_text().replace(",", ";"))
+    m = read_measured(points)
+    for name in ("t", "theta", "omega", "alpha", "torque"):
+        assert np.array_equal(getattr(m, name), getattr(ref, name)), name
+    assert m.warnings == ("CSV: ';' field separator detected; the numbers were read with '.' as the decimal mark",)
+
+
+def test_a_hand_written_european_csv():
+    """The brief's own cells: ``0,00078;12,5;-3,2E-4`` read as 0.00078, 12.5, -0.00032."""
+    import tempfile
+
+    rows = ["t;omega;torque"] + [f"{i * 0.00078!r};12,5;-3,2E-4".replace(".", ",") for i in range(100)]
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "hand.csv"
+        path.write_text("\n".join(rows) + "\n")
+        m = read_measured(path, initial_angle=0.0)
+    assert m.t[1] == 0.00078 and np.all(m.omega == 12.5) and np.all(m.torque == -3.2e-4)
+    assert any("decimal comma detected" in w for w in m.warnings)
+
+
+@pytest.mark.parametrize("decimal, cell, what", [
+    (",", "1.234,5", ("a number with both '.' and ',' is ambiguous (a thousands separator is not read); write it "
+                      "with one decimal mark and no thousands separator, e.g. 1234,5")),
+    (",", "12.5", ("a number with a decimal point in a ';'-separated file whose numbers start with the other mark "
+                   "('-0,01' in column 't', row 2)")),
+    (".", "12,5", ("a number with a decimal comma in a ';'-separated file whose numbers start with the other mark "
+                   "('-0.01' in column 't', row 2)")),
+])
+def test_an_ambiguous_european_csv_is_refused_in_one_line(tmp_path, capsys, decimal, cell, what):
+    """A thousands separator, or one decimal mark among the other: one line naming the file, the
+    column, the row and the cell; exit 2 from the command line."""
+    f = si_frame()[["t", "omega"]]
+    text = european(f).splitlines()
+    if decimal == ".":
+        text = [line.replace(",", ".") for line in text]
+    text[41] = f"{text[41].split(';')[0]};{cell}"  # data row 40: row 42 of the file
+    path = tmp_path / "bad.csv"
+    path.write_text("\n".join(text) + "\n")
+    with pytest.raises(InputError) as e:
+        read_measured(path)
+    msg = str(e.value)
+    assert "\n" not in msg and str(path) in msg and e.value.field == "omega[40]" and e.value.value == cell
+    assert f": row 42 of the file: {what}" in msg, msg
+    code = main(["diagnose", str(CASE), "--measured", str(path), "--out", str(tmp_path / "d")])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "bad.csv" in lines[0] and "omega[40]" in lines[0]
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_comma_csv_with_a_semicolon_in_a_name_stays_a_comma_csv(tmp_path):
+    f = si_frame()[["t", "omega"]].assign(**{"note;x": 1.0})
+    m = read_measured(write_csv(tmp_path, f, "names.csv"), initial_angle=0.0)
+    assert np.array_equal(m.omega, f.omega.to_numpy()) and not any("CSV:" in w for w in m.warnings)
+
+
+# ------------------------------------------------------------------ truncated or inconsistent MDF / TDMS
+def two_segment_tdms(path, f) -> Path:
+    """ω and the torque ramp as waveforms (unit_string, wf_increment), in two segments of N samples."""
+    nptdms = pytest.importorskip("nptdms", reason="TDMS files need npTDMS (designcalc[records])")
+    wf = {"wf_increment": DT, "wf_start_offset": float(f.t[0])}
+    with nptdms.TdmsWriter(path) as writer:
+        writer.write_segment([tdms_channel("Rig", "omega", f.omega.to_numpy(), "rad/s", **wf),
+                              tdms_channel("Rig", "torque", f.torque.to_numpy(), "N*m", **wf)])
+        writer.write_segment([nptdms.ChannelObject("Rig", "omega", f.omega.to_numpy()),
+                              nptdms.ChannelObject("Rig", "torque", f.torque.to_numpy())])
+    return path
+
+
+def test_tdms_truncated_anywhere_is_refused(tmp_path, capsys):
+    """Two segments of 2 x 1600 float64 each (lead-in 28 bytes, metadata, 25,600 bytes of data): a
+    cut in a lead-in, in the metadata or in the data is refused, naming the channel and its
+    samples where they are known; the whole file reads without a warning or any output."""
+    f = si_frame()
+    path = two_segment_tdms(tmp_path / "run.tdms", f)
+    whole = read_measured(path, initial_angle=0.25)
+    assert len(whole.t) == 2 * N and not whole.warnings
+    data = path.read_bytes()
+    first = 28 + int.from_bytes(data[12:20], "little")  # the first segment: its lead-in says how long it is
+    assert first < len(data) and data[first:first + 4] == b"TDSm"
+    data_start = first - 2 * 8 * N
+    cases = {10: "cut off in its lead-in (10 of 28 bytes in the file)",
+             100: "the segment at byte 0 is cut off in its metadata (100 of",
+             data_start + 8 * 1203: f"1203 of {N} samples of channel 'Rig/omega' present (the segment at byte 0 "
+                                    f"announces {16 * N} bytes of data, {8 * 1203} are in the file)",
+             first - 1: f"{N - 1} of {N} samples of channel 'Rig/torque' present",
+             first + 27: f"the segment at byte {first} is cut off in its lead-in (27 of 28 bytes in the file)",
+             len(data) - 8 * (N + 3): f"{2 * N - 3} of {2 * N} samples of channel 'Rig/omega' present",
+             len(data) - 1: f"{2 * N - 1} of {2 * N} samples of channel 'Rig/torque' present"}
+    capsys.readouterr()
+    for keep, what in cases.items():
+        cut = tmp_path / f"cut{keep}.tdms"
+        cut.write_bytes(data[:keep])
+        with pytest.raises(InputError) as e:
+            read_measured(cut)
+        msg = str(e.value)
+        assert "\n" not in msg and str(cut) in msg and "the file is truncated: " in msg and what in msg, msg
+    assert capsys.readouterr().err == ""
+
+
+def test_tdms_segment_never_completed_is_refused(tmp_path):
+    """A writer that stopped leaves the segment length 0xFFFFFFFFFFFFFFFF: refused."""
+    f = si_frame()
+    path = write_tdms(tmp_path / "run.tdms", [tdms_channel("Rig", "omega", f.omega.to_numpy(), "rad/s",
+                                                           wf_increment=DT, wf_start_offset=0.0)])
+    data = bytearray(path.read_bytes())
+    data[12:20] = b"\xff" * 8
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError) as e:
+        read_measured(path)
+    assert "the file is truncated: the segment at byte 0 was never completed" in str(e.value)
+
+
+def test_diagnose_a_truncated_tdms_exits_2_in_one_line(tmp_path, capsys):
+    f = si_frame()
+    data = two_segment_tdms(tmp_path / "run.tdms", f).read_bytes()
+    cut = tmp_path / "truncated.tdms"
+    cut.write_bytes(data[:len(data) - 1000])
+    before = digest(cut)
+    capsys.readouterr()
+    code = main(["diagnose", str(CASE), "--measured", str(cut), "--out", str(tmp_path / "d")])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1, lines
+    assert "truncated.tdms" in lines[0] and "the file is truncated: " in lines[0] and "Traceback" not in lines[0]
+    assert not (tmp_path / "d").exists() and digest(cut) == before
+
+
+def mdf_blocks(data: bytes) -> dict[str, list[int]]:
+    """MDF 4 block id (``DG``, ``CG``, ``DT``...) -> the byte positions of such blocks."""
+    import re
+
+    found: dict[str, list[int]] = {}
+    for m in re.finditer(rb"##[A-Z]{2}", data):
+        found.setdefault(m.group()[2:].decode(), []).append(m.start())
+    return found
+
+
+def data_last_mf4(path, f) -> tuple[Path, int]:
+    """An MF4 file (asammdf) whose data block comes last, as a logger that streams writes it:
+    asammdf writes the data blocks first, so the DT block of data group 0 is copied to the end and
+    the group's data link pointed at the copy. Returns the file and the copy's position."""
+    src = write_mdf(path.with_name("src.mf4"), f.t.to_numpy(), {"omega": (f.omega.to_numpy(), "rad/s"),
+                                                                 "torque": (f.torque.to_numpy(), "N*m")})
+    data = bytearray(src.read_bytes())
+    dg = mdf_blocks(bytes(data))["DG"][0]
+    link = int.from_bytes(data[dg + 40:dg + 48], "little")  # dg_data: the third link after the 24-byte header
+    length = int.from_bytes(data[link + 8:link + 16], "little")
+    assert data[link:link + 4] == b"##DT" and length == 24 + 3 * 8 * N
+    data += bytes(-len(data) % 8)
+    new = len(data)
+    data += data[link:link + length]
+    data[dg + 40:dg + 48] = new.to_bytes(8, "little")
+    path.write_bytes(bytes(data))
+    return path, new
+
+
+def test_mf4_truncated_anywhere_is_refused(tmp_path, capsys):
+    """asammdf writes the data first and the channel metadata last: a cut anywhere is refused by the
+    block structure; with the data block last (a streaming logger), a cut in it is refused naming
+    the data group. Nothing reaches stderr (asammdf's destructor would print)."""
+    import gc
+
+    pytest.importorskip("asammdf", reason="MDF files need asammdf (designcalc[records])")
+    f = si_frame()
+    path, dt = data_last_mf4(tmp_path / "last.mf4", f)
+    m = read_measured(path, initial_angle=0.25)
+    assert np.array_equal(m.omega, f.omega.to_numpy()) and not m.warnings
+    plain = (tmp_path / "src.mf4").read_bytes()
+    data = path.read_bytes()
+    capsys.readouterr()
+    for source, keep, what in ((plain, 40, "40 bytes, less than its 64-byte identification block"),
+                               (plain, 100, "the header block at byte 64 (104 bytes) is cut off"),
+                               (plain, len(plain) // 2, "data group 0 at byte"),
+                               (plain, len(plain) - 1, "is cut off"),
+                               (data, dt + 1000, (f"the data block of data group 0 at byte {dt} ({24 + 24 * N} "
+                                                  "bytes) is cut off, 1000 bytes of it are in the file")),
+                               (data, len(data) - 1, "the data block of data group 0")):
+        cut = tmp_path / f"cut{keep}.mf4"
+        cut.write_bytes(source[:keep])
+        with pytest.raises(InputError) as e:
+            read_measured(cut)
+        msg = str(e.value)
+        assert "\n" not in msg and str(cut) in msg and "the file is truncated: " in msg and what in msg, msg
+    gc.collect()
+    assert capsys.readouterr().err == ""
+
+
+def test_mf4_cycle_count_beyond_the_samples_is_refused(tmp_path):
+    """A channel group that announces 2561 cycles with a data block of 1600 records: refused as
+    truncated, naming the channel, the samples present and the group."""
+    f = si_frame()
+    path = write_mdf(tmp_path / "run.mf4", f.t.to_numpy(), {"omega": (f.omega.to_numpy(), "rad/s")})
+    data = bytearray(path.read_bytes())
+    cg = mdf_blocks(bytes(data))["CG"][0]
+    links = int.from_bytes(data[cg + 16:cg + 24], "little")
+    at = cg + 24 + 8 * links + 8  # cg_record_id, then cg_cycle_count
+    assert int.from_bytes(data[at:at + 8], "little") == N
+    data[at:at + 8] = (2561).to_bytes(8, "little")
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError) as e:
+        read_measured(path)
+    assert f"the file is truncated: {N} of 2561 samples of channel 'time' present (channel group 0 announces " \
+           "2561 cycles)" in str(e.value)
+
+
+def test_a_channel_longer_than_its_time_channel_is_refused(tmp_path):
+    f = si_frame()
+    path = write_tdms(tmp_path / "run.tdms", [tdms_channel("Rig", "t", f.t.to_numpy()[:-5], "s"),
+                                              tdms_channel("Rig", "omega", f.omega.to_numpy(), "rad/s")])
+    with pytest.raises(InputError) as e:
+        read_measured(path)
+    assert e.value.field == "omega" and f"has {N} samples but its time base 't' has {N - 5}" in str(e.value)
+
+
+# ------------------------------------------------------------------ the torque on its own time base
+TORQUE_START = -37 * DT  # [s] the torque group starts before the velocity (at -20 DT) ...
+TORQUE_COUNT = 700  # ... and, every 2 DT, ends before it (at 1362 DT against 1579 DT)
+
+
+def torque_at_half_rate():
+    """The torque's own time base [s] (half the velocity's rate) and its values: a ramp with white
+    noise (seeded), whose second differences interpolation would smooth away."""
+    tt = TORQUE_START + 2 * DT * np.arange(TORQUE_COUNT)
+    rng = np.random.default_rng(5)
+    return tt, 100 + 400 * tt + rng.normal(0, 2.0, TORQUE_COUNT)
+
+
+def check_own_torque(m, f, tt, torque, factor=1.0):
+    assert np.array_equal(m.t, f.t.to_numpy()) and np.array_equal(m.omega, f.omega.to_numpy())  # nothing cut
+    assert m.torque_time is not None and m.torque_t is m.torque_time
+    assert np.array_equal(m.torque_time, tt)
+    if factor == 1.0:
+        assert np.array_equal(m.torque, torque)
+    else:  # stored in kN*m: divided then multiplied by 1e3, two roundings
+        assert np.max(np.abs(m.torque - torque)) <= TOL64 * np.max(np.abs(torque))
+    assert f"torque kept on its own time base ({TORQUE_COUNT} samples every {2 * DT:.6g} s), not interpolated" \
+        in m.warnings
+    assert not any("resampled" in w or "cut off" in w for w in m.warnings), m.warnings
+
+
+def test_mf4_torque_at_half_the_velocity_rate_keeps_its_own_time_base(tmp_path):
+    asammdf = pytest.importorskip("asammdf", reason="MDF files need asammdf (designcalc[records])")
+    f = si_frame()
+    tt, torque = torque_at_half_rate()
+    mdf = asammdf.MDF()
+    mdf.append([asammdf.Signal(f.omega.to_numpy(), f.t.to_numpy(), unit="rad/s", name="ArmVelocity")])
+    mdf.append([asammdf.Signal(torque / 1e3, tt, unit="kN*m", name="Torque")])
+    mdf.save(tmp_path / "two.mf4", overwrite=True)
+    mdf.close()
+    m = read_measured(tmp_path / "two.mf4", channels={"omega": "ArmVelocity", "torque": "Torque"}, initial_angle=0.25)
+    check_own_torque(m, f, tt, torque, factor=1e3)
+    mdf = asammdf.MDF()
+    mdf.append([asammdf.Signal(f.omega.to_numpy(), f.t.to_numpy(), unit="rad/s", name="omega")])
+    mdf.append([asammdf.Signal(torque, tt, unit="N*m", name="torque")])
+    mdf.save(tmp_path / "si.mf4", overwrite=True)
+    mdf.close()
+    check_own_torque(read_measured(tmp_path / "si.mf4", initial_angle=0.25), f, tt, torque)
+
+
+def test_tdms_torque_waveform_at_half_the_velocity_rate_keeps_its_own_time_base(tmp_path):
+    f = si_frame()
+    tt, torque = torque_at_half_rate()
+    path = write_tdms(tmp_path / "two.tdms", [
+        tdms_channel("Rig", "omega", f.omega.to_numpy(), "rad/s", wf_increment=DT, wf_start_offset=float(f.t[0])),
+        tdms_channel("Rig", "torque", torque, "N*m", wf_increment=2 * DT, wf_start_offset=TORQUE_START)])
+    m = read_measured(path, initial_angle=0.25)
+    # the waveform time t_i = wf_start_offset + i wf_increment, as the reader computes it
+    check_own_torque(m, f, TORQUE_START + 2 * DT * np.arange(TORQUE_COUNT), torque)
+    assert np.max(np.abs(m.torque_time - tt)) <= 4 * EPS  # and the written one, to rounding
+
+
+def test_the_torque_time_base_is_checked_and_repaired_as_the_main_one(tmp_path):
+    """Missing values filled, a non-uniform torque time resampled onto its own median step, too few
+    torque samples and a gap refused, each naming torque_t (or torque)."""
+    asammdf = pytest.importorskip("asammdf", reason="MDF files need asammdf (designcalc[records])")
+    f = si_frame()
+
+    def read(tt, torque):
+        mdf = asammdf.MDF()
+        mdf.append([asammdf.Signal(f.omega.to_numpy(), f.t.to_numpy(), unit="rad/s", name="omega")])
+        mdf.append([asammdf.Signal(torque, tt, unit="N*m", name="torque")])
+        mdf.save(tmp_path / "t.mf4", overwrite=True)
+        mdf.close()
+        return read_measured(tmp_path / "t.mf4", initial_angle=0.25)
+
+    tt, torque = torque_at_half_rate()
+    gap = torque.copy()
+    gap[300] = np.nan
+    m = read(tt, gap)
+    assert any(w.startswith("torque: 1 missing values filled") for w in m.warnings)
+    assert m.torque[300] == pytest.approx(0.5 * (torque[299] + torque[301]), rel=1e-15)
+    wobbly = tt.copy()
+    wobbly[1::2] += 0.1 * DT
+    m = read(wobbly, 100 + 400 * wobbly)
+    assert any(w.startswith("torque_t: non-uniform time steps") for w in m.warnings)
+    assert np.allclose(np.diff(m.torque_time), np.median(np.diff(wobbly)), rtol=1e-9, atol=0)
+    assert np.allclose(m.torque, 100 + 400 * m.torque_time, rtol=1e-13, atol=0)  # a ramp: exact to rounding
+    with pytest.raises(InputError) as e:
+        read(tt[:30], torque[:30])
+    assert e.value.field == "torque_t" and "too few samples" in e.value.allowed
+    holed = np.concatenate([tt[:300], tt[320:]])
+    with pytest.raises(InputError) as e:
+        read(holed, np.concatenate([torque[:300], torque[320:]]))
+    assert e.value.field == "torque_t[300]" and "gap" in e.value.allowed

@@ -49,9 +49,18 @@ Checks and repairs, the same for every format (every repair is recorded in
   ``theta`` and ``omega`` (or ``omega`` and ``alpha``) their consistency decides (a ratio near
   180/π). A column with a unit in the file is never guessed.
 
-Channels on different time bases (MDF channel groups, TDMS waveforms of different rates) are
-resampled onto the time base of the angular velocity (else θ, else α) by linear interpolation,
-with a warning (:mod:`designcalc.files.records`).
+Channels on different time bases (MDF channel groups, TDMS waveforms of different rates): the
+motion channels are resampled onto the time base of the angular velocity (else θ, else α) by
+linear interpolation, with a warning (:mod:`designcalc.files.records`). The torque is never
+interpolated: on a time base of its own it stays on it (:attr:`Measurement.torque_time`, with a
+warning), which gets the same checks and repairs as the main one (missing values, sorting,
+repeated stamps, non-uniform steps, too few samples); neither time base is cut to the other's
+span.
+
+A CSV file separated by ``;`` (a spreadsheet with a European locale) is read with the decimal
+mark its numbers use (a decimal comma, ``0,00078``), with a warning; mixed decimal marks and
+numbers with a thousands separator (``1.234,5``) are refused. A truncated MDF or TDMS file (fewer
+samples than its metadata announces) is refused.
 
 Missing signals are derived (and marked as derived in :attr:`Measurement.derived`): θ by
 trapezoidal integration of ω from θ(0) (this drifts: the integration accumulates the velocity
@@ -86,6 +95,10 @@ COLUMN_KINDS = {"t": "time", "theta": "angle", "omega": "angular_velocity", "alp
 ALIASES = {"torque": ("excitation",)}
 #: the channel whose time base the others are put on, in order of preference (the velocity first)
 REFERENCE = ("omega", "u_dot", "theta", "alpha", "torque")
+#: the channels kept on their own time base when it is not the reference's (never interpolated)
+OWN_TIME = ("torque",)
+#: the name of the torque's own time base in messages
+TORQUE_TIME = "torque_t"
 QUARTER_TURN = 0.5 * math.pi  # [rad] larger swings cannot be a damper twist: the column is in degrees
 
 
@@ -140,7 +153,8 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
         Naming the file, the column (and the row, where one is at fault) and what is allowed.
     """
     source = str(path)
-    record = read_record(path, KNOWN[1:], time="t", channels=channels, aliases=ALIASES, reference=REFERENCE)
+    record = read_record(path, KNOWN[1:], time="t", channels=channels, aliases=ALIASES, reference=REFERENCE,
+                         own=OWN_TIME)
     found = record.columns
     present = [c for c in SIGNALS if c in found]
     if "u_dot" in found and geometry is None and not present:
@@ -150,85 +164,23 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
         raise InputError("(columns)", list(record.channels),
                          "at least one of theta [rad], omega [rad/s], alpha [rad/s^2] is required", source)
     warnings: list[str] = list(record.notes)
-    use = ["t"] + present + [c for c in ("torque", "u_dot") if c in found]
+    own_torque = "torque" in found and "torque" in record.times
+    use = ["t"] + present + [c for c in ("torque", "u_dot") if c in found and not (c == "torque" and own_torque)]
     if "u_dot" in use and geometry is None:
         use.remove("u_dot")
         warnings.append("u_dot ignored: no vibrometer geometry was given")
-    data = {}
     explicit = set()  # columns with a unit in the file: converted, never guessed
-    for c in use:
-        column = record.time if c == "t" else found[c]
-        if column.garbled is not None:  # text that is neither a number nor a missing-value mark: a corrupt file
-            i, text = column.garbled
-            raise InputError(f"{c}[{i}]", text, f"is not a number ({record.where(i)}; "
-                             "a missing value is an empty cell or NaN)", source)
-        factor = unit_factor(column.unit, COLUMN_KINDS[c], c, source, column.channel)
-        values = column.values * factor if factor != 1.0 else column.values
-        if column.unit is not None:
-            explicit.add(c)
-        big = np.nonzero(np.isfinite(values) & (np.abs(values) > MAX_MAGNITUDE))[0]
-        if len(big):
-            i = int(big[0])
-            raise InputError(f"{c}[{i}]", float(values[i]), f"is beyond ±{MAX_MAGNITUDE:g} (SI): not a measured "
-                             "value of a rig", source)
-        data[c] = values
-    n0 = len(data["t"])
-    if n0 < MIN_SAMPLES:
-        raise InputError("t", n0, f"too few samples: at least {MIN_SAMPLES} are needed", source)
-
-    # --- NaN: time first (a row without a time cannot be placed), then the signals
+    data = {c: _si(c, record.time if c == "t" else found[c], record, source, explicit) for c in use}
+    data = _repair(data, use, source, warnings, record.where)
     t = data["t"]
-    bad_t = ~np.isfinite(t)
-    if np.any(bad_t):
-        if np.count_nonzero(bad_t) > 0.01 * n0:
-            i = int(np.nonzero(bad_t)[0][0])
-            raise InputError(f"t[{i}]", float("nan"), f"{np.count_nonzero(bad_t)} missing time values; "
-                                                      "at most 1 % of the rows can be dropped", source)
-        warnings.append(f"t: {np.count_nonzero(bad_t)} rows without a time value dropped")
-        data = {c: v[~bad_t] for c, v in data.items()}
-    # leading / trailing NaN in any used column: cut
-    finite_all = np.all([np.isfinite(v) for v in data.values()], axis=0)
-    first = int(np.argmax(finite_all)) if np.any(finite_all) else len(finite_all)
-    last = len(finite_all) - int(np.argmax(finite_all[::-1])) if np.any(finite_all) else 0
-    if last - first < MIN_SAMPLES:
-        raise InputError("t", source, f"fewer than {MIN_SAMPLES} complete rows", source)
-    if first > 0 or last < len(finite_all):
-        warnings.append(f"{first} leading and {len(finite_all) - last} trailing incomplete rows cut off")
-        data = {c: v[first:last] for c, v in data.items()}
-    for c in use[1:]:
-        data[c] = _fill_gaps(c, data[c], source, warnings, record.where)
-
-    # --- time base: sorted, unique, uniform
-    t = data["t"]
-    dt = np.diff(t)
-    if np.any(dt < 0):
-        order = np.argsort(t, kind="stable")
-        data = {c: v[order] for c, v in data.items()}
-        warnings.append(f"t: time was not increasing ({int(np.count_nonzero(dt < 0))} steps back); "
-                        "rows sorted by time")
-        t = data["t"]
-        dt = np.diff(t)
-    if np.any(dt == 0):
-        keep = np.concatenate([[True], dt > 0])
-        warnings.append(f"t: {int(np.count_nonzero(~keep))} repeated time stamps; the first sample of each kept")
-        data = {c: v[keep] for c, v in data.items()}
-        t = data["t"]
-        dt = np.diff(t)
-    if len(t) < MIN_SAMPLES:
-        raise InputError("t", len(t), f"too few distinct samples: at least {MIN_SAMPLES} are needed", source)
-    step = float(np.median(dt))
-    if np.max(dt) > 5 * step:
-        i = int(np.argmax(dt))
-        raise InputError(f"t[{i + 1}]", float(t[i + 1]),
-                         f"gap of {dt[i]:.6g} s in the time base ({dt[i] / step:.1f} sample periods); "
-                         "at most 5 sample periods can be resampled", source)
-    if np.max(np.abs(dt - step)) > 0.01 * step:
-        n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
-        grid = t[0] + step * np.arange(n)
-        data = {c: (grid if c == "t" else np.interp(grid, t, v)) for c, v in data.items()}
-        warnings.append(f"t: non-uniform time steps ({np.min(dt):.6g} to {np.max(dt):.6g} s); "
-                        f"resampled by linear interpolation onto a uniform grid of {step:.6g} s")
-        t = data["t"]
+    torque_time = None
+    if own_torque:
+        base = {"t": _si("t", record.times["torque"], record, source, field=TORQUE_TIME),
+                "torque": _si("torque", found["torque"], record, source)}
+        base = _repair(base, ["t", "torque"], source, warnings, record.where, TORQUE_TIME)
+        torque_time, data["torque"] = base["t"], base["torque"]
+        warnings.append(f"torque kept on its own time base ({len(torque_time)} samples every "
+                        f"{float(np.median(np.diff(torque_time))):.6g} s), not interpolated")
     if natural_period is not None and t[-1] - t[0] < natural_period:
         raise InputError("t", float(t[-1] - t[0]),
                          f"the record ({t[-1] - t[0]:.6g} s) is shorter than one natural period "
@@ -274,7 +226,94 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
         derived.append("alpha")
     return Measurement(t=t, theta=data["theta"], omega=data["omega"], alpha=data["alpha"],
                        torque=data.get("torque"), measured=tuple(m for m in SIGNALS if m in measured),
-                       derived=tuple(derived), source=source, warnings=tuple(warnings))
+                       derived=tuple(derived), source=source, warnings=tuple(warnings), torque_time=torque_time)
+
+
+def _si(name: str, column, record, source: str, explicit: set | None = None, field: str | None = None) -> np.ndarray:
+    """A column of the record in SI: refuses a garbled cell, a unit of the wrong kind and a value
+    beyond :data:`MAX_MAGNITUDE`; adds ``name`` to ``explicit`` when the file gives its unit.
+    ``field`` names it in messages (default ``name``)."""
+    field = field or name
+    if column.garbled is not None:  # text that is neither a number nor a missing-value mark: a corrupt file
+        i, text = column.garbled
+        raise InputError(f"{field}[{i}]", text, f"is not a number ({record.where(i)}; "
+                         "a missing value is an empty cell or NaN)", source)
+    factor = unit_factor(column.unit, COLUMN_KINDS[name], field, source, column.channel)
+    values = column.values * factor if factor != 1.0 else column.values
+    if column.unit is not None and explicit is not None:
+        explicit.add(name)
+    big = np.nonzero(np.isfinite(values) & (np.abs(values) > MAX_MAGNITUDE))[0]
+    if len(big):
+        i = int(big[0])
+        raise InputError(f"{field}[{i}]", float(values[i]), f"is beyond ±{MAX_MAGNITUDE:g} (SI): not a measured "
+                         "value of a rig", source)
+    return values
+
+
+def _repair(data: dict, use: list[str], source: str, warnings: list[str], where: Callable[[int], str],
+            time: str = "t") -> dict:
+    """Check and repair the columns ``use`` of ``data`` on the time base ``data["t"]`` [s] (see the
+    module docstring): missing values, sorting, repeated stamps, non-uniform steps, too few
+    samples. ``time`` names the time base in messages (``"t"``, or :data:`TORQUE_TIME` for the
+    torque's own); its warnings are appended to ``warnings``."""
+    own = "" if time == "t" else f"{time}: "  # the messages of the main time base as they always were
+    n0 = len(data["t"])
+    if n0 < MIN_SAMPLES:
+        raise InputError(time, n0, f"too few samples: at least {MIN_SAMPLES} are needed", source)
+
+    # --- NaN: time first (a row without a time cannot be placed), then the signals
+    t = data["t"]
+    bad_t = ~np.isfinite(t)
+    if np.any(bad_t):
+        if np.count_nonzero(bad_t) > 0.01 * n0:
+            i = int(np.nonzero(bad_t)[0][0])
+            raise InputError(f"{time}[{i}]", float("nan"), f"{np.count_nonzero(bad_t)} missing time values; "
+                                                           "at most 1 % of the rows can be dropped", source)
+        warnings.append(f"{time}: {np.count_nonzero(bad_t)} rows without a time value dropped")
+        data = {c: v[~bad_t] for c, v in data.items()}
+    # leading / trailing NaN in any used column: cut
+    finite_all = np.all([np.isfinite(v) for v in data.values()], axis=0)
+    first = int(np.argmax(finite_all)) if np.any(finite_all) else len(finite_all)
+    last = len(finite_all) - int(np.argmax(finite_all[::-1])) if np.any(finite_all) else 0
+    if last - first < MIN_SAMPLES:
+        raise InputError(time, source, f"fewer than {MIN_SAMPLES} complete rows", source)
+    if first > 0 or last < len(finite_all):
+        warnings.append(f"{own}{first} leading and {len(finite_all) - last} trailing incomplete rows cut off")
+        data = {c: v[first:last] for c, v in data.items()}
+    for c in use[1:]:
+        data[c] = _fill_gaps(c, data[c], source, warnings, where)
+
+    # --- time base: sorted, unique, uniform
+    t = data["t"]
+    dt = np.diff(t)
+    if np.any(dt < 0):
+        order = np.argsort(t, kind="stable")
+        data = {c: v[order] for c, v in data.items()}
+        warnings.append(f"{time}: time was not increasing ({int(np.count_nonzero(dt < 0))} steps back); "
+                        "rows sorted by time")
+        t = data["t"]
+        dt = np.diff(t)
+    if np.any(dt == 0):
+        keep = np.concatenate([[True], dt > 0])
+        warnings.append(f"{time}: {int(np.count_nonzero(~keep))} repeated time stamps; the first sample of each kept")
+        data = {c: v[keep] for c, v in data.items()}
+        t = data["t"]
+        dt = np.diff(t)
+    if len(t) < MIN_SAMPLES:
+        raise InputError(time, len(t), f"too few distinct samples: at least {MIN_SAMPLES} are needed", source)
+    step = float(np.median(dt))
+    if np.max(dt) > 5 * step:
+        i = int(np.argmax(dt))
+        raise InputError(f"{time}[{i + 1}]", float(t[i + 1]),
+                         f"gap of {dt[i]:.6g} s in the time base ({dt[i] / step:.1f} sample periods); "
+                         "at most 5 sample periods can be resampled", source)
+    if np.max(np.abs(dt - step)) > 0.01 * step:
+        n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+        grid = t[0] + step * np.arange(n)
+        data = {c: (grid if c == "t" else np.interp(grid, t, v)) for c, v in data.items()}
+        warnings.append(f"{time}: non-uniform time steps ({np.min(dt):.6g} to {np.max(dt):.6g} s); "
+                        f"resampled by linear interpolation onto a uniform grid of {step:.6g} s")
+    return data
 
 
 def parse_channel_options(items: Iterable[str] | None) -> dict[str, str]:

@@ -18,7 +18,11 @@ Where the names, the units and the time come from:
 
 * **CSV**: the header row; a column's unit follows its name in brackets, ``omega [deg/s]``, or in
   parentheses, ``omega (deg/s)`` (a parenthesised suffix counts as a unit only when it reads as one,
-  so ``omega (filtered)`` stays a name). The time is the column ``t``.
+  so ``omega (filtered)`` stays a name). The time is the column ``t``. A file whose header and first
+  data rows are separated by ``;`` (a spreadsheet with a European locale, often with a UTF-8 BOM) is
+  read with ``;`` as the separator and the decimal mark of its numbers, ``,`` (``0,00078;12,5;-3,2E-4``)
+  or ``.``, with a note; a number with both marks (``1.234,5``: thousands separators are not read)
+  or numbers with different decimal marks in one file are refused.
 * **MDF**: the channel names; the unit of each channel from its metadata (``MDF.get_channel_unit``:
   the unit of its conversion, else of the channel, as in ``Signal.unit``); the time of a channel is
   the master channel of its channel group (the timestamps) with the master's unit (s when empty);
@@ -38,8 +42,17 @@ Several time bases (MDF channel groups, TDMS waveforms of different rates): the 
 resampled by linear interpolation onto the time base of the *reference* channel (the first of
 ``reference`` present: the angular velocity for a measured run), each with a note; a sample of the
 reference time outside a channel's own time span is missing (NaN), which the reader of the
-measured record cuts off with a warning. Time bases that are equal (to 1e-6 of a step) are shared
-without interpolation.
+measured record cuts off with a warning. A channel of ``own`` (the torque for a measured run)
+keeps its own time base instead (:attr:`Record.times`), never interpolated. Time bases that are
+equal (to 1e-6 of a step) are shared without interpolation.
+
+Truncated or inconsistent files are refused, never read as far as they go: a TDMS segment whose
+lead-in announces more bytes than the file holds (naming the first channel with fewer samples
+than its segment metadata announces), an MDF 4 block (header, data group, channel group, channel,
+data block) beyond the end of the file, an MDF channel with fewer samples than its channel
+group's cycle count, a channel whose length differs from its time base's, and whatever the
+library reports as truncated. The libraries' own log output is collected, never printed: a
+refusal quotes it, a file that reads adds it to the notes.
 """
 
 from __future__ import annotations
@@ -48,9 +61,12 @@ import gc
 import logging
 import math
 import re
+import struct
 import sys
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
+from dataclasses import field as dataclass_field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -112,7 +128,12 @@ class Record:
     channels : tuple of str
         The names of every channel of the file (for messages).
     notes : tuple of str
-        What reading did to the data (resampling onto the reference time base).
+        What reading did to the data (resampling onto the reference time base, the separator and
+        decimal mark of a ``;``-separated CSV).
+    times : dict
+        Recognised name -> its own time base [in its ``unit``, as stored] for a column of ``own``
+        (:func:`read_record`) that is not on ``time``: such a column is kept on its own samples,
+        never interpolated.
     """
 
     source: str
@@ -121,6 +142,7 @@ class Record:
     columns: dict[str, Column]
     channels: tuple[str, ...]
     notes: tuple[str, ...] = ()
+    times: dict[str, Column] = dataclass_field(default_factory=dict)
 
     def where(self, index: int) -> str:
         """Where sample ``index`` is in the file, for messages (a CSV row counts the header)."""
@@ -290,10 +312,38 @@ def _library_log(package: str | None):
     for lg, _, _ in saved:
         lg.handlers, lg.propagate = [collect], False
     try:
-        yield messages
+        with warnings.catch_warnings(record=True) as caught:  # what the library warns() about, too
+            warnings.simplefilter("always")
+            yield messages
     finally:
         for lg, handlers, propagate in saved:
             lg.handlers, lg.propagate = handlers, propagate
+    for w in caught:
+        if f"{package}" not in Path(str(w.filename)).parts:  # not the library's: as it would have been
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            continue
+        text = " ".join(str(w.message).split())
+        if text and text not in messages:
+            messages.append(text)
+
+
+#: what a format library says about a file that ends before its metadata says it does
+TRUNCATION_HINTS = ("truncat", "less data than expected", "incomplete", "not a multiple of the chunk size",
+                    "exceeds the file size", "partially written")
+
+
+def _truncation_said(messages: Sequence[str]) -> str | None:
+    """The library's messages that report a truncated file, joined; None when none does."""
+    said = [m for m in messages if any(h in m.lower() for h in TRUNCATION_HINTS)]
+    return "; ".join(said) if said else None
+
+
+class _Short(Exception):
+    """A channel with fewer samples than the file's metadata announces (raised while loading it)."""
+
+    def __init__(self, present: int, announced: int, where: str):
+        super().__init__(present, announced, where)
+        self.present, self.announced, self.where = present, announced, where
 
 
 def _check_magic(fmt: str, path: Path, source: str) -> None:
@@ -310,25 +360,45 @@ def _check_magic(fmt: str, path: Path, source: str) -> None:
 
 
 class _CsvSource:
-    """A CSV file with a header row: one table, one time base (the column ``t``)."""
+    """A CSV file with a header row: one table, one time base (the column ``t``).
+
+    A file whose header and first data rows are separated by ``;`` (a spreadsheet with a European
+    locale) is read with ``;`` as the separator and the decimal mark its numbers use (``0,00078``,
+    ``-3,2E-4``: a decimal comma), with a note; every number of such a file must use the same
+    decimal mark, and a number with both ``.`` and ``,`` (a thousands separator) is refused.
+    """
 
     format = "CSV"
 
     def __init__(self, path: Path, source: str, library=None):
         import pandas as pd
 
+        self.notes: tuple[str, ...] = ()
+        sep = _csv_separator(path)
         try:
-            frame = pd.read_csv(path, skipinitialspace=True)
+            if sep == ",":
+                frame = pd.read_csv(path, skipinitialspace=True)
+            else:  # every cell as text: the decimal mark is checked and converted here
+                frame = pd.read_csv(path, sep=sep, skipinitialspace=True, dtype=str, encoding="utf-8-sig")
         except FileNotFoundError:
             raise InputError("--measured", source, "file not found") from None
         except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
             raise InputError("--measured", source, f"cannot be read as CSV ({exc})") from None
-        header = _csv_header(path, len(frame.columns)) or [str(c) for c in frame.columns]
+        header = _csv_header(path, len(frame.columns), sep) or [str(c) for c in frame.columns]
+        load = _csv_column
+        if sep != ",":
+            decimal = _decimal_mark(frame, [split_header(h)[0] for h in header], source)
+
+            def load(series):
+                return _csv_text_column(series, decimal)
+            self.notes = ("CSV: ';' field separator and decimal comma detected (a spreadsheet with a European "
+                          "locale); the numbers were read with ',' as the decimal mark" if decimal == "," else
+                          "CSV: ';' field separator detected; the numbers were read with '.' as the decimal mark",)
         self.channels = []
         for i, text in enumerate(header):
             name, unit = split_header(text)
             self.channels.append(_Channel(name=name, unit=unit, group=None, keys=(_norm(name), _norm(text)),
-                                          load=lambda i=i: _csv_column(frame.iloc[:, i]), label=str(text).strip()))
+                                          load=lambda i=i: load(frame.iloc[:, i]), label=str(text).strip()))
 
     def time_for(self, channel: _Channel | None, mapped: _Channel | None, claimed: set[int], source: str):
         t = mapped or _only(self.channels, "t", claimed, source)
@@ -340,14 +410,81 @@ class _CsvSource:
         pass
 
 
-def _csv_header(path: Path, n: int) -> list[str] | None:
+#: data rows looked at to recognise a ``;``-separated CSV
+SNIFFED = 5
+
+
+def _csv_separator(path: Path) -> str:
+    """``";"`` when the header and the first data rows of a CSV file are ``;``-separated (the same
+    number of ``;`` in each, and the commas are not the separator), else ``","`` (also when the
+    file cannot be read: pandas reports that)."""
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as fh:
+            lines = [line.rstrip("\r\n") for _, line in zip(range(SNIFFED + 1), fh)]
+    except (OSError, UnicodeDecodeError):
+        return ","
+    lines = [line for line in lines if line.strip()]
+    if not lines or ";" not in lines[0]:
+        return ","
+    head, rows = lines[0], lines[1:]
+    if any(r.count(";") != head.count(";") for r in rows):
+        return ","
+    if head.count(",") and rows and all(r.count(",") == head.count(",") for r in rows):
+        return ","  # as consistent with commas as with semicolons: the comma CSV, as always
+    return ";"
+
+
+#: a number with a decimal comma, with a decimal point, and anything number-like with both marks
+_COMMA_NUMBER = r"[+-]?(?:\d+,\d*|,\d+)(?:[eE][+-]?\d+)?"
+_POINT_NUMBER = r"[+-]?(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_MARKED_NUMBER = r"[+-]?[\d.,]*\d[\d.,]*(?:[eE][+-]?\d+)?"
+
+
+def _decimal_mark(frame, names: list[str], source: str) -> str:
+    """The decimal mark (``","`` or ``"."``) of the numbers of a ``;``-separated CSV read as text.
+
+    Raises
+    ------
+    InputError
+        A number with both ``.`` and ``,`` (a thousands separator: ambiguous), or numbers with a
+        decimal comma and others with a decimal point in the same file, naming the column and the
+        row of the first offending cell.
+    """
+    first: dict[str, tuple[int, int, str]] = {}  # mark -> (row, column, text) of its first number
+    for j in range(frame.shape[1]):
+        text = frame.iloc[:, j].dropna().astype(str).str.strip()
+        both = text.str.fullmatch(_MARKED_NUMBER) & text.str.contains(".", regex=False) \
+            & text.str.contains(",", regex=False)
+        if both.any():
+            i = int(text.index[both.to_numpy()][0])
+            cell = text[i]
+            raise InputError(f"{names[j]}[{i}]", cell, f"row {i + 2} of the file: a number with both '.' and ',' "
+                             "is ambiguous (a thousands separator is not read); write it with one decimal mark "
+                             f"and no thousands separator, e.g. {cell.replace('.', '')}", source)
+        for mark, pattern in ((",", _COMMA_NUMBER), (".", _POINT_NUMBER)):
+            hit = text.str.fullmatch(pattern).to_numpy()
+            if hit.any():
+                i = int(text.index[hit][0])
+                if mark not in first or i < first[mark][0]:
+                    first[mark] = (i, j, text[i])
+    if len(first) == 2:
+        (i0, j0, c0), (i1, j1, c1) = sorted(first.values())
+        other = "point" if "," in c0 else "comma"
+        raise InputError(f"{names[j1]}[{i1}]", c1, f"row {i1 + 2} of the file: a number with a decimal {other} in a "
+                         f"';'-separated file whose numbers start with the other mark ({c0!r} in column "
+                         f"'{names[j0]}', row {i0 + 2}); mixed decimal marks are ambiguous: write every number "
+                         "with a decimal comma or every number with a decimal point", source)
+    return "," if "," in first else "."
+
+
+def _csv_header(path: Path, n: int, sep: str = ",") -> list[str] | None:
     """The header row as written (pandas renames a repeated name, ``omega.1``); None when it cannot
     be read or does not match pandas' columns."""
     import csv
 
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
-            row = next(csv.reader(fh, skipinitialspace=True), None)
+            row = next(csv.reader(fh, delimiter=sep, skipinitialspace=True), None)
     except (OSError, UnicodeDecodeError, csv.Error):
         return None
     return row if row is not None and len(row) == n else None
@@ -357,6 +494,20 @@ def _csv_column(series) -> tuple[np.ndarray, tuple[int, str] | None]:
     import pandas as pd
 
     values = pd.to_numeric(series, errors="coerce").to_numpy(dtype=float)
+    garbled = np.nonzero(np.isnan(values) & series.notna().to_numpy())[0]
+    first = (int(garbled[0]), str(series.iloc[int(garbled[0])])) if len(garbled) else None
+    return values, first
+
+
+def _csv_text_column(series, decimal: str) -> tuple[np.ndarray, tuple[int, str] | None]:
+    """A column read as text (a ``;``-separated CSV) as numbers with ``decimal`` as the decimal
+    mark (:func:`_decimal_mark` has refused the other mark)."""
+    import pandas as pd
+
+    text = series.astype(object).str.strip()
+    if decimal == ",":
+        text = text.str.replace(",", ".", regex=False)
+    values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
     garbled = np.nonzero(np.isnan(values) & series.notna().to_numpy())[0]
     first = (int(garbled[0]), str(series.iloc[int(garbled[0])])) if len(garbled) else None
     return values, first
@@ -376,7 +527,13 @@ class _MdfSource:
                 failure = _text(exc)
             gc.collect()
         if failure is not None:
-            raise InputError("--measured", source, f"cannot be read as MDF ({failure})")
+            cut = _mdf_cut(path)
+            if cut is not None:
+                raise InputError("--measured", source, cut)
+            damaged = ": the file is truncated or damaged" if (
+                _truncation_said([failure]) or any(h in failure for h in ("seek out of range", "unpack requires"))
+            ) else ""
+            raise InputError("--measured", source, f"cannot be read as MDF{damaged} ({failure})")
         masters = self.mdf.masters_db
         self.masters = dict(masters)
         channels = []
@@ -392,11 +549,15 @@ class _MdfSource:
 
     def _samples(self, group: int, index: int):
         if self.masters.get(group) == index:
-            return np.asarray(self.mdf.get_master(group)), None
-        samples, invalid = self.mdf.get(group=group, index=index, samples_only=True)
-        samples = np.asarray(samples)
-        if invalid is not None and samples.dtype.kind == "f" and samples.ndim == 1:
-            samples = np.where(np.asarray(invalid, dtype=bool), np.nan, samples)  # invalid samples are missing
+            samples = np.asarray(self.mdf.get_master(group))
+        else:
+            samples, invalid = self.mdf.get(group=group, index=index, samples_only=True)
+            samples = np.asarray(samples)
+            if invalid is not None and samples.dtype.kind == "f" and samples.ndim == 1:
+                samples = np.where(np.asarray(invalid, dtype=bool), np.nan, samples)  # invalid samples are missing
+        cycles = getattr(getattr(self.mdf.groups[group], "channel_group", None), "cycles_nr", None)
+        if cycles is not None and samples.ndim >= 1 and len(samples) < int(cycles):  # a cut data block
+            raise _Short(len(samples), int(cycles), f"channel group {group} announces {int(cycles)} cycles")
         return samples, None
 
     def time_for(self, channel: _Channel, mapped: _Channel | None, claimed: set[int], source: str):
@@ -427,13 +588,19 @@ class _TdmsSource:
 
     def __init__(self, path: Path, source: str, nptdms):
         self.file = None
+        cut = _tdms_cut(path)
         try:
             self.file = nptdms.TdmsFile.open(str(path))  # metadata now, data on demand
             groups = list(self.file.groups())
         except Exception as exc:  # npTDMS raises many types for a damaged file
             if self.file is not None:
                 self.file.close()
-            raise InputError("--measured", source, f"cannot be read as TDMS ({_text(exc)})") from None
+            damaged = f": {_tdms_truncated(cut)}" if cut is not None else ""
+            raise InputError("--measured", source, f"cannot be read as TDMS{damaged} ({_text(exc)})") from None
+        if cut is not None:
+            why = _tdms_truncated(cut, self.file)
+            self.file.close()
+            raise InputError("--measured", source, why)
         channels = []
         for group in groups:
             for ch in group.channels():
@@ -471,6 +638,143 @@ class _TdmsSource:
 
     def close(self) -> None:
         self.file.close()
+
+
+def _mdf_cut(path: Path) -> str | None:
+    """Why an MDF file is truncated, from its block structure (the identification block, the header
+    block, the chain of data groups, their channel groups, channels and first data block, each
+    within the file), or None when it is not (or is MDF 3: the library's error is reported as it
+    is)."""
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as fh:
+            if size < 64:
+                return f"the file is truncated: {size} bytes, less than its 64-byte identification block"
+            ident = fh.read(64)
+            if not ident[8:16].strip().startswith(b"4"):
+                return None
+
+            def links(pos: int, what: str) -> tuple[int, ...] | str:
+                if pos + 24 > size:
+                    return f"the file is truncated: {what} at byte {pos} is cut off (the file ends at byte {size})"
+                fh.seek(pos)
+                _, _, length, count = struct.unpack("<4s4sQQ", fh.read(24))
+                if pos + length > size:
+                    return (f"the file is truncated: {what} at byte {pos} ({length} bytes) is cut off, "
+                            f"{size - pos} bytes of it are in the file")
+                return struct.unpack(f"<{count}Q", fh.read(8 * count)) if 24 + 8 * count <= length else ()
+
+            hd = links(64, "the header block")
+            if isinstance(hd, str) or not hd:
+                return hd or None
+            dg, seen = hd[0], set()
+            while dg and dg not in seen and len(seen) < 100_000:
+                seen.add(dg)
+                block = links(dg, f"data group {len(seen) - 1}")
+                if isinstance(block, str):
+                    return block
+                k = len(seen) - 1
+                if len(block) > 2 and block[2]:
+                    data = links(block[2], f"the data block of data group {k}")
+                    if isinstance(data, str):
+                        return data
+                cg = block[1] if len(block) > 1 else 0
+                while cg and cg not in seen:
+                    seen.add(cg)
+                    group = links(cg, f"a channel group of data group {k}")
+                    if isinstance(group, str):
+                        return group
+                    cn = group[1] if len(group) > 1 else 0
+                    while cn and cn not in seen:
+                        seen.add(cn)
+                        channel = links(cn, f"a channel of data group {k}")
+                        if isinstance(channel, str):
+                            return channel
+                        cn = channel[0] if channel else 0
+                    cg = group[0] if group else 0
+                dg = block[0] if block else 0
+    except (OSError, struct.error):
+        return None
+    return None
+
+
+def _tdms_cut(path: Path) -> tuple[int, int | None, int | None, int] | None:
+    """Where a TDMS file ends before its segments say it does: (position of the segment [byte],
+    its announced length after the 28-byte lead-in or None when it was never written (a writer
+    that stopped), its raw data offset or None, the file size [bytes]); None for a complete
+    file (or one that does not read as segments: the library reports that)."""
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as fh:
+            pos = 0
+            while pos < size:
+                fh.seek(pos)
+                lead = fh.read(28)
+                if len(lead) < 28:
+                    return pos, None, None, size  # cut in the lead-in
+                if lead[:4] != b"TDSm":
+                    return None
+                toc = struct.unpack("<l", lead[4:8])[0]
+                endian = ">" if toc & (1 << 6) else "<"  # kTocBigEndian
+                _, following, raw = struct.unpack(endian + "lQQ", lead[8:28])
+                if following == 0xFFFFFFFFFFFFFFFF:
+                    return pos, None, raw, size
+                if pos + 28 + following > size:
+                    return pos, following, raw, size
+                pos += 28 + following
+    except OSError:
+        return None
+    return None
+
+
+def _tdms_truncated(cut: tuple, tdms_file=None) -> str:
+    """A refusal of a truncated TDMS file (:func:`_tdms_cut`): the first channel with fewer samples
+    than the segment metadata announces, else the bytes missing."""
+    pos, following, raw, size = cut
+    if following is None and raw is None:
+        return (f"the file is truncated: the segment at byte {pos} is cut off in its lead-in ({size - pos} of 28 "
+                "bytes in the file)")
+    if following is None:
+        return (f"the file is truncated: the segment at byte {pos} was never completed (its length was never "
+                "written: the writer stopped)")
+    if size < pos + 28 + raw:
+        return (f"the file is truncated: the segment at byte {pos} is cut off in its metadata ({size - pos} of "
+                f"{following + 28} bytes in the file)")
+    where = (f"the segment at byte {pos} announces {following - raw} bytes of data, {size - (pos + 28 + raw)} "
+             "are in the file")
+    short = _tdms_short(tdms_file, pos, following - raw) if tdms_file is not None else None
+    if short is not None:
+        label, present, announced = short
+        return f"the file is truncated: {present} of {announced} samples of channel '{label}' present ({where})"
+    return f"the file is truncated: {where}"
+
+
+def _tdms_short(tdms_file, pos: int, data_size: int) -> tuple[str, int, int] | None:
+    """(GROUP/NAME, samples present, samples announced) of the first channel of the segment at
+    ``pos`` whose announced ``data_size`` [bytes] holds more values than were read; None when
+    npTDMS's segment structures do not tell (they are not public API)."""
+    try:
+        from nptdms.reader import _number_of_segment_values
+
+        reader = tdms_file._reader
+        segment = next((g for g in reader._segments if g.position == pos), None)
+        if segment is None or not segment.ordered_objects:
+            return None
+        chunk = segment._get_chunk_size()
+        chunks = data_size // chunk if chunk > 0 else 0
+        paths = {ch.path: (f"{group.name}/{ch.name}", len(ch)) for group in tdms_file.groups()
+                 for ch in group.channels()}
+        for obj in segment.ordered_objects:
+            if not obj.has_data or obj.path not in paths:
+                continue
+            label, total = paths[obj.path]
+            read = _number_of_segment_values(obj, segment)
+            announced = total - read + obj.number_values * chunks
+            if announced > total:
+                return label, total, announced
+    except (ImportError, AttributeError, TypeError, ValueError, KeyError):  # other npTDMS internals: the bytes
+        return None
+    return None
 
 
 def _number(value) -> float:
@@ -518,7 +822,7 @@ def check_mapping(channels: Mapping[str, str] | None, allowed: Sequence[str], so
 
 def read_record(path: str | Path, names: Sequence[str], *, time: str = "t",
                 channels: Mapping[str, str] | None = None, aliases: Mapping[str, Sequence[str]] | None = None,
-                reference: Sequence[str] = ()) -> Record:
+                reference: Sequence[str] = (), own: Sequence[str] = ()) -> Record:
     """Read the recognised channels of a measured file onto one time base (see the module docstring).
 
     Parameters
@@ -536,17 +840,23 @@ def read_record(path: str | Path, names: Sequence[str], *, time: str = "t",
         (``{"torque": ("excitation",)}``).
     reference : sequence of str
         Recognised names in order of preference: the first one found gives the time base.
+    own : sequence of str
+        Recognised names that keep their own time base (in :attr:`Record.times`) when it is not
+        the reference's, instead of being interpolated onto it (``("torque",)``).
 
     Returns
     -------
     Record
-        Values and units as stored, on the reference channel's time base.
+        Values and units as stored, on the reference channel's time base (a column of ``own``:
+        on its own).
 
     Raises
     ------
     InputError
         An unreadable file, a missing library, a mapping that names no channel of the file (listing
-        those it has), a name matched twice, a channel without a time, or non-numeric samples.
+        those it has), a name matched twice, a channel without a time, non-numeric samples, a
+        truncated file (fewer samples than the metadata announces), a channel whose length differs
+        from its time base's, or a ``;``-separated CSV with ambiguous or mixed decimal marks.
     """
     source = str(path)
     p = Path(path)
@@ -562,22 +872,28 @@ def read_record(path: str | Path, names: Sequence[str], *, time: str = "t",
             try:
                 if not src.channels:
                     raise InputError("--measured", source, f"holds no channels (an empty or damaged {fmt} file)")
-                record = _read(src, fmt, source, names, time, wanted, dict(aliases or {}), reference)
+                record = _read(src, fmt, source, names, time, wanted, dict(aliases or {}), reference, own)
             finally:
                 src.close()
         except InputError as exc:
-            if not messages:
+            if not messages or "the file is truncated" in exc.allowed:
                 raise
-            said = "; ".join(messages)
-            said = said if len(said) <= 300 else said[:297] + "..."
-            raise InputError(exc.field, exc.value, f"{exc.allowed} (the {fmt} reader reported: {said})",
+            raise InputError(exc.field, exc.value, f"{exc.allowed} (the {fmt} reader reported: {_said(messages)})",
                              exc.source) from None
-    if messages:  # e.g. a truncated file read as far as it goes
-        record = replace(record, notes=record.notes + tuple(f"{fmt} reader: {m}" for m in messages))
-    return record
+    truncated = _truncation_said(messages)
+    if truncated is not None:  # read as far as it goes by the library: never a silently shorter record
+        raise InputError("--measured", source, f"the file is truncated (the {fmt} reader reported: "
+                                               f"{_said([truncated])})")
+    notes = tuple(getattr(src, "notes", ())) + record.notes + tuple(f"{fmt} reader: {m}" for m in messages)
+    return replace(record, notes=notes) if notes != record.notes else record
 
 
-def _read(src, fmt, source, names, time, wanted, aliases, reference) -> Record:
+def _said(messages: Sequence[str]) -> str:
+    said = "; ".join(messages)
+    return said if len(said) <= 300 else said[:297] + "..."
+
+
+def _read(src, fmt, source, names, time, wanted, aliases, reference, keep_own=()) -> Record:
     listing = src.channels
     mapped: dict[str, _Channel] = {}
     for key, name in wanted.items():
@@ -630,6 +946,7 @@ def _read(src, fmt, source, names, time, wanted, aliases, reference) -> Record:
     ref_factor = unit_factor(ref_time.unit, "time", time, source, ref_time.channel)
     notes: list[str] = []
     columns: dict[str, Column] = {}
+    times: dict[str, Column] = {}
     loaded: dict = {ref_key: ref_time}
     for n, c in selected.items():
         col = _column(c, n, source)
@@ -641,7 +958,9 @@ def _read(src, fmt, source, names, time, wanted, aliases, reference) -> Record:
             if len(col.values) != len(own_time):
                 raise InputError(n, c.label, f"has {len(col.values)} samples but its time base '{t.label}' has "
                                  f"{len(own_time)}", source)
-            if not _same_grid(own_time, ref_time.values):
+            if not _same_grid(own_time, ref_time.values) and n in keep_own:
+                times[n] = loaded[key]  # kept on its own samples, as stored
+            elif not _same_grid(own_time, ref_time.values):
                 values = _resample(ref_time.values, own_time, col.values, n, c.label, source)
                 notes.append(f"{n}: channel '{c.label}' ({len(col.values)} samples, time '{t.label}') is not on the "
                              f"time base of {ref} ('{selected[ref].label}', {len(ref_time.values)} samples); "
@@ -651,7 +970,8 @@ def _read(src, fmt, source, names, time, wanted, aliases, reference) -> Record:
             raise InputError(n, c.label, f"has {len(col.values)} samples but its time base '{ref_t.label}' has "
                              f"{len(ref_time.values)}", source)
         columns[n] = col
-    return Record(source, fmt, ref_time, columns, tuple(c.label for c in listing if not c.master), tuple(notes))
+    return Record(source, fmt, ref_time, columns, tuple(c.label for c in listing if not c.master), tuple(notes),
+                  times)
 
 
 def _column(channel: _Channel, field: str, source: str) -> Column:
@@ -660,6 +980,9 @@ def _column(channel: _Channel, field: str, source: str) -> Column:
         raw, garbled = channel.data()
     except InputError:
         raise
+    except _Short as short:
+        raise InputError(field, channel.label, f"the file is truncated: {short.present} of {short.announced} "
+                         f"samples of channel '{channel.label}' present ({short.where})", source) from None
     except Exception as exc:  # the format libraries raise many types for damaged data
         raise InputError(field, channel.label, f"cannot be read ({_text(exc)})", source) from None
     a = np.asarray(raw)
