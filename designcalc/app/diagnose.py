@@ -60,7 +60,17 @@ def read_runs(case, files, geometry=None, inertia: str | None = None, channels: 
     """Read the measured files of ``case``'s rig (:func:`designcalc.files.measured.read_measured`, with
     the case's natural period and initial angle for the checks; ``channels`` maps recognised names to
     the files' channel names, ``{"omega": "ArmVelocity"}``). Bad data raises
-    :class:`~designcalc.errors.InputError` naming the file."""
+    :class:`~designcalc.errors.InputError` naming the file.
+
+    Each record's acquisition chain is the case's ``[measurement]`` table merged with the record's
+    sidecar ``RUN.meta.toml`` (:mod:`designcalc.files.acquisition`), attached to the run
+    (``Measurement.acquisition``; None without any metadata) after the Nyquist check of every
+    butterworth cutoff against the record's sample period (the torque's own). A ``u_dot`` record is
+    converted with the vibrometer geometry of its sidecar, else ``geometry`` (``--vibrometer``),
+    else the case's ``[measurement.vibrometer]``."""
+    import dataclasses
+
+    from ..files.acquisition import check_rates, describe, record_acquisition, sidecar_path
     from ..files.measured import read_measured
     from ..diagnosis.simulate import natural_period
 
@@ -69,17 +79,43 @@ def read_runs(case, files, geometry=None, inertia: str | None = None, channels: 
     model = diagnosis_model(case, inertia)
     theta0, _ = model.initial_state()  # of the measured inertia
     tau_n = natural_period(model, model.initial_angle if isinstance(model, ChainRig) else theta0)
+    case_table = getattr(case, "measurement", None)
+    case_source = str(case.path) if getattr(case, "path", None) is not None else "case"
     runs = []
     for f in files:
+        acq, side = record_acquisition(f, case_table, case_source)
+        geo = geometry
+        if acq is not None and acq.vibrometer is not None and (
+                geometry is None or (side is not None and side.vibrometer is not None)):
+            geo = geometry_of(acq.vibrometer, model)
         try:
-            run = read_measured(f, natural_period=tau_n, initial_angle=theta0, geometry=geometry,
+            run = read_measured(f, natural_period=tau_n, initial_angle=theta0, geometry=geo,
                                 channels=channels)
         except InputError as exc:
             raise (exc if exc.source else exc.with_source(str(f))) from None
         _check_motion(run)
         _check_torque(run, model)
+        if acq is not None:
+            sidecar = str(sidecar_path(f))
+            origins = {name: (sidecar if side is not None and name in side.channels else case_source)
+                       for name in acq.channels}
+            check_rates(acq, run.sample_period, _torque_period(run), run.source, origins)
+            warnings = run.warnings
+            if side is not None and not side.empty:
+                warnings += (f"acquisition chain from {sidecar_path(f).name}: {describe(side)}",)
+            run = dataclasses.replace(run, acquisition=acq, warnings=warnings)
         runs.append(run)
     return runs
+
+
+def _torque_period(run) -> float | None:
+    """The median sample step of the torque channel's own time base [s], or None without a torque."""
+    import numpy as np
+
+    t = run.torque_t
+    if t is None or len(t) < 2:
+        return None
+    return float(np.median(np.diff(t)))
 
 
 #: a measured signal whose swing is below this [rad, rad/s, rad/s²] does not move (no
@@ -154,13 +190,9 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
 def vibrometer_geometry(text: str | None, model):
     """The rig geometry of a raw ``u_dot`` column from ``--vibrometer 'L_uo,phi_o,phi_f[,theta_f]'``
     (Krak 2016, Eqs. 11–12; units as in case files), or None. Without θ_f it is the static angle
-    under T_f (Krak 2016, Section 4): of the measured inertia for a chain rig, else from the elastic
-    curve of the damper."""
+    under T_f (:func:`default_final_angle`)."""
     if text is None:
         return None
-    import numpy as np
-
-    from ..diagnosis.chainrig import ChainRig
     from ..files.units import parse_quantity
     from ..signals.measurement import VibrometerGeometry
 
@@ -172,12 +204,33 @@ def vibrometer_geometry(text: str | None, model):
     phi_f = parse_quantity(parts[2], "angle", "--vibrometer[2]")
     if len(parts) == 4:
         theta_f = parse_quantity(parts[3], "angle", "--vibrometer[3]")
-    elif isinstance(model, ChainRig):  # the measured inertia's static angle under T_f
-        theta_f = model.final_angle
     else:
-        d = model.damper
-        theta_f = float(np.interp(model.excitation.final_torque, d.elastic_torques, d.elastic_angles))
+        theta_f = default_final_angle(model)
     return VibrometerGeometry(L, phi_o, phi_f, theta_f)
+
+
+def default_final_angle(model) -> float:
+    """The final damper angle θ_f [rad] of a vibrometer geometry that does not give it: the static
+    angle under T_f (Krak 2016, Section 4): of the measured inertia for a chain rig, else from the
+    elastic curve of the damper."""
+    import numpy as np
+
+    from ..diagnosis.chainrig import ChainRig
+
+    if isinstance(model, ChainRig):  # the measured inertia's static angle under T_f
+        return float(model.final_angle)
+    d = model.damper
+    return float(np.interp(model.excitation.final_torque, d.elastic_torques, d.elastic_angles))
+
+
+def geometry_of(setup, model):
+    """The :class:`~designcalc.signals.measurement.VibrometerGeometry` of a
+    :class:`~designcalc.signals.acquisition.VibrometerSetup` (a ``[measurement.vibrometer]``
+    table), θ_f by :func:`default_final_angle` when the table does not give it."""
+    from ..signals.measurement import VibrometerGeometry
+
+    theta_f = setup.final_angle if setup.final_angle is not None else default_final_angle(model)
+    return VibrometerGeometry(setup.laser_radius, setup.initial_arm_angle, setup.final_arm_angle, theta_f)
 
 
 def _apply(case, doc: dict, text: str, value) -> dict:

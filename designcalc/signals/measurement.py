@@ -140,6 +140,14 @@ class Measurement:
         File name.
     warnings : tuple of str
         Repairs made while reading, one sentence each.
+    torque_time : ndarray or None
+        The torque channel's own time base [s] when it differs from ``t`` (a torque group at
+        another rate: never interpolated onto the motion's samples); None when ``torque`` is on
+        ``t``. Use :attr:`torque_t`.
+    acquisition : designcalc.signals.acquisition.Acquisition or None
+        The record's acquisition chain (filters, delays, noise, gains, vibrometer geometry) as
+        given in the case's ``[measurement]`` table and the record's sidecar; None: unknown
+        (no filter, no delay, white noise, gain 1).
     """
 
     t: np.ndarray
@@ -151,6 +159,15 @@ class Measurement:
     derived: tuple[str, ...]
     source: str
     warnings: tuple[str, ...] = ()
+    torque_time: np.ndarray | None = None
+    acquisition: object = None
+
+    @property
+    def torque_t(self) -> np.ndarray | None:
+        """Time base of :attr:`torque` [s] (its own, or :attr:`t`); None without a torque."""
+        if self.torque is None:
+            return None
+        return self.t if self.torque_time is None else self.torque_time
 
     @property
     def sample_period(self) -> float:

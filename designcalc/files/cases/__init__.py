@@ -31,6 +31,10 @@ from .common import CASE_DIRECTORY, CaseInfo, lookup, parse_loc, validation_to_i
 
 #: model name -> (document schema, build function)
 MODEL_LOADERS: dict[str, tuple[type[pydantic.BaseModel], Callable[[Any], Any]]] = {}
+#: models whose case may carry a top-level ``[measurement]`` table (the acquisition chain of the
+#: rig's records, :mod:`designcalc.files.acquisition`); it is parsed apart from the model's schema
+#: and only ``designcalc diagnose`` and the report's diagnosis use it
+MEASUREMENT_MODELS = ("sdof-step", "chain")
 
 
 def register_model(name: str, schema: type[pydantic.BaseModel]):
@@ -45,7 +49,10 @@ def register_model(name: str, schema: type[pydantic.BaseModel]):
 
 @dataclass(frozen=True)
 class Case:
-    """A validated case: metadata, the model object, the validated and raw documents, the hash."""
+    """A validated case: metadata, the model object, the validated and raw documents, the hash;
+    ``measurement`` the parsed ``[measurement]`` table
+    (:class:`designcalc.signals.acquisition.Acquisition`, the defaults of every measured record),
+    or None when the case has none."""
 
     info: CaseInfo
     model: Any
@@ -53,6 +60,7 @@ class Case:
     document: dict
     path: Path | None
     sha256: str
+    measurement: Any = None
 
     @property
     def id(self) -> str:
@@ -88,15 +96,26 @@ def case_from_document(doc: dict, source: str = "<document>", path: Path | None 
     if model_name not in MODEL_LOADERS:
         raise InputError("case.model", model_name, f"must be one of {sorted(MODEL_LOADERS)}", source)
     schema, build = MODEL_LOADERS[model_name]
+    measurement = None
+    if model_name in MEASUREMENT_MODELS and "measurement" in doc:
+        from ..acquisition import case_acquisition
+
+        measurement = case_acquisition(doc["measurement"], source)  # refused naming the file
+        doc_checked = {k: v for k, v in doc.items() if k != "measurement"}
+    else:
+        doc_checked = doc
     base = base_dir if base_dir is not None else (Path(path).parent if path is not None else None)
     token = CASE_DIRECTORY.set(Path(base) if base is not None else None)
     try:
-        validated = schema.model_validate(doc)
+        validated = schema.model_validate(doc_checked)
         model = build(validated)
     except RecursionError:
         raise InputError("(file)", source, "is not a case file: values are nested too deeply", source) from None
     except pydantic.ValidationError as exc:
-        raise validation_to_input_error(exc, doc, model_name, schema).with_source(source) from None
+        err = validation_to_input_error(exc, doc, model_name, schema)
+        if model_name in MEASUREMENT_MODELS and "allowed keys here: " in err.allowed and not set(".[") & set(err.field):
+            err = InputError(err.field, err.value, err.allowed + ", measurement")  # a top-level key
+        raise err.with_source(source) from None
     except InputError as exc:
         raw = lookup(doc, parse_loc(exc.field))
         if raw is not None and not isinstance(raw, (dict, list)):
@@ -110,7 +129,7 @@ def case_from_document(doc: dict, source: str = "<document>", path: Path | None 
         except RecursionError:
             raise InputError("(file)", source, "is not a case file: values are nested too deeply", source) from None
     return Case(info=validated.case, model=model, validated=validated, document=doc, path=path,
-                sha256=sha256)
+                sha256=sha256, measurement=measurement)
 
 
 def load_case(path: str | Path) -> Case:
