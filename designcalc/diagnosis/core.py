@@ -160,7 +160,8 @@ class DiagnosisResult:
                 out[key] = {"value": float(rows[0]["value"]), "stderr": float(rows[0]["stderr"]), "unit": unit}
                 if len(self.problem.runs) > 1:
                     out[key]["per_run"] = [dict(r, value=float(r["value"]), stderr=float(r["stderr"])) for r in rows]
-        out.update(_nuisance_params(self.final if self.final is not None else self.baseline_fit))
+        out.update(_nuisance_params(self.final if self.final is not None else self.baseline_fit,
+                                    [r.measurement.source for r in self.problem.runs]))
         return out
 
     def ranking(self) -> list[dict]:
@@ -224,9 +225,12 @@ class DiagnosisResult:
                 "signal": p.signal,
                 "unit": UNITS[p.signal],
                 "level": float(np.sqrt(np.mean(np.square(p.noise)))),
-                "per_run": [{"run": name, "level": s} for name, s in zip(runs, p.noise)],
-                "method": "std of second differences / sqrt(6) over the final tenth of each record",
+                "per_run": [dict({"run": name, "level": s}, **p.noise_model(i).to_dict())
+                            for i, (name, s) in enumerate(zip(runs, p.noise))],
+                "method": _noise_method(p),
             },
+            "forcing": [{"run": name, "method": r.forcing_note or "the case's excitation (no torque column)"}
+                        for name, r in zip(runs, p.runs)],
             "measured": {"runs": runs, "metrics": [dict(run=name, **s.metrics.to_dict())
                                                    for name, s in zip(runs, self.measured)]},
             "protocol": {
@@ -246,6 +250,19 @@ class DiagnosisResult:
             "absent": mech.absent(p.runs[0].model),
             "warnings": list(self.warnings),
         }
+
+
+def _noise_method(p: Problem) -> str:
+    """How the noise of the fit signal was modelled, one sentence."""
+    coloured = [i for i in range(len(p.runs)) if not p.noise_model(i).white]
+    base = "std of second differences / sqrt(6) over the final tenth of each record (white noise)"
+    if not coloured:
+        return base
+    orders = sorted({p.noise_model(i).order for i in coloured})
+    return (f"coloured noise in {len(coloured)} of {len(p.runs)} record(s): an AR model of order "
+            f"{', '.join(map(str, orders))} fitted (Yule-Walker) to the quiet tail and the pre-trigger rest; "
+            "residuals whitened by its prediction-error filter for chi2, BIC, standard errors and the residual "
+            "tests; level = the noise's marginal standard deviation; elsewhere " + base)
 
 
 def _residual_analysis(problem: Problem, view: ModelView):
@@ -275,7 +292,12 @@ def _residual_analysis(problem: Problem, view: ModelView):
         ref = float(np.mean(r.measurement.signal(problem.signal)[-max(len(r.measurement.t) // 10, 1):]))
         if problem.signal == "theta":
             ref += sim.theta_shift
-        runs.append(ResidualRun(t=sim.t[sel], residual=res, sigma=problem.noise[i], unit=UNITS[problem.signal],
+        t_sel, sigma = sim.t[sel], problem.noise[i]
+        nm = problem.noise_model(i)
+        if not nm.white:  # coloured noise: the tests see the whitened residual (its first p samples dropped)
+            res, sigma = nm.whiten(res), nm.innovation_sd
+            t_sel, stage, regime = t_sel[nm.order:], stage[nm.order:], regime[nm.order:]
+        runs.append(ResidualRun(t=t_sel, residual=res, sigma=sigma, unit=UNITS[problem.signal],
                                 impact_times=np.asarray(sig.metrics.impact_times, dtype=float) + r.t_start,
                                 stage=stage, regime=regime, signal_rms=float(np.sqrt(np.mean((y - ref) ** 2))),
                                 name=r.measurement.source if len(problem.runs) > 1 else ""))
@@ -300,16 +322,26 @@ def _params(f: FitResult) -> dict:
     return out
 
 
-def _nuisance_params(f: FitResult | None) -> dict:
-    """The nuisance parameters of the test fitted with ``f``: ``{name: {value, stderr, unit}}``."""
+def _nuisance_params(f: FitResult | None, names: list[str] | None = None) -> dict:
+    """The nuisance parameters of the test fitted with ``f``: ``{name: {value, stderr, unit}}``;
+    a nuisance of each record (its torque plateau levels, its start angle) gets ``per_run`` (the
+    record's name, value and standard error) when there are several records, its value and
+    standard error those of the first."""
     if f is None or f.candidate is None:
         return {}
-    out, i = {}, 0
+    rows: dict = {}
+    i = 0
     for part in f.candidate.parts:
         for spec in part.parameters:
             if part.cause in mech.NUISANCES:
-                out[spec.name] = {"value": float(f.values[i]), "stderr": float(f.stderr[i]), "unit": spec.unit}
+                rows.setdefault(spec.name, []).append((part.run, float(f.values[i]), float(f.stderr[i]), spec.unit))
             i += 1
+    out = {}
+    for name, entries in rows.items():
+        run, value, stderr, unit = entries[0]
+        out[name] = {"value": value, "stderr": stderr, "unit": unit}
+        if names is not None and len(names) > 1 and run is not None:
+            out[name]["per_run"] = [{"run": names[r], "value": v, "stderr": e} for r, v, e, _ in entries]
     return out
 
 
@@ -338,6 +370,40 @@ def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale
     return mech.Context(reference_stiffness=k, reference_frequency=math.sqrt(k / model.inertia),
                         torque_step=float(max(steps)), visited_stages=visited,
                         hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque)
+
+
+def _nuisances(problem: Problem, model, ctx: mech.Context) -> mech.Candidate | None:
+    """The nuisances of the test fitted jointly with every model, the baseline included:
+
+    * a single record without a torque plateau before the release: the initial angle
+      (:func:`.mechanisms.initial_angle_nuisance`); without a torque column: the trigger delay
+      (:func:`.mechanisms.trigger_delay_nuisance`);
+    * per record with a noisy measured torque: the levels of its initial and final plateaus with
+      their standard errors as priors (:func:`.mechanisms.torque_level_nuisance`);
+    * per record that starts in motion without a measured angle: the start angle
+      (:func:`.mechanisms.start_angle_nuisance`);
+    * when a torque channel gives a gain uncertainty: the torque gain, shared by the records
+      (:func:`.mechanisms.torque_gain_nuisance`)."""
+    parts = []
+    chain = isinstance(model, ChainRig)
+    if len(problem.runs) == 1 and not chain:
+        run0 = problem.runs[0]
+        if run0.unsettled_torque > 0:
+            parts.append(mech.initial_angle_nuisance(model, ctx, run0.unsettled_torque))
+        elif run0.measurement.torque is None and run0.at_rest:
+            parts.append(mech.trigger_delay_nuisance(run0.t_start, run0.measurement.sample_period))
+    for i, r in enumerate(problem.runs):
+        levels = mech.torque_level_nuisance(i, *r.torque_plateaus)
+        if levels is not None:
+            parts.append(levels)
+        if r.start_angle_bound > 0 and not chain:
+            parts.append(mech.start_angle_nuisance(i, r.start_angle_bound))
+    gain = max((r.torque_gain_uncertainty for r in problem.runs), default=0.0)
+    if gain > 0:
+        parts.append(mech.torque_gain_nuisance(gain))
+    if not parts:
+        return None
+    return parts[0] if len(parts) == 1 else mech.combine(*parts)
 
 
 def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...] | None = None,
@@ -382,19 +448,13 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
 
     measured = tuple(measured_signature(r) for r in problem.runs)
     ctx = _context(problem, measured, hysteresis_scale, coulomb_torque)
-    nuis = None  # the initial angle as a nuisance of the joint fit (a record without a torque plateau)
-    if len(problem.runs) == 1 and not isinstance(model, ChainRig):
-        run0 = problem.runs[0]
-        if run0.unsettled_torque > 0:
-            nuis = mech.initial_angle_nuisance(model, ctx, run0.unsettled_torque)
-        elif run0.measurement.torque is None and run0.at_rest:
-            nuis = mech.trigger_delay_nuisance(run0.t_start, run0.measurement.sample_period)
+    nuis = _nuisances(problem, model, ctx)
     if nuis is None:
         baseline_fit = fit_baseline(problem)
         base_models = [r.model for r in problem.runs]
     else:
         baseline_fit = fit_candidate(problem, nuis, n_starts=1, max_nfev=max_nfev)
-        base_models = [nuis.build(r.model, baseline_fit.values) for r in problem.runs]
+        base_models = [nuis.build_for(r.model, baseline_fit.values, i) for i, r in enumerate(problem.runs)]
     baseline = _view(problem, base_models)
     discrepancies = []
     for i, (r, sm, sb) in enumerate(zip(problem.runs, measured, baseline.signatures)):
@@ -449,12 +509,12 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
             if not math.isfinite(final.chi2) or final.chi2 >= PENALTY_CHI2 * max(final.n, 1):
                 final = accepted  # the refit hit unsimulable models: keep the training fit
     if final is not None:
-        ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
+        ext_models = [final.candidate.build_for(r.model, final.values, i) for i, r in enumerate(problem.runs)]
         try:
             extended = _view(problem, ext_models)
         except SimulationError:
             final = accepted
-            ext_models = [final.candidate.build(r.model, final.values) for r in problem.runs]
+            ext_models = [final.candidate.build_for(r.model, final.values, i) for i, r in enumerate(problem.runs)]
             extended = _view(problem, ext_models)
         extended = ModelView(final.candidate.build(model, final.values), extended.sims, extended.signatures,
                              extended.error_full, extended.error_theta_full)

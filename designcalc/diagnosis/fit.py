@@ -39,6 +39,7 @@ from scipy.optimize import least_squares
 
 from ..errors import SimulationError
 from ..signals.measurement import difference_noise
+from ..signals.noise import NoiseModel, fit_noise
 from .mechanisms import Candidate
 from .simulate import PreparedRun, Simulated, initial_twist, measured, natural_period, simulate_run
 
@@ -65,6 +66,12 @@ class Problem:
     holdout: tuple[Window, ...]
     active_end: tuple[float, ...]
     protocol: str
+    noise_models: tuple[NoiseModel, ...] = ()  # per run; white (today's χ²) or AR (whitened residuals)
+
+    def noise_model(self, run: int) -> NoiseModel:
+        if self.noise_models:
+            return self.noise_models[run]
+        return NoiseModel((), self.noise[run], self.noise[run], "white")
 
     @property
     def all_windows(self) -> tuple[Window, ...]:
@@ -87,6 +94,53 @@ def estimate_noise(y: np.ndarray) -> float:
     sigma = difference_noise(tail)
     floor = 1e-9 * max(float(np.sqrt(np.mean(y ** 2))), 1e-300)
     return max(sigma, floor)
+
+
+def noise_model(run: PreparedRun, signal: str, end: float | None = None) -> NoiseModel:
+    """The noise model of a run's fit signal (:func:`designcalc.signals.noise.fit_noise`) from the
+    samples that hold only noise: the final tenth of the record and, for a run released from rest,
+    the pre-trigger samples before the release (the rest after the active part was tried: it still
+    holds the rig's last slow swing below the noise, which an AR model takes for coloured noise). White (the level of :func:`estimate_noise`, as for an unfiltered channel) unless the
+    portmanteau test rejects whiteness or the channel's acquisition chain says it is filtered;
+    then AR(p), whose prediction-error filter whitens the residuals."""
+    from .simulate import signal_chain
+
+    m = run.measurement
+    y = m.signal(signal)
+    white = estimate_noise(y)
+    segs = [y[-max(len(y) // 10, 16):]]  # the rest after the active part still moves (below the noise): not used
+    pre = int(np.count_nonzero(m.t < min(run.t_start, 0.0) - 1e-12)) if run.at_rest else 0
+    if pre >= 16:
+        segs.append(y[:pre])
+    chain = signal_chain(m, signal)
+    rho = None
+    if chain is not None and chain.filter != "none":
+        from ..signals.acquisition import noise_autocorrelation
+
+        rho = noise_autocorrelation(chain, m.sample_period)
+    model = fit_noise(segs, white_sd=white, autocorrelation=rho)
+    own = m.acquisition.channel(signal) if m.acquisition is not None and signal in m.acquisition.channels else None
+    q = own.resolution if own is not None and own.resolution else quantisation_step(y)
+    floor = q / math.sqrt(12.0) if q else 0.0
+    if model.innovation_sd < floor:  # a quantised channel at rest reads exactly constant: its noise is q²/12
+        model = NoiseModel((), max(floor, model.marginal_sd), max(floor, model.marginal_sd),
+                           f"white at the quantisation level q/sqrt(12), q = {q:.4g} (the noise samples read "
+                           "constant: a quantised channel)", model.n_samples)
+    return model
+
+
+def quantisation_step(y: np.ndarray) -> float:
+    """The step of a quantised signal (an angle encoder), or 0: the smallest non-zero difference of
+    successive samples, when 99 % of the differences are integer multiples of it [unit of y]."""
+    d = np.abs(np.diff(np.asarray(y, dtype=float)))
+    d = d[d > 0]
+    if len(d) < 16:
+        return 0.0
+    q = float(np.min(d))
+    ratio = d / q
+    if np.mean(np.abs(ratio - np.round(ratio)) < 1e-3) >= 0.99:
+        return q
+    return 0.0
 
 
 def active_end(run: PreparedRun, sigma_omega: float, tau_n: float) -> float:
@@ -140,7 +194,6 @@ def make_problem(runs, signal: str = "auto", train_fraction: float = 0.6, protoc
     """Build the fitting problem for prepared runs (see the module docstring)."""
     runs = tuple(runs)
     sig = choose_signal(runs, signal)
-    noise = tuple(estimate_noise(r.measurement.signal(sig)) for r in runs)
     ends = []
     taus = []
     for r in runs:
@@ -149,6 +202,8 @@ def make_problem(runs, signal: str = "auto", train_fraction: float = 0.6, protoc
         ends.append(active_end(r, estimate_noise(r.measurement.omega), tau))
     runs = tuple(dataclasses.replace(r, velocity_offset=velocity_offset(r, end, tau))
                  if "omega" in r.measurement.measured else r for r, end, tau in zip(runs, ends, taus))
+    models = tuple(noise_model(r, sig, end) for r, end in zip(runs, ends))
+    noise = tuple(nm.marginal_sd for nm in models)
     if protocol == "auto":
         protocol = "runs" if len(runs) >= 2 else "window"
     if protocol == "runs" and len(runs) < 2:
@@ -165,7 +220,7 @@ def make_problem(runs, signal: str = "auto", train_fraction: float = 0.6, protoc
             holdout.append(Window(i, split, ends[i]))
         train, holdout = tuple(train), tuple(holdout)
     return Problem(runs=runs, signal=sig, noise=noise, train=train, holdout=holdout,
-                   active_end=tuple(ends), protocol=protocol)
+                   active_end=tuple(ends), protocol=protocol, noise_models=models)
 
 
 def _mask(run: PreparedRun, sim_t: np.ndarray, w: Window) -> np.ndarray:
@@ -182,27 +237,35 @@ def simulate_windows(problem: Problem, models, windows) -> dict[int, Simulated]:
 
 
 def residual_series(problem: Problem, models, windows) -> list[np.ndarray]:
-    """Normalised residuals (sim − meas)/σ of the fit signal, one array per window.
+    """Normalised residuals of the fit signal, one array per window: (sim − meas)/σ for white
+    noise, the residual whitened by the run's AR noise model and divided by its innovation level
+    for coloured noise (:class:`designcalc.signals.noise.NoiseModel`; the first p samples of each
+    window are dropped: the conditional likelihood).
 
     A measured angle has an unknown zero (the angle offset, a nuisance of the test): when θ is the
     fit signal and was measured, the offset is profiled out per run, the mean residual of the
-    run's windows removed (the least-squares value of a constant, the same for every model)."""
+    run's windows removed before the whitening (the least-squares value of a constant, the same
+    for every model)."""
     sims = simulate_windows(problem, models, windows)
-    out = []
+    raw = []
     for w in windows:
         run, sim = problem.runs[w.run], sims[w.run]
         sel = _mask(run, sim.t, w)
         meas = measured(run, sim, problem.signal)
-        out.append((sim.signal(problem.signal)[sel] - meas[sel]) / problem.noise[w.run])
+        raw.append(sim.signal(problem.signal)[sel] - meas[sel])
     if problem.signal == "theta":
         for i in {w.run for w in windows}:
             if "theta" not in problem.runs[i].measurement.measured:
                 continue
-            idx = [k for k, w in enumerate(windows) if w.run == i and len(out[k])]
+            idx = [k for k, w in enumerate(windows) if w.run == i and len(raw[k])]
             if idx:
-                c = float(np.mean(np.concatenate([out[k] for k in idx])))
+                c = float(np.mean(np.concatenate([raw[k] for k in idx])))
                 for k in idx:
-                    out[k] = out[k] - c
+                    raw[k] = raw[k] - c
+    out = []
+    for w, r in zip(windows, raw):
+        nm = problem.noise_model(w.run)
+        out.append(r / problem.noise[w.run] if nm.white else nm.whiten(r) / nm.innovation_sd)
     return out
 
 
@@ -286,7 +349,7 @@ class FitResult:
 def models_for(problem: Problem, candidate: Candidate | None, values) -> list:
     if candidate is None:
         return [r.model for r in problem.runs]
-    return [candidate.build(r.model, values) for r in problem.runs]
+    return [candidate.build_for(r.model, values, i) for i, r in enumerate(problem.runs)]
 
 
 def _evaluate_holdout(problem: Problem, models) -> tuple[float, float, float, int]:
@@ -346,14 +409,21 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
         w = np.where(log, np.log(np.maximum(x, 1e-300)), x)
         return np.clip((w - lo) / span, 0.0, 1.0)
 
+    prior = np.array([p.prior_sd is not None for p in specs], dtype=bool)
+    prior_mean = np.array([p.nominal for p in specs])[prior]
+    prior_sd = np.array([p.prior_sd or 1.0 for p in specs])[prior]
+
     def fun(u):
         nonlocal nfev
         nfev += 1
         x = to_x(u)
         try:
-            return residuals(problem, models_for(problem, candidate, x), windows)
+            r = residuals(problem, models_for(problem, candidate, x), windows)
         except SimulationError:
-            return np.full(n_res, PENALTY)
+            r = np.full(n_res, PENALTY)
+        if prior.any():  # Gaussian priors of the nuisances known to a precision (torque levels, gain)
+            r = np.concatenate([r, (x[prior] - prior_mean) / prior_sd])
+        return r
 
     lengths = [len(r) for r in residual_series(problem, models_for(problem, None, None), windows)]
     n_res = int(sum(lengths))  # the windows' sample counts do not depend on the model
@@ -379,7 +449,8 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
     u = np.clip(best.x, 0.0, 1.0)
     x = to_x(u)
     r = best.fun
-    chi2 = float(np.sum(r ** 2))
+    chi2 = float(np.sum(r ** 2))  # the priors' terms included: the same nuisances in every model
+    r = r[:n_res]
     n = len(r)
     k = len(specs)
     dxdu = np.where(log, x, 1.0) * span  # dx/du (x = exp(w) on a log scale)

@@ -82,6 +82,7 @@ class ParameterSpec:
     nominal: float
     grid: tuple[float, ...]
     log: bool = False
+    prior_sd: float | None = None  # a Gaussian prior N(nominal, prior_sd²) (a nuisance known to a precision)
 
 
 @dataclass(frozen=True)
@@ -116,6 +117,15 @@ class Candidate:
     variant: str | None = None
     n_variants: int = 1
     members: tuple = ()
+    run: int | None = None  # a nuisance of one run only (its plateau levels); None: every run
+
+    def build_for(self, model, values, run: int):
+        """The model of run ``run``: every part that applies to that run (all runs, or this one)
+        built in turn."""
+        for part, pv in self.split(values):
+            if part.run is None or part.run == run:
+                model = part.build(model, pv)
+        return model
 
     @property
     def parts(self) -> tuple["Candidate", ...]:
@@ -156,7 +166,7 @@ def combine(*candidates: Candidate) -> Candidate:
     (damper stage damping, damping C, Coulomb torque, hysteresis scale, one stage's stiffness,
     a spline contact), so the order of the parts does not change the model."""
     parts = tuple(p for c in candidates for p in c.parts)
-    causes = [p.cause for p in parts]
+    causes = [(p.cause, p.run) for p in parts]
     if len(set(causes)) != len(causes):
         raise ValueError(f"a mechanism appears twice in {causes}")
     named = [p for p in parts if p.cause not in NUISANCES]
@@ -180,8 +190,11 @@ def combine(*candidates: Candidate) -> Candidate:
 
 INITIAL_ANGLE = "initial_angle"
 TRIGGER_DELAY = "trigger_delay"
+TORQUE_LEVELS = "torque_levels"
+TORQUE_GAIN = "torque_gain"
+START_ANGLE = "start_angle"
 #: parts of a candidate that are nuisances of the test, not mechanisms of the rig
-NUISANCES = (INITIAL_ANGLE, TRIGGER_DELAY)
+NUISANCES = (INITIAL_ANGLE, TRIGGER_DELAY, TORQUE_LEVELS, TORQUE_GAIN, START_ANGLE)
 #: latest release after the record's t = 0 searched for a record without a measured torque [s]
 MAX_TRIGGER_DELAY = 0.05
 
@@ -229,6 +242,82 @@ def initial_angle_nuisance(model, ctx: "Context", torque_uncertainty: float) -> 
         return dataclasses.replace(m, initial_angle=theta0 + float(v[0]), initial_velocity=0.0)
 
     return Candidate(INITIAL_ANGLE, (spec,), build, lambda v: {})
+
+
+def _with_torques(m, torques):
+    """``m`` with its excitation's knot torques replaced [N·m] (a single-inertia model or a chain rig)."""
+    table = dataclasses.replace(m.excitation, torques=np.asarray(torques, dtype=float))
+    if isinstance(m, ChainRig):
+        return m.with_excitation(table)
+    return dataclasses.replace(m, excitation=table)
+
+
+def torque_level_nuisance(run: int, initial: tuple[int, float] | None, final: tuple[int, float] | None) -> Candidate:
+    """The levels of a measured torque's plateaus as nuisances of run ``run`` (Gaussian priors).
+
+    The forcing's initial plateau (the pre-trigger: T(0) of the static equilibrium) and its final
+    plateau are constants estimated from the load cell (:func:`designcalc.signals.forcing.level_plateaus`)
+    with standard errors se = σ_LR/√n (σ_LR the torque noise's long-run standard deviation, n the
+    plateau's samples). Each becomes a parameter δ [N·m] added to the plateau's knots, with the
+    prior N(0, se²) and bounds ±6 se, fitted jointly with every model (the baseline included), so
+    that the rest angle T_K⁻¹(T_o + δ) absorbs the load cell's uncertainty instead of a candidate
+    and the parameters' standard errors include it. ``initial``/``final`` are (number of leading
+    or trailing knots on the plateau, se) or None."""
+    specs, parts = [], []
+    for name, entry in (("torque_initial_level", initial), ("torque_final_level", final)):
+        if entry is None or not entry[1] > 0:
+            continue
+        se = float(entry[1])
+        specs.append(ParameterSpec(name, "N*m", -6.0 * se, 6.0 * se, 0.0, (0.0,), prior_sd=se))
+        parts.append((name, int(entry[0])))
+    if not specs:
+        return None
+
+    def build(m, v):
+        ex = m.excitation
+        torques = np.array(ex.torques, dtype=float)
+        for (name, k), d in zip(parts, v):
+            if name == "torque_initial_level":
+                torques[:k] += float(d)
+            else:
+                torques[len(torques) - k:] += float(d)
+        return _with_torques(m, torques)
+
+    return Candidate(TORQUE_LEVELS, tuple(specs), build, lambda v: {}, run=run)
+
+
+def torque_gain_nuisance(uncertainty: float) -> Candidate:
+    """The torque transducer's gain g [-] as a nuisance of the test: the applied torque is the
+    reading divided by g (g = 1.03: the transducer reads 3 % high), with the prior N(1, u²) from
+    the calibration's relative standard uncertainty u and bounds 1 ± 6u (within 0.5 … 2), shared
+    by every run and fitted jointly with every model. A gain error scales the torque step and both
+    static angles; a stage stiffness error changes the stage's frequency as well: the record tells
+    them apart through the period (the diagnosis says so when it cannot: the two remain within the
+    evidence threshold)."""
+    u = float(uncertainty)
+    spec = ParameterSpec("torque_gain", "-", max(0.5, 1.0 - 6.0 * u), min(2.0, 1.0 + 6.0 * u), 1.0, (1.0,),
+                         prior_sd=u)
+
+    def build(m, v):
+        return _with_torques(m, np.asarray(m.excitation.torques, dtype=float) / float(v[0]))
+
+    return Candidate(TORQUE_GAIN, (spec,), build, lambda v: {})
+
+
+def start_angle_nuisance(run: int, bound: float) -> Candidate:
+    """The angle at the first sample of run ``run`` as a nuisance [rad], for a record that starts
+    in motion without a measured angle (a record cut after the release: the angle integrated from
+    the velocity has an unknown constant). The model starts at the integrated angle + δ, δ within
+    ±``bound`` (start grid 0 and ±bound/2, ±bound)."""
+    b = max(float(bound), 1e-9)
+    spec = ParameterSpec("start_angle_offset", "rad", -b, b, 0.0, (-b, -0.5 * b, 0.0, 0.5 * b, b))
+
+    def build(m, v):
+        if getattr(m, "initial_angle", None) is None:  # a model at rest (the case's own): nothing to shift
+            return m
+        return dataclasses.replace(m, initial_angle=float(m.initial_angle) + float(v[0]))
+
+    return Candidate(START_ANGLE, (spec,), build, lambda v: {}, run=run)
 
 
 def with_nuisance(candidate: Candidate, nuisance: Candidate | None) -> Candidate:

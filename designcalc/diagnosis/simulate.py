@@ -20,8 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..elements.excitation import TorqueTable
-from ..signals.forcing import fit_forcing
+from ..signals.acquisition import OVERSAMPLE, ChannelChain, apply_chain
+from ..signals.forcing import fit_forcing, level_plateaus
 from ..signals.measurement import Measurement, difference_noise
+from ..signals.noise import fit_noise
 from ..sdof.model import SdofStepModel
 from ..sdof import exact as sdof_exact
 from . import chainrig
@@ -78,6 +80,11 @@ class PreparedRun:
     at_rest: bool = False
     velocity_offset: tuple[float, float] | None = None  # (value, stderr) [rad/s] of a measured ω
     unsettled_torque: float = 0.0  # [N·m] uncertainty of the forcing's T(0) without a plateau, else 0
+    #: (knots on the initial plateau, standard error [N·m]) and the same of the final plateau, or None
+    torque_plateaus: tuple = (None, None)
+    torque_gain_uncertainty: float = 0.0  # [-] relative standard uncertainty of the torque gain (0: known)
+    start_angle_bound: float = 0.0  # [rad] > 0: a run in motion whose start angle is a nuisance
+    forcing_note: str = ""  # how the forcing was made (for the document)
 
     def theta_shift(self, model) -> float:
         """What to add to the measured θ to compare it with ``model`` [rad].
@@ -88,6 +95,8 @@ class PreparedRun:
         start or measured with an unknown zero, is anchored to that state: shifted by
         θ_model(0) − θ_measured(t_start). A run that starts in motion keeps its measured θ."""
         if not self.at_rest:
+            if self.start_angle_bound > 0 and getattr(model, "initial_angle", None) is not None:
+                return float(model.initial_angle) - float(self.measurement.theta[self.index[0]])
             return 0.0
         return float(model.initial_state()[0]) - float(self.measurement.theta[self.index[0]])
 
@@ -128,34 +137,145 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     if first >= len(t) - 2:
         first = 0
     omega = measurement.omega
-    noise = difference_noise(omega[-max(len(omega) // 10, 8):])
+    tail = omega[-max(len(omega) // 10, 8):]
+    # the noise level of the at-rest test: the white estimate, or the tail's spread (a filtered
+    # velocity's second differences read low)
+    noise = max(difference_noise(tail), float(np.std(tail - np.mean(tail))))
     if (measurement.torque is None and first > 0 and not isinstance(nominal, ChainRig)
             and abs(float(omega[0])) <= 3.0 * noise):
         first = 0  # no measured torque: start at rest before the trigger, the release time is fitted
     t_start = float(t[first])
     index = np.arange(first, len(t))
     unsettled = 0.0
+    plateaus = (None, None)
+    note = ""
+    gain_u = 0.0
     if measurement.torque is not None:
-        forcing = fit_forcing(t, measurement.torque)
-        excitation = TorqueTable(forcing.times - t_start, forcing.torques)
-        # the initial torque rests on a plateau before the first corner; a record that starts at
-        # the release has none, and T(0) is known only to about the torque noise
-        plateau = int(np.count_nonzero(t < forcing.times[1])) if len(forcing.times) > 2 else len(t)
-        if plateau < MIN_PLATEAU:
-            unsettled = float(forcing.sigma)
+        excitation, unsettled, plateaus, note = _forcing(measurement, t_start)
+        chain = _channel(measurement, "torque")
+        gain_u = chain.gain_uncertainty if chain is not None else 0.0
     else:
         excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
+    common = dict(torque_plateaus=plateaus, torque_gain_uncertainty=gain_u, forcing_note=note)
     if isinstance(nominal, ChainRig):  # released from rest: static state under the measured T(0)
         return PreparedRun(measurement=measurement, model=nominal.with_excitation(excitation), t_start=t_start,
-                           index=index, at_rest=True)
+                           index=index, at_rest=True, **common)
     v0 = float(omega[first])
     if abs(v0) <= 3.0 * noise:
         model = dataclasses.replace(nominal, excitation=excitation, initial_angle=None, initial_velocity=0.0)
         return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index, at_rest=True,
-                           unsettled_torque=unsettled)
+                           unsettled_torque=unsettled, **common)
     model = dataclasses.replace(nominal, excitation=excitation, initial_angle=float(measurement.theta[first]),
                                 initial_velocity=v0)
-    return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index)
+    # in motion at the first sample: an angle integrated from the velocity has an unknown constant
+    bound = 0.0
+    if "theta" not in measurement.measured:
+        bound = 0.25 * float(np.ptp(measurement.theta[index])) + 1e-4
+    return PreparedRun(measurement=measurement, model=model, t_start=t_start, index=index,
+                       start_angle_bound=bound, **common)
+
+
+def _channel(measurement: Measurement, name: str) -> ChannelChain | None:
+    """The acquisition chain of channel ``name`` as given, or None (no metadata)."""
+    acq = measurement.acquisition
+    if acq is None or name not in acq.channels:
+        return None
+    return acq.channels[name]
+
+
+def _forcing(measurement: Measurement, t_start: float):
+    """The forcing of a run from its measured torque, on the torque's own time base.
+
+    The reading is divided by the transducer's known gain, fitted with free knots
+    (:func:`designcalc.signals.forcing.fit_forcing`), its initial and final plateaus held flat
+    (:func:`~designcalc.signals.forcing.level_plateaus`: T(0) is the pre-trigger mean), and the
+    noise of the load cell modelled from the plateaus' residual
+    (:func:`designcalc.signals.noise.fit_noise`): a coloured (filtered) torque is refitted with its
+    long-run noise level, so that correlated noise does not buy knots, and the plateau levels'
+    standard errors are σ_LR/√n. A filtered or delayed torque channel has its knots moved earlier
+    by the chain's low-frequency group delay
+    (:meth:`~designcalc.signals.acquisition.ChannelChain.group_delay`: exact for a ramp away from
+    its corners; the rounding of the corners by the filter is not undone).
+
+    Returns (TorqueTable, unsettled T(0) uncertainty [N·m], plateaus, note)."""
+    tt = np.asarray(measurement.torque_t, dtype=float)
+    y = np.asarray(measurement.torque, dtype=float)
+    chain = _channel(measurement, "torque")
+    if chain is not None and chain.gain != 1.0:
+        y = y / chain.gain
+    forcing = fit_forcing(tt, y)
+    forcing, plat = level_plateaus(forcing, tt, y, min_samples=MIN_PLATEAU)
+    noise = None
+    if forcing.method != "douglas-peucker" and (plat.initial_samples or plat.final_samples):
+        resid = y - forcing.evaluate(tt)
+        segs = [resid[:plat.initial_samples], resid[len(resid) - plat.final_samples:]]
+        noise = fit_noise([g for g in segs if len(g) >= 8], white_sd=forcing.sigma)
+        if not noise.white:  # correlated noise: judge the knots against its long-run level
+            forcing = fit_forcing(tt, y, sigma=noise.long_run_sd)
+            forcing, plat = level_plateaus(forcing, tt, y, min_samples=MIN_PLATEAU)
+    times = forcing.times
+    note = f"{forcing.method}, {forcing.n_knots} knots"
+    if chain is not None and chain.filtered:
+        lag = chain.group_delay(float(np.median(np.diff(tt))))
+        times = times - lag
+        note += f", moved {lag * 1e3:.3g} ms earlier (the torque channel's group delay)"
+    excitation = TorqueTable(times - t_start, forcing.torques)
+    unsettled = 0.0
+    plateau = int(np.count_nonzero(tt < forcing.times[1])) if len(forcing.times) > 2 else len(tt)
+    if plateau < MIN_PLATEAU:
+        unsettled = float(forcing.sigma)
+    plateaus = (None, None)
+    if noise is not None:
+        lr = noise.long_run_sd
+        m = forcing.n_knots
+        initial = (2, lr / math.sqrt(plat.initial_samples)) if plat.initial_samples and m > 2 else None
+        final = ((m if m == 2 else 2), lr / math.sqrt(plat.final_samples)) if plat.final_samples else None
+        plateaus = (initial, final)
+        note += f"; torque noise {noise.to_dict()['model']}, long-run level {lr:.3g} N*m"
+    return excitation, unsettled, plateaus, note
+
+
+def signal_chain(measurement: Measurement, name: str) -> ChannelChain | None:
+    """The acquisition chain that a measured signal ``name`` (theta, omega, alpha) went through, or
+    None when it is the plain signal (no metadata, or no filter, delay or gain): the signal's own
+    channel, else the channel it was derived from (θ integrated from ω or converted from u̇, ω
+    from u̇, α differentiated from ω)."""
+    acq = measurement.acquisition
+    if acq is None:
+        return None
+    order = {"theta": ("theta", "u_dot", "omega"), "omega": ("omega", "u_dot", "theta"),
+             "alpha": ("alpha", "omega", "u_dot")}[name]
+    for ch in order:
+        if ch in acq.channels:
+            c = acq.channels[ch]
+            return c if (c.filtered or c.gain != 1.0) else None
+    return None
+
+
+def _through_chains(measurement: Measurement, simulate, tau: np.ndarray):
+    """``simulate(times) -> (θ, θ̇, θ̈, x)`` sampled at ``tau`` and read through the channels'
+    chains (:func:`signal_chain`): an analog (butterworth) filter on a grid :data:`OVERSAMPLE`
+    times finer, decimated to ``tau``; FIR, delay and gain at the channel's rate. Returns the
+    four arrays at ``tau``."""
+    chains = [signal_chain(measurement, n) for n in ("theta", "omega", "alpha")]
+    if all(c is None for c in chains) or len(tau) < 2:
+        return simulate(tau)
+    dt = float(tau[1] - tau[0])
+    analog = any(c is not None and c.filter == "butterworth" for c in chains)
+    k = OVERSAMPLE if analog else 1
+    fine = tau[0] + (dt / k) * np.arange((len(tau) - 1) * k + 1)
+    out = list(simulate(fine))
+    for i, c in enumerate(chains):
+        y = np.asarray(out[i])
+        if c is None:
+            out[i] = y[::k]
+        elif c.filter == "butterworth":  # the analog filter on the fine grid, then delay and gain
+            y = apply_chain(dataclasses.replace(c, gain=1.0, delay=0.0), fine, y, dt / k)[::k]
+            out[i] = apply_chain(dataclasses.replace(c, filter="none", order=0, cutoff=math.nan), tau, y, dt)
+        else:
+            out[i] = apply_chain(c, tau, y[::k], dt)
+    out[3] = np.asarray(out[3])[::k]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -205,14 +325,15 @@ def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: fl
     if until is not None:
         tau = tau[tau <= until - run.t_start + 1e-12]
     t_end = float(tau[-1]) if len(tau) else 0.0
+    m = run.measurement
     if isinstance(model, ChainRig):
-        theta, omega, alpha, torque = chainrig.simulate(model, tau, max(t_end, 1e-12))
+        theta, omega, alpha, torque = _through_chains(
+            m, lambda x: chainrig.simulate(model, x, max(t_end, 1e-12)), tau)
         if not with_torque:
             torque = np.full_like(theta, np.nan)
         return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha,
                          slip=np.full_like(theta, np.nan), damper_torque=torque, theta_shift=run.theta_shift(model))
-    out = solve(model, tau, max(t_end, 1e-12))
-    theta, omega, alpha, slip = out.T
+    theta, omega, alpha, slip = _through_chains(m, lambda x: tuple(solve(model, x, max(t_end, 1e-12)).T), tau)
     torque = damper_torque(model, tau, theta, omega, slip) if with_torque else np.full_like(theta, np.nan)
     return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha, slip=slip,
                      damper_torque=torque, theta_shift=run.theta_shift(model))

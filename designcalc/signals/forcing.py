@@ -884,3 +884,92 @@ def fit_forcing(t, torque, sigma: float | None = None, *, max_knots: int | None 
     return ForcingFit(times=fit.knots.copy(), torques=fit.values + offset, sigma=sigma_used,
                       residual_rms=math.sqrt(sse / n), n_knots=len(fit.knots),
                       method="free-knot-bic", warnings=warnings)
+
+
+# --------------------------------------------------------------------------------------------
+# the plateaus
+
+
+@dataclass(frozen=True)
+class Plateaus:
+    """The flat stretches of a fitted forcing: samples on the initial plateau (before the first
+    corner; the pre-trigger) and on the final one (after the last corner), and their levels [N·m]
+    (0 samples: no such plateau)."""
+
+    initial_samples: int
+    final_samples: int
+    initial_level: float
+    final_level: float
+
+
+def level_plateaus(fit: ForcingFit, t, torque, *, min_samples: int = 16) -> tuple[ForcingFit, Plateaus]:
+    """The forcing with its first and last segments held flat, refitted by least squares.
+
+    Parameters
+    ----------
+    fit : ForcingFit
+        A fit of the record (:func:`fit_forcing`), its knot times kept.
+    t, torque : array_like
+        The record [s], [N·m].
+    min_samples : int
+        A first (last) segment counts as a plateau when it holds at least this many samples.
+
+    Returns
+    -------
+    (ForcingFit, Plateaus)
+        The refitted forcing (knot times unchanged; values by least squares with the plateau
+        segments constant) and the plateaus found.
+
+    Notes
+    -----
+    A rig is loaded to T_o and held there before the release (Krak 2016, Section 6: a ramp from
+    T_o to T_f): the torque before the first corner is a constant, not a line. A free slope there
+    makes T(0) the end of a line fitted to noise, whose error is about twice the plateau mean's
+    (2σ/√n against σ/√n for n samples): 0.27 N·m on a 1200-N·m step with 0.2 % load-cell noise,
+    which moved the initial equilibrium by 2.3e-5 rad and let every candidate "explain" the
+    offset. Holding the plateau flat ties both hat functions of the segment to one value, the
+    plateau mean corrected for the ramp that shares its corner knot. A record with a single
+    segment (no corner: a constant torque, a record that starts after the ramp) becomes a
+    constant. A clean record (``douglas-peucker``) is returned as it is.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(torque, dtype=float)
+    knots = np.asarray(fit.times, dtype=float)
+    m = len(knots)
+    if fit.method == "douglas-peucker" or m < 2:
+        return fit, Plateaus(0, 0, float(fit.torques[0]), float(fit.torques[-1]))
+    first = int(np.count_nonzero(t < knots[1])) if m > 2 else len(t)
+    last = int(np.count_nonzero(t > knots[-2])) if m > 2 else len(t)
+    flat_first = first >= min_samples
+    flat_last = last >= min_samples
+    # column of each knot after tying: knots 0 and 1 share one value (a flat first segment), and
+    # so do the last two
+    col = np.arange(m)
+    if m == 2:
+        col[:] = 0
+    else:
+        if flat_first:
+            col[1:] -= 1
+        if flat_last:
+            col[-1] = col[-2]
+    ncol = int(col[-1]) + 1
+    # hat-function weights of every sample on its segment's two knots
+    j = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, m - 2)
+    w1 = (t - knots[j]) / (knots[j + 1] - knots[j])
+    w1 = np.clip(w1, 0.0, 1.0)
+    from scipy.sparse import csr_matrix
+
+    rows = np.concatenate([np.arange(len(t)), np.arange(len(t))])
+    cols = np.concatenate([col[j], col[j + 1]])
+    vals = np.concatenate([1.0 - w1, w1])
+    a = csr_matrix((vals, (rows, cols)), shape=(len(t), ncol))
+    ata = (a.T @ a).toarray()
+    aty = a.T @ y
+    c = np.linalg.solve(ata, aty)
+    values = c[col]
+    residual = y - np.interp(t, knots, values)
+    out = ForcingFit(times=knots, torques=values, sigma=fit.sigma,
+                     residual_rms=float(np.sqrt(np.mean(residual ** 2))), n_knots=m, method=fit.method,
+                     warnings=fit.warnings)
+    return out, Plateaus(first if (flat_first or m == 2) else 0, last if (flat_last or m == 2) else 0,
+                         float(values[0]), float(values[-1]))
