@@ -207,6 +207,7 @@ class Acquisition:
 
     @property
     def empty(self) -> bool:
+        """True when no channel chain and no vibrometer geometry is given."""
         return not self.channels and self.vibrometer is None
 
 
@@ -215,8 +216,8 @@ def _butter_sos(order: int, cutoff: float, fs: float) -> np.ndarray:
     """Second-order sections of an analog Butterworth low-pass of ``order`` and −3 dB frequency
     ``cutoff`` [Hz] [1], discretised exactly for a piecewise-linear input at the sample rate ``fs``
     [Hz] (the first-order hold, ``scipy.signal.cont2discrete(..., method="foh")``: what the analog
-    filter does to the linear interpolant of the samples; the bilinear transform [2] was tried and
-    erred by 0.7 % of a ramp's height at a 500-Hz cutoff on a 5.1-kHz grid)."""
+    filter does to the linear interpolant of the samples, within 1e-3 of a ramp's height of
+    ``scipy.signal.lsim``, tests/test_diagnosis_daq.py)."""
     from scipy.signal import butter, cont2discrete, ss2zpk, zpk2sos, zpk2ss
 
     z, p, k = butter(int(order), 2.0 * math.pi * float(cutoff), btype="low", analog=True, output="zpk")
