@@ -5,6 +5,14 @@ documents and time-series fingerprints stored in ``tests/golden`` (written by
 Tolerance: relative 1e-12 (plus 1e-15 absolute for values at zero). The stored numbers were made
 by the same code on the same kind of machine; the exact solvers are deterministic to rounding, so
 a larger difference is a change of behaviour that must be explained, not a tolerance to widen.
+
+One exception, measured rather than guessed: the averaged slow-flow estimate of the run-up
+(``runup.averaged``; keys ``*_slowflow`` and ``slowflow_error``) integrates through a backbone
+table whose roots are found to Brent's absolute tolerance, so a one-ulp change of an input (another
+CPU's or libm's last bit) moves it by up to about 2e-9 relative;
+:func:`test_slowflow_estimate_moves_by_less_than_its_tolerance_under_rounding` measures that bound
+and the keys are compared at ``REL_SLOWFLOW`` = 1e-7 (the goldens made on one machine and re-run
+on another differed by 1.6e-9).
 """
 
 from __future__ import annotations
@@ -20,6 +28,7 @@ HERE = Path(__file__).resolve().parent
 GOLDEN = HERE / "golden"
 CASES = HERE.parent / "cases"
 REL, ABS = 1e-12, 1e-15
+REL_SLOWFLOW = 1e-7
 
 sys.path.insert(0, str(GOLDEN))
 from generate import run_case  # noqa: E402
@@ -38,7 +47,9 @@ def _diff(a, b, where: str, out: list) -> None:
         for i, (x, y) in enumerate(zip(a, b)):
             _diff(x, y, f"{where}[{i}]", out)
     elif isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
-        if not math.isclose(a, b, rel_tol=REL, abs_tol=ABS):
+        key = where.rsplit(".", 1)[-1]
+        rel = REL_SLOWFLOW if key.endswith("_slowflow") or key == "slowflow_error" else REL
+        if not math.isclose(a, b, rel_tol=rel, abs_tol=ABS):
             out.append(f"{where}: {a!r} -> {b!r}")
     elif a != b:
         out.append(f"{where}: {a!r} -> {b!r}")
@@ -57,3 +68,23 @@ def test_every_shipped_case_has_a_golden_file():
     from conftest import shipped_cases
 
     assert {p.stem for p in shipped_cases()} == {p.stem for p in GOLDEN.glob("*.json")}
+
+
+def test_slowflow_estimate_moves_by_less_than_its_tolerance_under_rounding():
+    """The bound behind REL_SLOWFLOW: one-ulp changes of each input of the averaged slow flow of
+    the shipped start-up case move Emax and Omega_p by less than REL_SLOWFLOW / 10."""
+    from designcalc.runup.averaged import averaged_estimate
+    from designcalc.runup.model import RunupParams
+
+    golden = json.loads((GOLDEN / "li2015-startup-measured.json").read_text())
+    p = golden["runup"]["runup.json"]["parameters"]
+    ref = averaged_estimate(RunupParams(**p))
+    worst = 0.0
+    for key, value in p.items():
+        if not isinstance(value, float) or value == 0.0:
+            continue
+        for sign in (1, -1):
+            q = dict(p, **{key: value * (1 + sign * 2.3e-16)})
+            est = averaged_estimate(RunupParams(**q))
+            worst = max(worst, abs(est.Emax / ref.Emax - 1), abs(est.Omega_p / ref.Omega_p - 1))
+    assert worst < REL_SLOWFLOW / 10, worst
