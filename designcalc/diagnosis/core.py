@@ -253,16 +253,25 @@ class DiagnosisResult:
 
 
 def _noise_method(p: Problem) -> str:
-    """How the noise of the fit signal was modelled, one sentence."""
-    coloured = [i for i in range(len(p.runs)) if not p.noise_model(i).white]
+    """How the noise of the fit signal was modelled, one sentence (each record's model in
+    ``noise.per_run``)."""
+    coloured = [p.noise_model(i) for i in range(len(p.runs)) if not p.noise_model(i).white]
     base = "std of second differences / sqrt(6) over the final tenth of each record (white noise)"
     if not coloured:
         return base
-    orders = sorted({p.noise_model(i).order for i in coloured})
-    return (f"coloured noise in {len(coloured)} of {len(p.runs)} record(s): an AR model of order "
-            f"{', '.join(map(str, orders))} fitted (Yule-Walker) to the quiet tail and the pre-trigger rest; "
-            "residuals whitened by its prediction-error filter for chi2, BIC, standard errors and the residual "
-            "tests; level = the noise's marginal standard deviation; elsewhere " + base)
+    kinds = []
+    for nm in coloured:
+        if nm.moving_average:
+            k = f"MA({nm.order}) from the acquisition chain's FIR filter, whitened exactly (Cholesky factor)"
+        elif "acquisition chain" in nm.method:
+            k = f"AR({nm.order}) from the acquisition chain's noise autocorrelation"
+        else:
+            k = f"AR({nm.order}) by Yule-Walker on the quiet tail and the pre-trigger rest"
+        if k not in kinds:
+            kinds.append(k)
+    return (f"coloured noise in {len(coloured)} of {len(p.runs)} record(s): {'; '.join(kinds)}; the whitened "
+            "residuals give chi2, BIC, standard errors and the residual tests; level = the noise's marginal "
+            "standard deviation" + ("; elsewhere " + base if len(coloured) < len(p.runs) else ""))
 
 
 def _residual_analysis(problem: Problem, view: ModelView):
@@ -294,9 +303,9 @@ def _residual_analysis(problem: Problem, view: ModelView):
             ref += sim.theta_shift
         t_sel, sigma = sim.t[sel], problem.noise[i]
         nm = problem.noise_model(i)
-        if not nm.white:  # coloured noise: the tests see the whitened residual (its first p samples dropped)
+        if not nm.white:  # coloured noise: the tests see the whitened residual (an AR's first p samples dropped)
             res, sigma = nm.whiten(res), nm.innovation_sd
-            t_sel, stage, regime = t_sel[nm.order:], stage[nm.order:], regime[nm.order:]
+            t_sel, stage, regime = t_sel[nm.dropped:], stage[nm.dropped:], regime[nm.dropped:]
         runs.append(ResidualRun(t=t_sel, residual=res, sigma=sigma, unit=UNITS[problem.signal],
                                 impact_times=np.asarray(sig.metrics.impact_times, dtype=float) + r.t_start,
                                 stage=stage, regime=regime, signal_rms=float(np.sqrt(np.mean((y - ref) ** 2))),

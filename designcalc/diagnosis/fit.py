@@ -102,7 +102,8 @@ def noise_model(run: PreparedRun, signal: str, end: float | None = None) -> Nois
     the pre-trigger samples before the release (the rest after the active part was tried: it still
     holds the rig's last slow swing below the noise, which an AR model takes for coloured noise). White (the level of :func:`estimate_noise`, as for an unfiltered channel) unless the
     portmanteau test rejects whiteness or the channel's acquisition chain says it is filtered;
-    then AR(p), whose prediction-error filter whitens the residuals."""
+    then AR(p), whose prediction-error filter whitens the residuals, or MA(q) for a channel behind
+    an FIR filter alone, whitened exactly (:class:`designcalc.signals.noise.NoiseModel`)."""
     from .simulate import signal_chain
 
     m = run.measurement
@@ -118,10 +119,10 @@ def noise_model(run: PreparedRun, signal: str, end: float | None = None) -> Nois
         from ..signals.acquisition import noise_autocorrelation
 
         rho = noise_autocorrelation(chain, m.sample_period)
-    model = fit_noise(segs, white_sd=white, autocorrelation=rho)
     own = m.acquisition.channel(signal) if m.acquisition is not None and signal in m.acquisition.channels else None
     q = own.resolution if own is not None and own.resolution else quantisation_step(y)
     floor = q / math.sqrt(12.0) if q else 0.0
+    model = fit_noise(segs, white_sd=white, autocorrelation=rho, floor_sd=floor)
     if model.innovation_sd < floor:  # a quantised channel at rest reads exactly constant: its noise is q²/12
         model = NoiseModel((), max(floor, model.marginal_sd), max(floor, model.marginal_sd),
                            f"white at the quantisation level q/sqrt(12), q = {q:.4g} (the noise samples read "
