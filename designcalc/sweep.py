@@ -529,30 +529,72 @@ def _run_serial(base_doc, todo: Iterable, batched: bool) -> Iterator[dict]:
         yield from rows
 
 
-def _run_processes(base_doc, todo: Iterable, jobs: int, total: int | None = None) -> Iterator[dict]:
+def run_tasks(func, tasks: Iterable[tuple], jobs: int | None = None, dask_scheduler: str | None = None,
+              shared: tuple = (), window: int | None = None) -> Iterator[tuple[Any, Any]]:
+    """``(key, func(*shared, *args))`` for every ``(key, args)`` of ``tasks``, in completion order:
+    the one executor of every verb that runs many independent jobs (the sweep and uncertainty
+    points of :func:`execute`, the records of a diagnosed test campaign,
+    :func:`designcalc.app.diagnose.per_record_findings`).
+
+    ``jobs`` local worker processes (default: the CPU count; spawned, no fork of a possibly
+    threaded parent: ``func`` and the arguments must pickle), ``jobs=1`` in this process (lazily,
+    in the order of ``tasks``), or the dask.distributed scheduler at ``dask_scheduler``
+    (:func:`connect_dask`; each ``shared`` value is scattered to the workers once). At most
+    ``window`` tasks are in flight (default ``2 * jobs``; on dask ``max(8, 4 * jobs)``); ``tasks``
+    is read lazily, after the consumer has seen the results so far, so that it may adapt what it
+    hands out next (the sweep's :class:`Chunker`).
+    """
+    if dask_scheduler:
+        yield from _tasks_dask(func, tasks, dask_scheduler, shared, window or max(8, 4 * (jobs or 2)))
+        return
+    jobs = jobs or os.cpu_count() or 1
+    if jobs < 1:
+        raise InputError("--jobs", jobs, "must be >= 1")
+    if jobs == 1:
+        for key, args in tasks:
+            yield key, func(*shared, *args)
+        return
+    yield from _tasks_processes(func, tasks, jobs, shared, window or 2 * jobs)
+
+
+def _tasks_processes(func, tasks: Iterable[tuple], jobs: int, shared: tuple, window: int) -> Iterator[tuple]:
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    chunks = Chunker(todo, jobs, total)
-    window = 2 * jobs  # bounded number of chunks in flight: memory independent of the grid size
+    tasks = iter(tasks)
     ctx = multiprocessing.get_context("spawn")  # no fork of a possibly threaded parent
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        pending: dict = {}
+        pending: dict = {}  # a bounded number of tasks in flight: memory independent of their number
         try:
             while True:
-                while len(pending) < window and (chunk := chunks.next()):
-                    pending[pool.submit(_timed_points, base_doc, chunk)] = len(chunk)
+                while len(pending) < window and (task := next(tasks, None)) is not None:
+                    key, args = task
+                    pending[pool.submit(func, *shared, *args)] = key
                 if not pending:
                     break
                 finished, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in finished:
-                    rows, seconds = fut.result()
-                    chunks.record(pending.pop(fut), seconds)
-                    yield from rows
+                    yield pending.pop(fut), fut.result()
         except BaseException:
             for fut in pending:
                 fut.cancel()
             raise
+
+
+def _chunk_tasks(chunks: Chunker) -> Iterator[tuple]:
+    """``(size, (chunk,))`` tasks of :func:`_timed_points` for :func:`run_tasks`, a chunk at a time
+    as the executor asks for one."""
+    while chunk := chunks.next():
+        yield len(chunk), (chunk,)
+
+
+def _run_processes(base_doc, todo: Iterable, jobs: int, total: int | None = None) -> Iterator[dict]:
+    chunks = Chunker(todo, jobs, total)
+    # a bounded number of chunks in flight (2 per worker): memory independent of the grid size
+    for n, (rows, seconds) in run_tasks(_timed_points, _chunk_tasks(chunks), jobs, shared=(base_doc,),
+                                        window=2 * jobs):
+        chunks.record(n, seconds)
+        yield from rows
 
 
 def connect_dask(address: str):
@@ -570,33 +612,44 @@ def connect_dask(address: str):
         raise InputError("--dask-scheduler", address, f"cannot connect to the scheduler ({exc})") from None
 
 
-def _run_dask(base_doc, todo: Iterable, address: str, window: int, total: int | None = None) -> Iterator[dict]:
+def _tasks_dask(func, tasks: Iterable[tuple], address: str, shared: tuple, window: int) -> Iterator[tuple]:
     client = connect_dask(address)
     from distributed import as_completed
 
-    chunks = Chunker(todo, window, total)
+    tasks = iter(tasks)
     try:
-        # a list: one future with a content-hashed key (scattering the dict itself would scatter
-        # each table under its own name, "case", "inertia", ..., shared by every client)
-        base = client.scatter([base_doc], broadcast=True)[0]
-        sizes = {}
+        # each shared value in a list: one future with a content-hashed key (scattering a dict
+        # itself would scatter each table under its own name, "case", "inertia", ..., shared by
+        # every client)
+        common = [client.scatter([v], broadcast=True)[0] for v in shared]
+        keys: dict = {}
         queue = as_completed()
-        for _ in range(window):
-            if chunk := chunks.next():
-                fut = client.submit(_timed_points, base, chunk, pure=False)
-                sizes[fut.key] = len(chunk)
+
+        def submit() -> None:
+            if (task := next(tasks, None)) is not None:
+                key, args = task
+                fut = client.submit(func, *common, *args, pure=False)
+                keys[fut.key] = key
                 queue.add(fut)
+
+        for _ in range(window):
+            submit()
         for fut in queue:
-            rows, seconds = fut.result()
-            chunks.record(sizes.pop(fut.key), seconds)
+            result = fut.result()
+            key = keys.pop(fut.key)
             fut.release()
-            yield from rows
-            if chunk := chunks.next():
-                nxt = client.submit(_timed_points, base, chunk, pure=False)
-                sizes[nxt.key] = len(chunk)
-                queue.add(nxt)
+            yield key, result
+            submit()
     finally:
         client.close()
+
+
+def _run_dask(base_doc, todo: Iterable, address: str, window: int, total: int | None = None) -> Iterator[dict]:
+    chunks = Chunker(todo, window, total)
+    for n, (rows, seconds) in run_tasks(_timed_points, _chunk_tasks(chunks), dask_scheduler=address,
+                                        shared=(base_doc,), window=window):
+        chunks.record(n, seconds)
+        yield from rows
 
 
 def execute(base_doc: dict, todo: Iterable, model: str, jobs: int | None = None,

@@ -10,7 +10,9 @@ the nominal case file with the winning mechanism written in the case format
 from __future__ import annotations
 
 import copy
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..errors import InputError
 from ..files.toml import dumps
@@ -158,11 +160,16 @@ def _check_torque(run, model) -> None:
 
 def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
                   starts: int = 2, geometry=None, runs=None, inertia: str | None = None,
-                  progress=None) -> CaseDiagnosis:
+                  progress=None, per_record: bool = False, jobs: int = 1, dask_scheduler: str | None = None,
+                  executor=None, record_progress=None) -> CaseDiagnosis:
     """Run the diagnosis of ``case`` on the measured ``files`` (see ``docs/diagnosis.md``);
     ``runs`` are the files already read by :func:`read_runs` (else they are read here);
     ``inertia`` names the measured inertia of a chain case; ``progress(done, total, label)`` is
-    called after each candidate fit."""
+    called after each candidate fit.
+
+    With ``per_record`` and several files, each record is also diagnosed alone and compared with
+    the joint diagnosis (:func:`per_record_findings`: ``jobs``, ``dask_scheduler``, ``executor``;
+    ``record_progress(done, total, label)`` after each record), the document's ``per_record``."""
     from .._version import __version__
     from ..diagnosis.core import run_diagnosis
 
@@ -175,8 +182,9 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
             if signal not in r.measured:
                 raise InputError("--signal", signal, f"{r.source} has no measured {signal} column")
     hs, tc = case_values(case, model)
-    result = run_diagnosis(model, runs, signal=signal, holdout=holdout, train_fraction=train_fraction,
-                           n_starts=starts, hysteresis_scale=hs, coulomb_torque=tc, progress=progress)
+    options = dict(signal=signal, train_fraction=train_fraction, n_starts=starts, hysteresis_scale=hs,
+                   coulomb_torque=tc)
+    result = run_diagnosis(model, runs, holdout=holdout, progress=progress, **options)
     doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
     doc.update(result.to_json())
     text = None
@@ -184,7 +192,153 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
         text = extended_case_text(case, result.case_patch(), " + ".join(result.causes), result.parameters(),
                                   list(files))
     doc["extended_case"] = "extended_case.toml" if text is not None else None
+    if per_record and len(runs) > 1:
+        doc["per_record"] = per_record_findings(model, runs, doc, options, jobs=jobs, dask_scheduler=dask_scheduler,
+                                                executor=executor, progress=record_progress)
     return CaseDiagnosis(case=case, result=result, document=doc, extended_case=text, files=tuple(files))
+
+
+#: a record's own estimate of a parameter agrees with the joint one within this many combined
+#: standard errors, sqrt(se_record² + se_joint²)
+CONSISTENCY_SIGMAS = 3.0
+
+
+def record_jobs(model, n_records: int, cpus: int | None = None) -> int:
+    """The default number of local processes diagnosing the records of a campaign one by one
+    (``--jobs``): one per record up to the CPU count, but 1 (serial, in this process) on a machine
+    with at most 2 CPUs or for a chain rig, whose candidate fits already run in a process per CPU
+    (:func:`designcalc.diagnosis.core.run_diagnosis`, ``workers``)."""
+    from ..diagnosis.chainrig import ChainRig
+
+    cpus = cpus or os.cpu_count() or 1
+    if cpus <= 2 or isinstance(model, ChainRig):
+        return 1
+    return max(1, min(n_records, cpus))
+
+
+def diagnose_record(model, run, options: dict, workers: int | None = None, progress=None) -> dict:
+    """Diagnose one record alone (the window protocol, the other ``options`` of the joint
+    diagnosis: ``signal``, ``train_fraction``, ``n_starts``, ``hysteresis_scale``,
+    ``coulomb_torque``) and return its finding as plain data: ``run``, ``cause``, ``causes``,
+    ``verdict``, ``gain``, ``gain_excess``, ``parameters`` (the layout of the joint
+    ``parameters``, :meth:`~designcalc.diagnosis.core.DiagnosisResult.parameters`) and ``error``
+    (None; the message when this record alone cannot be diagnosed, the other keys then empty).
+
+    ``workers``: the processes fitting the candidates (1 inside a worker process of the campaign's
+    executor: no nested pools). A module-level function of picklable arguments, so that local
+    processes and dask workers can run it."""
+    from ..diagnosis.core import run_diagnosis
+    from ..errors import DesignCalcError
+
+    name = run.source
+    try:
+        r = run_diagnosis(model, [run], holdout="window", workers=workers, progress=progress, **options)
+    except DesignCalcError as exc:
+        return {"run": name, "cause": None, "causes": [], "verdict": None, "gain": None, "gain_excess": None,
+                "parameters": {}, "error": " ".join(str(exc).split())}
+    return {"run": name, "cause": r.cause, "causes": list(r.causes), "verdict": r.verdict, "gain": float(r.gain),
+            "gain_excess": float(r.gain_excess), "parameters": r.parameters(), "error": None}
+
+
+def consistency(entry: dict, joint: dict) -> dict:
+    """Does a record's own finding ``entry`` (:func:`diagnose_record`) agree with the ``joint``
+    document: the same causes (in any order; the same stage of a stage-specific parameter) and
+    every shared parameter within :data:`CONSISTENCY_SIGMAS` combined standard errors of the joint
+    value? ``{"consistent", "deviation", "note"}``: ``deviation`` maps each shared parameter to
+    (record − joint)/sqrt(se_record² + se_joint²) [-] (None when a standard error is unknown),
+    ``note`` says in words why it does not agree (None when it does)."""
+    import math
+
+    from ..diagnosis import words
+
+    if entry.get("error"):
+        return {"consistent": False, "deviation": {}, "note": f"this record alone cannot be diagnosed: {entry['error']}"}
+    notes, deviation = [], {}
+    mine, theirs = entry["causes"], joint["causes"]
+    if set(mine) != set(theirs):
+        notes.append(f"names {' + '.join(mine)}, the joint diagnosis names {' + '.join(theirs)}")
+    for key, p in entry["parameters"].items():
+        q = joint["parameters"].get(key)
+        if q is None:
+            continue
+        if p.get("stage") != q.get("stage"):
+            notes.append(f"{key} in stage {p.get('stage')}, the joint diagnosis in stage {q.get('stage')}")
+        se = math.hypot(p["stderr"], q["stderr"]) if math.isfinite(p["stderr"]) and math.isfinite(q["stderr"]) else 0.0
+        if not se > 0:
+            deviation[key] = None
+            continue
+        z = (p["value"] - q["value"]) / se
+        deviation[key] = z
+        if abs(z) > CONSISTENCY_SIGMAS:
+            notes.append(f"{key} = {words.quantity(p['value'], p['stderr'], p['unit'])}, the joint "
+                         f"{words.quantity(q['value'], q['stderr'], q['unit'])}: {abs(z):.1f} combined standard "
+                         f"errors apart (more than {CONSISTENCY_SIGMAS:g})")
+    return {"consistent": not notes, "deviation": deviation, "note": "; ".join(notes) or None}
+
+
+def per_record_findings(model, runs, joint: dict, options: dict, *, jobs: int = 1, dask_scheduler: str | None = None,
+                        executor=None, progress=None) -> list[dict]:
+    """Each record of a campaign diagnosed alone (:func:`diagnose_record`) and compared with the
+    ``joint`` document (:func:`consistency`): the ``per_record`` list of ``diagnosis.json``, one
+    entry per record in input order.
+
+    The records are independent: they run on ``executor(func, tasks, jobs, dask_scheduler)``,
+    which yields ``(key, result)`` in completion order (:func:`designcalc.sweep.run_tasks`; None:
+    serially in this process), on ``jobs`` local processes or the dask scheduler
+    ``dask_scheduler``. In this process a record's candidate fits use the joint fit's workers; in
+    a worker process they run serially. The results do not depend on the executor.
+    ``progress(done, total, label)`` after each record (in this process also after each candidate
+    fit, in the label)."""
+    n = len(runs)
+    in_process = dask_scheduler is None and jobs == 1
+    done = [0]
+
+    def inner(k):
+        if progress is None:
+            return None
+        name = Path(runs[k].source).name
+        return lambda d, t, label: progress(done[0], n, f"record {k + 1}/{n} {name}: fit {d}/{t}")
+
+    tasks = ((k, (model, run, options, None if in_process else 1, inner(k) if in_process else None))
+             for k, run in enumerate(runs))
+    if executor is None:
+        if not in_process:
+            raise ValueError("parallel records need an executor (designcalc.sweep.run_tasks)")
+        results = ((k, diagnose_record(*args)) for k, args in tasks)
+    else:
+        results = executor(diagnose_record, tasks, jobs, dask_scheduler)
+    found: dict = {}
+    if progress is not None:
+        progress(0, n, f"record 1/{n}")
+    for k, entry in results:
+        found[k] = entry
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], n, f"record {done[0]}/{n} done: {Path(entry['run']).name}")
+    out = []
+    for k in range(n):
+        entry = dict(found[k])
+        error = entry.pop("error")
+        entry.update(consistency(dict(entry, error=error), joint))
+        entry["error"] = error
+        out.append(entry)
+    return out
+
+
+def record_line(entry: dict) -> str:
+    """One human line of a record's own finding: ``R2.csv alone: stage_damping (explained;
+    stage_damping = 0.000905 s ± 0.33 %, gain 0.81), consistent with the joint diagnosis``."""
+    from ..diagnosis import words
+
+    name = Path(entry["run"]).name
+    if entry.get("error"):
+        return f"{name} alone: not diagnosed ({entry['error']})"
+    pars = [f"{k} = {words.quantity(p['value'], p['stderr'], p['unit'])}"
+            + (f" (stage {p['stage']})" if "stage" in p else "") for k, p in entry["parameters"].items()]
+    detail = "; ".join([entry["verdict"], *pars, f"gain {entry['gain']:.2f}"])
+    verdict = "consistent with the joint diagnosis" if entry["consistent"] else \
+        f"differs from the joint diagnosis: {entry['note']}"
+    return f"{name} alone: {' + '.join(entry['causes'])} ({detail}), {verdict}"
 
 
 def vibrometer_geometry(text: str | None, model):

@@ -48,12 +48,22 @@ def diagnose(
                                                 help="Read the recognised column NAME (t, theta, omega, alpha, "
                                                      "torque, u_dot) from the file's CHANNEL, e.g. "
                                                      "omega=ArmVelocity; repeatable."),
+    per_record: bool = typer.Option(True, "--per-record/--no-per-record",
+                                    help="With several records, also diagnose each record alone and say "
+                                         "whether it agrees with the joint diagnosis (per_record)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs",
+                                       help="Local processes diagnosing the records alone (default: one per "
+                                            "record up to the CPU count; 1, serial, on 2 CPUs or fewer and "
+                                            "for a chain case)."),
+    dask_scheduler: Optional[str] = typer.Option(None, "--dask-scheduler", metavar="ADDRESS",
+                                                 help="Diagnose the records alone on this dask.distributed "
+                                                      "scheduler instead."),
 ) -> None:
     """Diagnose what the case's model gets wrong about measured runs, name the cause, extend it.
 
     Example: designcalc diagnose cases/krak2016-table4.toml --measured-metrics cases/krak2016-table4-measured.toml --out out/diagnose-table4"""
     from ..app import load_case
-    from ..app.diagnose import diagnose_case, diagnosis_model, read_runs, vibrometer_geometry
+    from ..app.diagnose import diagnose_case, diagnosis_model, read_runs, record_jobs, record_line, vibrometer_geometry
     from ..files.outputs import atomic_write_text, json_text, prepare_output_dir, remove_stale
     from ..files.measured import parse_channel_options
     from ..report.diagnosis_page import render_html
@@ -66,7 +76,12 @@ def diagnose(
         raise InputError("--train-fraction", train_fraction, "must be between 0.2 and 0.9")
     if not 1 <= starts <= 10:
         raise InputError("--starts", starts, "must be between 1 and 10")
+    if jobs is not None and jobs < 1:
+        raise InputError("--jobs", jobs, "must be >= 1")
     if measured_metrics is not None:
+        if jobs is not None or dask_scheduler:
+            raise InputError("--jobs" if jobs is not None else "--dask-scheduler", jobs or dask_scheduler,
+                             "applies to measured records (--measured), not to published metrics")
         if measured or more:
             raise InputError("--measured-metrics", str(measured_metrics), "give either measured records "
                                                                           "(--measured) or published metrics, not both")
@@ -81,12 +96,23 @@ def diagnose(
     geometry = vibrometer_geometry(vibrometer, model)
     runs = read_runs(case, files, geometry, inertia, channels)  # refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file, *files], OUTPUTS)
-    bar = ProgressBar("diagnose", "fit")
+    from ..sweep import run_tasks
+
+    bar = ProgressBar("diagnose", "fit")  # the joint fits, then the records alone
+    records = ProgressBar("diagnose records", "record")
+
+    def record_progress(done: int, total: int, label: str | None) -> None:
+        bar.close()  # the joint diagnosis is done
+        records(done, total, label)
+
     try:
         d = diagnose_case(case, files, signal=signal, holdout=holdout, train_fraction=train_fraction,
-                          starts=starts, geometry=geometry, runs=runs, inertia=inertia, progress=bar)
+                          starts=starts, geometry=geometry, runs=runs, inertia=inertia, progress=bar,
+                          per_record=per_record, jobs=jobs if jobs is not None else record_jobs(model, len(files)),
+                          dask_scheduler=dask_scheduler, executor=run_tasks, record_progress=record_progress)
     finally:
         bar.close()
+        records.close()
     html = render_html(d)  # rendered before anything is written: the outputs never contradict each other
     diagnosis_json = json_text(d.document, "diagnosis")
     ext = out_dir / "extended_case.toml"
@@ -101,6 +127,8 @@ def diagnose(
         typer.echo(f"warning: {w}", err=True)
     typer.echo(f"{case.id}: cause = {doc['cause']}, gain = {doc['gain']:.2f}, "
                f"noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")
+    for entry in doc.get("per_record", []):
+        typer.echo(f"  {record_line(entry)}")
 
 
 def _diagnose_metrics(case_file: Path, metrics_file: Path, out: Path, seed: int) -> None:
