@@ -97,10 +97,13 @@ def read_runs(case, files, geometry=None, inertia: str | None = None, channels: 
             raise (exc if exc.source else exc.with_source(str(f))) from None
         _check_motion(run)
         _check_torque(run, model)
+        if run.acquisition is not None:  # the file's own channel metadata, between the case's and the sidecar's
+            acq, side = record_acquisition(f, case_table, case_source, embedded=run.acquisition)
         if acq is not None:
             sidecar = str(sidecar_path(f))
-            origins = {name: (sidecar if side is not None and name in side.channels else case_source)
-                       for name in acq.channels}
+            embedded = run.acquisition.channels if run.acquisition is not None else {}
+            origins = {name: (sidecar if side is not None and name in side.channels else
+                              str(f) if name in embedded else case_source) for name in acq.channels}
             check_rates(acq, run.sample_period, _torque_period(run), run.source, origins)
             warnings = run.warnings
             if side is not None and not side.empty:

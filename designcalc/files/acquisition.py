@@ -226,11 +226,16 @@ def case_acquisition(case_table: Any, source: str | None = None) -> Acquisition 
 
 
 def record_acquisition(record: str | Path, case_table: Any = None,
-                       case_source: str | None = None) -> tuple[Acquisition | None, Acquisition | None]:
+                       case_source: str | None = None,
+                       embedded: Acquisition | None = None) -> tuple[Acquisition | None, Acquisition | None]:
     """(merged acquisition, the sidecar's alone) of a record: the case's ``[measurement]`` table
-    (defaults for every record) merged with the record's sidecar (per channel table and for the
-    geometry, taking precedence). The merged one is None when neither gives anything."""
+    (defaults for every record), then the file's own channel metadata ``embedded``
+    (:func:`embedded_acquisition`), then the record's sidecar, each taking precedence over the
+    ones before per channel table (the geometry: the sidecar's over the case's). The merged one is
+    None when none gives anything."""
     base = case_acquisition(case_table, case_source)
+    if embedded is not None and not embedded.empty:
+        base = embedded if base is None else base.merged(embedded)
     side = read_sidecar(record)
     if side is None:
         acq = base
@@ -241,6 +246,54 @@ def record_acquisition(record: str | Path, case_table: Any = None,
     if acq is not None and acq.empty:
         acq = None
     return acq, side
+
+
+def _stored(key: str, value: Any) -> Any:
+    """A metadata value as the file stores it (a TDMS property: str, int, float, numpy scalar; an
+    MDF 4 common property: str) in the type of the TOML table: ``order`` an integer, ``taps`` a
+    list of numbers (a TDMS property holds no list: "[0.25, 0.5, 0.25]" or "0.25, 0.5, 0.25"),
+    ``gain`` and ``gain_uncertainty`` numbers; quantities stay strings with their unit. A value
+    that does not convert is passed on as it is, for the table's own refusal."""
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        try:
+            value = value.item() if getattr(value, "ndim", 0) == 0 else value.tolist()
+        except (ValueError, AttributeError):
+            pass
+    if isinstance(value, bytes):
+        value = value.decode("utf-8", "replace")
+    text = value.strip() if isinstance(value, str) else None
+    if key == "order" and text is not None and text.lstrip("+-").isdigit():
+        return int(text)
+    if key == "order" and isinstance(value, float) and value.is_integer():
+        return int(value)
+    if key == "taps" and text is not None:
+        parts = [x for x in text.strip("[]").replace(",", " ").split() if x]
+        try:
+            return [float(x) for x in parts]
+        except ValueError:
+            return value
+    if key in ("gain", "gain_uncertainty") and text is not None:
+        try:
+            return float(text)
+        except ValueError:
+            return value
+    return value
+
+
+def embedded_acquisition(record) -> Acquisition | None:
+    """The acquisition metadata a record file carries in its channels (an MDF 4 channel comment's
+    common properties, TDMS channel properties, named ``measurement.KEY`` with the keys of a
+    channel table: :func:`designcalc.files.records.channel_metadata`), for every recognised channel
+    of :data:`CHANNELS` read from the file; None when none carries any. Refused like a
+    ``[measurement]`` table, naming ``measurement.CHANNEL.KEY`` and the file."""
+    table = {}
+    for name, column in record.columns.items():
+        props = getattr(column, "properties", None)
+        if props and name in CHANNELS:
+            table[name] = {k: _stored(k, v) for k, v in props.items()}
+    if not table:
+        return None
+    return parse_measurement(table, record.source, f"{Path(record.source).name} channel metadata")
 
 
 def read_acquisition(record_path: str | Path, case_table: Any = None,
@@ -298,4 +351,5 @@ def describe(acquisition: Acquisition) -> str:
 
 
 __all__ = ["parse_measurement", "sidecar_path", "read_sidecar", "read_acquisition", "record_acquisition",
+           "embedded_acquisition",
            "case_acquisition", "check_rates", "describe", "describe_chain", "TABLE", "SIDECAR_SUFFIX"]

@@ -224,9 +224,15 @@ def read_measured(path: str | Path, *, natural_period: float | None = None,
     if "alpha" not in data:
         data["alpha"] = np.gradient(data["omega"], t)
         derived.append("alpha")
+    from .acquisition import describe, embedded_acquisition
+
+    embedded = embedded_acquisition(record)
+    if embedded is not None:
+        warnings.append(f"acquisition chain from the file's channel metadata: {describe(embedded)}")
     return Measurement(t=t, theta=data["theta"], omega=data["omega"], alpha=data["alpha"],
                        torque=data.get("torque"), measured=tuple(m for m in SIGNALS if m in measured),
-                       derived=tuple(derived), source=source, warnings=tuple(warnings), torque_time=torque_time)
+                       derived=tuple(derived), source=source, warnings=tuple(warnings), torque_time=torque_time,
+                       acquisition=embedded)
 
 
 def _si(name: str, column, record, source: str, explicit: set | None = None, field: str | None = None) -> np.ndarray:

@@ -102,12 +102,16 @@ class Column:
         The unit string of the header or the metadata; None when the file gives none.
     garbled : (int, str) or None
         CSV: the first cell that is neither a number nor a missing-value mark (its index, its text).
+    properties : dict
+        MDF and TDMS: the channel's acquisition metadata, key (without its ``measurement.``
+        prefix) -> value as stored (:func:`channel_metadata`); empty for a CSV.
     """
 
     channel: str
     values: np.ndarray
     unit: str | None
     garbled: tuple[int, str] | None = None
+    properties: Mapping[str, object] = dataclass_field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -236,6 +240,7 @@ class _Channel:
     load: Callable[[], tuple[np.ndarray, tuple[int, str] | None]]
     master: bool = False  # MDF: the master (time) channel of its group
     waveform: tuple[float, float, str | None] | None = None  # TDMS: (wf_start_offset, wf_increment, x unit)
+    properties: Mapping[str, object] | None = None  # MDF, TDMS: the acquisition metadata (channel_metadata)
     label: str = ""
     _data: tuple | None = None
 
@@ -544,7 +549,8 @@ class _MdfSource:
                 except Exception:  # a damaged conversion block: no unit to read
                     unit = ""
                 channels.append(_Channel(name=str(ch.name), unit=unit or None, group=g, keys=(_norm(ch.name),),
-                                         load=lambda g=g, i=i: self._samples(g, i), master=masters.get(g) == i))
+                                         load=lambda g=g, i=i: self._samples(g, i), master=masters.get(g) == i,
+                                         properties=mdf_comment_metadata(getattr(ch, "comment", ""))))
         self.channels = _labelled(channels)
 
     def _samples(self, group: int, index: int):
@@ -613,7 +619,8 @@ class _TdmsSource:
                     waveform = (_number(props.get("wf_start_offset", 0.0) or 0.0), _number(props["wf_increment"]),
                                 xunit)
                 channels.append(_Channel(name=str(ch.name), unit=unit, group=str(group.name), keys=(_norm(ch.name),),
-                                         load=lambda ch=ch: (np.asarray(ch[:]), None), waveform=waveform))
+                                         load=lambda ch=ch: (np.asarray(ch[:]), None), waveform=waveform,
+                                         properties=channel_metadata(props.items())))
         self.channels = _labelled(channels)
 
     def time_for(self, channel: _Channel, mapped: _Channel | None, claimed: set[int], source: str):
@@ -989,7 +996,46 @@ def _column(channel: _Channel, field: str, source: str) -> Column:
     if a.ndim != 1 or a.dtype.kind not in "biuf":
         raise InputError(field, channel.label, f"holds {a.dtype} samples of shape {a.shape}: not a numeric signal",
                          source)
-    return Column(channel.name, a.astype(np.float64), channel.unit, garbled)
+    return Column(channel.name, a.astype(np.float64), channel.unit, garbled, dict(channel.properties or {}))
+
+
+#: prefix of a channel property (TDMS) or a common property of the channel comment (MDF 4) that
+#: holds acquisition metadata: ``measurement.cutoff`` = "500 Hz" (the keys of a [measurement]
+#: channel table, designcalc.files.acquisition.CHANNEL_KEYS)
+METADATA_PREFIX = "measurement."
+#: longest MDF channel comment parsed for metadata [characters]
+MAX_COMMENT = 65536
+
+
+def channel_metadata(items) -> dict:
+    """The acquisition metadata among a channel's (key, value) properties: those whose key starts
+    with :data:`METADATA_PREFIX` (case-insensitive), the prefix removed, values as stored."""
+    out = {}
+    for key, value in items:
+        k = str(key).strip()
+        if k.lower().startswith(METADATA_PREFIX):
+            out[k[len(METADATA_PREFIX):].strip().lower()] = value
+    return out
+
+
+def mdf_comment_metadata(comment) -> dict:
+    """The acquisition metadata of an MDF 4 channel comment: the ``<e name="measurement.KEY">VALUE</e>``
+    elements of its ``<common_properties>`` (ASAM MDF 4.1, the CNcomment XML schema), as strings.
+    A plain-text or malformed comment holds none."""
+    text = str(comment or "")
+    if METADATA_PREFIX not in text or len(text) > MAX_COMMENT or not text.lstrip().startswith("<"):
+        return {}
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return {}
+    items = []
+    for e in root.iter():
+        if e.tag.rsplit("}", 1)[-1] == "e" and e.get("name"):
+            items.append((e.get("name"), (e.text or "").strip()))
+    return channel_metadata(items)
 
 
 def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
