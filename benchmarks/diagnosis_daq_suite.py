@@ -5,15 +5,19 @@ chain: anti-alias Butterworth or FIR decimation filters with the noise added bef
 delay, a load cell with 0.2 % noise and an optional calibration error, a 40–80 ms pre-trigger,
 an angle encoder, a raw vibrometer u̇ in mm/s, 10 kHz channels, MF4/TDMS files with the torque at
 half rate, two load levels; with a truthful sidecar ``RUN.meta.toml``, none, or one that states a
-gain uncertainty but hides the gain error) is generated into a directory and diagnosed as a user
-does::
+gain uncertainty but hides the gain error; and the 3-inertia chain rig S of
+``daq_truth.simulate_chain``, arm — spring — shaft — spline with clearance — hub — clutch damper,
+diagnosed on its nominal ``chain`` case: null, a softer spline ``spline_compliance``,
+``stage_damping``, ``coulomb_friction``; ``--only chain`` runs those) is generated into a directory
+and diagnosed as a user does::
 
     designcalc diagnose case.toml --measured RUN1.csv [RUN2.csv] --out DIR   (then DIR/diagnosis.json)
 
 (the sidecars are found by the diagnosis next to each record). Scored per scenario: the hidden
 causes named exactly (the set of ``causes`` equal to the truth's, the stage of a stiffness error
 too); no cause on a null record; ``verdict == "explained"`` (every hidden effect here is inside
-the vocabulary or a nuisance); each named parameter within 3 standard errors or 2 % of the truth;
+the vocabulary or a nuisance); each named parameter within 3 standard errors or 2 % of the truth
+(a spline's ``spline_stiffness`` and ``spline_backlash``, the free play the nominal one);
 a hidden torque gain recovered as ``nuisance.torque_gain`` within 3 standard errors. A run that
 exits non-zero (or raises) is an error row with its message, never a crash of the suite. Prints
 per-scenario lines, the confusion table and the summary counts; writes
@@ -254,7 +258,7 @@ def _run(args):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one seed of the main families (16 scenarios)")
+    ap.add_argument("--quick", action="store_true", help="one seed of the main families (18 scenarios)")
     ap.add_argument("--only", default=None, metavar="REGEX", help="scenarios whose name matches")
     ap.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     ap.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the summary as JSON")

@@ -94,10 +94,23 @@ Records
   tells the chain: the truth, nothing (no file), the truth without the noise levels, or the truth
   except a hidden torque gain error (``gain = 1.0``, ``gain_uncertainty = 0.05``).
 
+The 3-inertia chain rig
+-----------------------
+Rig S (:func:`chain_rig`, after cases/saleh2015-a1-3dof.toml; Saleh 2015, Fig. 5a): the arm J_1
+carrying the applied ramp and the vibrometer, the arm spring k_12, c_12, the shaft J_2, a spline
+contact K_23, c_23 with total free play b, the hub J_3, the clutch damper to ground with the
+bearing loss C_3 in parallel. Its own equations of motion (:func:`simulate_chain`, solve_ivp
+LSODA, rig_truth's curves and regularisation for the damper), its own static state
+(:func:`chain_static_state`), its nominal ``chain`` case (:func:`chain_case_text`), and the hidden
+causes ``spline_compliance`` (a softer spline), ``stage_damping``, ``coulomb_friction``,
+``viscous_damping``, ``hysteresis_level`` (:func:`chain_magnitudes`). Its records go through the
+same DAQ chain as the single-inertia rigs (the arm's ω, the load cell).
+
 References
 ----------
 Krak, M. et al. (2016), step-response experiment of a clutch damper (Section 4; Eqs. 11–12, the
 laser vibrometer geometry).
+Saleh, A. et al. (2015), refined clutch-damper models (Fig. 5a, Eqs. 2–6, 11–12).
 Butterworth, S. (1930), "On the theory of filter amplifiers", Wireless Engineer 7, 536–541.
 """
 
@@ -114,7 +127,7 @@ import numpy as np
 import pandas as pd
 import rig_truth as rt
 from scipy import signal as sps
-from scipy.integrate import quad
+from scipy.integrate import quad, solve_ivp
 
 RECORD_PERIOD = rt.SAMPLE_PERIOD  # [s] Krak 2016, Section 4
 RECORD_LENGTH = 2.0  # [s] including the pre-trigger
@@ -382,6 +395,422 @@ def case_text(rig: rt.Rig, period: float = RECORD_PERIOD) -> str:
 
 
 # =============================================================================================
+# the 3-inertia chain rig (Saleh 2015, Fig. 5a): arm - arm spring - shaft - spline - hub - damper
+# =============================================================================================
+#: rig S (after cases/saleh2015-a1-3dof.toml): pre-damper ±2° (20 N·m over 4°), a 50 N·m preload at
+#: ±2°, main spring 10,000 N·m/rad to ±12°, stopper beyond; hysteresis 40 N·m in the main stage only
+S_ELASTIC = ((-14, -3550.3), (-12, -1805.3), (-2, -60), (-2, -10), (2, 10), (2, 60), (12, 1805.3), (14, 3550.3))
+S_HYSTERESIS = ((-12, 0), (-12, 40), (-2, 40), (-2, 0), (2, 0), (2, 40), (12, 40), (12, 0))
+CHAIN_RIGS = ("S",)
+#: the chain rig's names of the case: inertias, couplings, load
+CHAIN_NAMES = dict(arm="arm", shaft="shaft", hub="hub", arm_spring="arm_shaft", spline="spline",
+                   clutch="clutch", bearing="bearing", load="excitation")
+
+
+@dataclass(frozen=True)
+class ChainRig:
+    """A 3-inertia step-response rig as its nominal ``chain`` case describes it (SI).
+
+    Arm J_1 [kg·m²] (carries the applied ramp torque and the vibrometer), shaft J_2, hub J_3; the
+    arm spring k_12 [N·m/rad] with damping c_12 [N·m·s/rad]; the spline contact K_23 [N·m/rad],
+    c_23 [N·m·s/rad] (in contact only), total free play b [rad]; the clutch damper between the hub
+    and ground (``elastic``, ``hysteresis`` breakpoint lists [(θ [rad], T [N·m])]) with the bearing
+    loss C_3 [N·m·s/rad] in parallel; the ramp from ``initial_torque`` to ``final_torque`` [N·m]
+    over ``ramp_time`` [s] from t = 0, the record starting ``pretrigger`` [s] before it.
+    """
+
+    name: str
+    arm_inertia: float
+    shaft_inertia: float
+    hub_inertia: float
+    arm_stiffness: float
+    arm_damping: float
+    spline_stiffness: float
+    spline_damping: float
+    backlash: float
+    bearing_damping: float
+    elastic: tuple
+    hysteresis: tuple
+    initial_torque: float
+    final_torque: float
+    ramp_time: float
+    pretrigger: float = 0.0
+    source: str = ""
+
+    @property
+    def inertia(self) -> float:
+        """J_1 + J_2 + J_3 [kg·m²] (the rigid reduction)."""
+        return self.arm_inertia + self.shaft_inertia + self.hub_inertia
+
+    def damper_rig(self) -> rt.Rig:
+        """The clutch damper as a :class:`rig_truth.Rig` (J = ΣJ_i, C = C_3): for rig_truth's stage
+        tables, static equilibrium and stiffness error on the damper's own curves."""
+        return rt.Rig(self.name, self.inertia, self.bearing_damping, self.elastic, self.hysteresis,
+                      self.initial_torque, self.final_torque, self.ramp_time, self.pretrigger, self.source)
+
+
+@dataclass(frozen=True)
+class ChainTruth:
+    """What the chain rig really does beyond its nominal case: the damper's hidden mechanisms
+    (:class:`rig_truth.Truth`: stage damping, extra C_3, Coulomb friction, hysteresis scale,
+    stiffness error) and the true spline stiffness K_23 [N·m/rad] and free play b [rad] (None: the
+    nominal)."""
+
+    damper: rt.Truth = rt.Truth()
+    spline_stiffness: float | None = None
+    backlash: float | None = None
+
+
+@dataclass
+class ChainSimulation:
+    """Noise-free truth of the chain rig at the times ``t`` [s]: the arm's θ, ω (what the vibrometer
+    sees), every state (n, 6) = (θ_1, ω_1, θ_2, ω_2, θ_3, ω_3), the applied torque, the static
+    initial angles (θ_1, θ_2, θ_3) [rad] and the integrator's function evaluations."""
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    states: np.ndarray
+    torque: np.ndarray
+    nfev: int
+    initial_angles: tuple
+
+    @property
+    def theta_o(self) -> float:
+        """The arm's angle at rest before the release [rad]."""
+        return float(self.initial_angles[0])
+
+
+def chain_rig(name: str, rng: np.random.Generator | None, period: float = RECORD_PERIOD,
+              torque_step: float = RECORD_PERIOD / OVERSAMPLE) -> ChainRig:
+    """Rig ``"S"`` (after cases/saleh2015-a1-3dof.toml) with seeded variation (``rng=None``: the
+    nominal values, no pre-trigger).
+
+    J_1 2.3–2.9 kg·m² (2.6), J_2 0.04–0.06 (0.05), J_3 0.015–0.025 (0.02); k_12 5e4–7e4 N·m/rad
+    (6e4; the arm mode ≈ 150 Hz) with c_12 = 2 ζ_12 √(k_12 J_1 J_23/(J_1 + J_23)), ζ_12 0.015–0.025
+    (0.02), J_23 = J_2 + J_3; K_23 4e5–6e5 N·m/rad (5e5; the spline mode ≈ 950 Hz) with
+    c_23 = 2 ζ_23 √(K_23 J_2 J_3/(J_2 + J_3)), ζ_23 0.04–0.06 (0.05); free play b 0.3–0.5° (0.4°);
+    elastic torques × 0.95–1.05; C_3 = 2 ζ √(ΣJ K_III), ζ 0.01–0.02 (0.015) on the main stage;
+    T_o 1500–1750 N·m (1700; θ_3 ≈ 11.5°, in III+), T_f 15–30 N·m (20: the rest on the preload
+    at 2°), t_e 2–3 ms (2 ms) rounded to ``torque_step`` [s]; pre-trigger 40–80 ms, a whole number
+    of ``period`` [s].
+    """
+    if name != "S":
+        raise KeyError(name)
+    u = (lambda lo, hi, nominal: nominal) if rng is None else (lambda lo, hi, nominal: float(rng.uniform(lo, hi)))
+    J1, J2, J3 = u(2.3, 2.9, 2.6), u(0.04, 0.06, 0.05), u(0.015, 0.025, 0.02)
+    k12, z12 = u(5e4, 7e4, 6e4), u(0.015, 0.025, 0.02)
+    K23, z23 = u(4e5, 6e5, 5e5), u(0.04, 0.06, 0.05)
+    b = u(0.3, 0.5, 0.4) * DEG
+    scale, zeta = u(0.95, 1.05, 1.0), u(0.01, 0.02, 0.015)
+    To, Tf, te = u(1500.0, 1750.0, 1700.0), u(15.0, 30.0, 20.0), u(0.002, 0.003, 0.002)
+    elastic = tuple((a * DEG, v * scale) for a, v in S_ELASTIC)
+    hyst = tuple((a * DEG, float(v)) for a, v in S_HYSTERESIS)
+    J23 = J2 + J3
+    c12 = 2.0 * z12 * math.sqrt(k12 * J1 * J23 / (J1 + J23))
+    c23 = 2.0 * z23 * math.sqrt(K23 * J2 * J3 / J23)
+    K = next(s.slope for s in rt.stages(elastic) if s.label == "III+")
+    C3 = 2.0 * zeta * math.sqrt((J1 + J23) * K)
+    pre = 0.0 if rng is None else round(float(rng.uniform(*PRETRIGGER)) / period) * period
+    te = max(1, round(te / torque_step)) * torque_step
+    return ChainRig("S", J1, J2, J3, k12, c12, K23, c23, b, C3, elastic, hyst, To, Tf, te, pre,
+                    "tests/daq_truth.py rig S (after cases/saleh2015-a1-3dof.toml), seeded variation")
+
+
+def spline_force(delta: float, ddelta: float, stiffness: float, damping: float, backlash: float,
+                 width: float = rt.PRELOAD_WIDTH) -> float:
+    """Spline contact torque T_s [N·m] at the twist δ = θ_2 − θ_3 [rad] and its rate δ̇ [rad/s]::
+
+        T_s = K_23 f(δ; e) + c_23 χ(δ) δ̇,   e = b/2,
+        f(δ; e) = δ − e (δ > e), 0 (|δ| ≤ e), δ + e (δ < −e)       (Saleh 2015, Eq. 6)
+        χ(δ) = ½ (1 + tanh((|δ| − e)/w))                            (in contact: the damping acts)
+
+    f is continuous (kinks at ±e); the jump of the contact damping is regularised like a preload
+    (w = :data:`rig_truth.PRELOAD_WIDTH`)."""
+    e = 0.5 * backlash
+    if delta > e:
+        f = delta - e
+    elif delta < -e:
+        f = delta + e
+    else:
+        f = 0.0
+    chi = 0.5 * (1.0 + math.tanh((abs(delta) - e) / width))
+    return stiffness * f + damping * chi * ddelta
+
+
+def chain_static_state(rig: ChainRig, truth: ChainTruth, torque: float) -> tuple[float, float, float]:
+    """(θ_1, θ_2, θ_3) [rad] at rest under ``torque`` T [N·m] ≥ 0 after quasi-static loading from
+    zero: the damper on its loading branch T_K(θ_3) + F(θ_3, 0⁺) = T (:func:`rig_truth.static_equilibrium`),
+    the spline closed on the drive side δ = e + T/K_23, the arm spring twisted by T/k_12."""
+    theta3 = rt.static_equilibrium(rig.damper_rig(), truth.damper, torque)
+    K23 = truth.spline_stiffness or rig.spline_stiffness
+    b = rig.backlash if truth.backlash is None else truth.backlash
+    theta2 = theta3 + 0.5 * b + torque / K23
+    return theta2 + torque / rig.arm_stiffness, theta2, theta3
+
+
+def chain_matrices(rig: ChainRig, truth: ChainTruth, theta_hub: float):
+    """(M, K, C) [kg·m²], [N·m/rad], [N·m·s/rad] of the chain linearised with the spline in contact
+    and the damper in the stage holding θ_3 = ``theta_hub`` (slope K_D, friction off)::
+
+        M = diag(J_1, J_2, J_3)
+        K = [[k_12, −k_12, 0], [−k_12, k_12 + K_23, −K_23], [0, −K_23, K_23 + K_D]]
+        C = [[c_12, −c_12, 0], [−c_12, c_12 + c_23, −c_23], [0, −c_23, c_23 + C_3 + ΔC + c_s K_D]]
+
+    so that M θ̈ + C θ̇ + K θ = (forcing) about the operating point; the free response's angular
+    frequencies of the undamped chain are √eig(M⁻¹K) [rad/s]."""
+    d = truth.damper
+    K_D = rt.Curve(rt.truth_elastic(rig.damper_rig(), d), extend=True).slope(theta_hub)
+    K23 = truth.spline_stiffness or rig.spline_stiffness
+    k12, c12, c23 = rig.arm_stiffness, rig.arm_damping, rig.spline_damping
+    M = np.diag([rig.arm_inertia, rig.shaft_inertia, rig.hub_inertia])
+    K = np.array([[k12, -k12, 0.0], [-k12, k12 + K23, -K23], [0.0, -K23, K23 + K_D]])
+    c3 = rig.bearing_damping + d.extra_damping + d.stage_damping * K_D
+    C = np.array([[c12, -c12, 0.0], [-c12, c12 + c23, -c23], [0.0, -c23, c23 + c3]])
+    return M, K, C
+
+
+def simulate_chain(rig: ChainRig, truth: ChainTruth, t: np.ndarray, velocity_scale: float = rt.VELOCITY_SCALE,
+                   rtol: float = rt.RTOL, atol=rt.ATOL, width: float = rt.PRELOAD_WIDTH) -> ChainSimulation:
+    """Integrate the chain rig's truth at the times ``t`` [s] (sorted; the first is the start, at
+    rest in :func:`chain_static_state` under T_o) by ``solve_ivp`` (LSODA), split at the ramp's
+    corners. Equations of motion (SI; θ_i [rad], T [N·m], J_i [kg·m²])::
+
+        J_1 θ̈_1 = T(t) − T_12
+        J_2 θ̈_2 = T_12 − T_s
+        J_3 θ̈_3 = T_s − T_D(θ_3, θ̇_3)
+        T_12 = k_12 (θ_1 − θ_2) + c_12 (θ̇_1 − θ̇_2)                   (arm spring K12, C12)
+        T_s  = :func:`spline_force` (θ_2 − θ_3, θ̇_2 − θ̇_3)             (spline, Saleh 2015 Eq. 6)
+        T_D  = T_K(θ_3) + (C_3 + ΔC + c_s K_D(θ_3)) θ̇_3 + F(θ_3) tanh(θ̇_3/v_s)
+        F    = k_h H(θ_3) + T_c                                       (Krak 2016, Eq. 15; Saleh 2015,
+                                                                       Eqs. 2–5, 11–12)
+
+    with rig_truth's curves and regularisation: T_K piecewise linear with the preload jumps as
+    smooth steps of width w, K_D its slope (0 in a preload step), H held beyond its ends, the
+    dry friction Ψ = tanh(θ̇/v_s), v_s = :data:`rig_truth.VELOCITY_SCALE`. The hidden mechanisms
+    of ``truth.damper`` act on T_D as in :func:`rig_truth.simulate`; the spline's K_23 and b are
+    ``truth``'s when given."""
+    t = np.asarray(t, dtype=float)
+    d = truth.damper
+    drig = rig.damper_rig()
+    elastic = rt.Curve(rt.truth_elastic(drig, d), extend=True, width=width)
+    hyst = rt.Curve(rig.hysteresis, extend=False, width=width)
+    J1, J2, J3 = rig.arm_inertia, rig.shaft_inertia, rig.hub_inertia
+    k12, c12 = rig.arm_stiffness, rig.arm_damping
+    K23 = truth.spline_stiffness or rig.spline_stiffness
+    c23 = rig.spline_damping
+    b = rig.backlash if truth.backlash is None else truth.backlash
+    C3 = rig.bearing_damping + d.extra_damping
+    c_s, k_h, T_c = d.stage_damping, d.hysteresis_scale, d.coulomb_torque
+    v_s = float(velocity_scale)
+    tanh = math.tanh
+    drg = rt.Rig(rig.name, rig.inertia, 0.0, (), (), rig.initial_torque, rig.final_torque, rig.ramp_time)
+
+    def rhs(tt, y):
+        th1, om1, th2, om2, th3, om3 = y
+        t12 = k12 * (th1 - th2) + c12 * (om1 - om2)
+        ts = spline_force(th2 - th3, om2 - om3, K23, c23, b, width)
+        td = (elastic(th3) + (C3 + c_s * elastic.slope(th3)) * om3
+              + (k_h * hyst(th3) + T_c) * tanh(om3 / v_s))
+        return (om1, (rt.ramp_torque(drg, tt) - t12) / J1, om2, (t12 - ts) / J2, om3, (ts - td) / J3)
+
+    static = chain_static_state(rig, truth, rig.initial_torque)
+    y = np.array([static[0], 0.0, static[1], 0.0, static[2], 0.0])
+    atol_v = list(atol) * 3
+    corners = sorted({c for c in (0.0, rig.ramp_time) if t[0] < c < t[-1]})
+    bounds = [float(t[0])] + corners + [float(t[-1])]
+    out = np.empty((len(t), 6))
+    nfev = 0
+    for a, bb in zip(bounds[:-1], bounds[1:]):
+        sel = np.nonzero((t >= a) & ((t < bb) | (bb == bounds[-1])))[0]
+        at_end = len(sel) > 0 and t[sel[-1]] == bb
+        t_eval = t[sel] if at_end else np.append(t[sel], bb)
+        sol = solve_ivp(rhs, (a, bb), y, method="LSODA", t_eval=t_eval, rtol=rtol, atol=atol_v, first_step=1e-7)
+        if sol.status != 0:
+            raise RuntimeError(f"LSODA failed: {sol.message}")
+        out[sel] = sol.y.T[: len(sel)]
+        nfev += sol.nfev
+        y = sol.y[:, -1]
+    torque = np.array([rt.ramp_torque(drg, tt) for tt in t])
+    return ChainSimulation(t, out[:, 0], out[:, 1], out, torque, nfev, static)
+
+
+def chain_energy(rig: ChainRig, truth: ChainTruth, states: np.ndarray, width: float = rt.PRELOAD_WIDTH) -> np.ndarray:
+    """Mechanical energy E [J] of the chain at each state (n, 6): ½ Σ J_i θ̇_i² + ½ k_12 (θ_1 − θ_2)²
+    + ½ K_23 f(θ_2 − θ_3; e)² + V_D(θ_3), V_D = ∫_0^θ_3 T_K dθ the damper's elastic potential (the
+    smooth preload step ½ΔT(1 + tanh((θ − θ_p)/w)) integrates to ½ΔT (θ − θ_p + w ln cosh((θ − θ_p)/w)),
+    the linear pieces exactly). For the undamped, frictionless chain dE/dt = T(t) θ̇_1."""
+    s = np.asarray(states, dtype=float)
+    elastic = rt.Curve(rt.truth_elastic(rig.damper_rig(), truth.damper), extend=True, width=width)
+    K23 = truth.spline_stiffness or rig.spline_stiffness
+    e = 0.5 * (rig.backlash if truth.backlash is None else truth.backlash)
+    kin = 0.5 * (rig.arm_inertia * s[:, 1] ** 2 + rig.shaft_inertia * s[:, 3] ** 2 + rig.hub_inertia * s[:, 5] ** 2)
+    dl = s[:, 2] - s[:, 4]
+    f = np.where(dl > e, dl - e, np.where(dl < -e, dl + e, 0.0))
+    return kin + 0.5 * rig.arm_stiffness * (s[:, 0] - s[:, 2]) ** 2 + 0.5 * K23 * f ** 2 + _curve_potential(elastic, s[:, 4])
+
+
+def _curve_potential(curve: rt.Curve, theta) -> np.ndarray:
+    """∫_0^θ of a :class:`rig_truth.Curve` [value·rad], exact for its linear pieces and smooth steps."""
+    th = np.atleast_1d(np.asarray(theta, dtype=float))
+
+    def lin(x):  # ∫_0^x of the continuous piecewise-linear part
+        xs = [-math.inf] + list(curve.xs) + [math.inf]
+        total = 0.0
+        lo, hi, sign = (0.0, x, 1.0) if x >= 0 else (x, 0.0, -1.0)
+        for k, (a, b) in enumerate(zip(xs[:-1], xs[1:])):
+            u, v = max(a, lo), min(b, hi)
+            if v > u:
+                total += curve.intercepts[k] * (v - u) + 0.5 * curve.slopes[k] * (v * v - u * u)
+        return sign * total
+
+    def logcosh(z):
+        z = abs(z)
+        return z + math.log1p(math.exp(-2.0 * z)) - math.log(2.0)
+
+    out = np.empty(len(th))
+    w = curve.width
+    for i, x in enumerate(th):
+        v = lin(float(x))
+        for a, h in curve.jumps:
+            v += 0.5 * h * ((x - a) + w * logcosh((x - a) / w) - (0.0 - a) - w * logcosh((0.0 - a) / w))
+        out[i] = v
+    return out
+
+
+def chain_case_text(rig: ChainRig, period: float = RECORD_PERIOD, length: float = RECORD_LENGTH) -> str:
+    """The nominal ``chain`` case (TOML; the layout of cases/saleh2015-a1-3dof.toml): the three
+    free inertias and ground, the arm spring, the spline contact, the clutch damper (SI curves,
+    exact reprs) and the bearing loss in parallel, the ramp on the arm; at rest under T_o with the
+    spline closed on the drive side; the record's sample period."""
+    n = CHAIN_NAMES
+    el = ", ".join(f"[{a!r}, {v!r}]" for a, v in rig.elastic)
+    hy = ", ".join(f"[{a!r}, {v!r}]" for a, v in rig.hysteresis)
+    return f'''[case]
+id = "daq-truth-chain-{rig.name.lower()}"
+title = "DAQ truth 3-inertia chain rig {rig.name}"
+model = "chain"
+source = "{rig.source}"
+
+[[inertias]]
+name = "{n['arm']}"
+J = "{rig.arm_inertia!r} kg*m^2"
+
+[[inertias]]
+name = "{n['shaft']}"
+J = "{rig.shaft_inertia!r} kg*m^2"
+
+[[inertias]]
+name = "{n['hub']}"
+J = "{rig.hub_inertia!r} kg*m^2"
+
+[[inertias]]
+name = "ground"
+kind = "ground"
+
+[[couplings]]
+name = "{n['arm_spring']}"
+type = "spring"
+a = "{n['arm']}"
+b = "{n['shaft']}"
+stiffness = "{rig.arm_stiffness!r} N*m/rad"
+damping = "{rig.arm_damping!r} N*m*s/rad"
+
+[[couplings]]
+name = "{n['spline']}"
+type = "contact"
+a = "{n['shaft']}"
+b = "{n['hub']}"
+stiffness = "{rig.spline_stiffness!r} N*m/rad"
+damping = "{rig.spline_damping!r} N*m*s/rad"
+backlash = "{rig.backlash!r} rad"
+
+[[couplings]]
+name = "{n['clutch']}"
+type = "clutch-damper"
+a = "{n['hub']}"
+b = "ground"
+[couplings.damper]
+elastic = [{el}]
+hysteresis = [{hy}]
+
+[[couplings]]
+name = "{n['bearing']}"
+type = "viscous"
+a = "{n['hub']}"
+b = "ground"
+damping = "{rig.bearing_damping!r} N*m*s/rad"
+
+[[loads]]
+name = "{n['load']}"
+type = "ramp"
+inertia = "{n['arm']}"
+initial_torque = "{rig.initial_torque!r} N*m"
+final_torque = "{rig.final_torque!r} N*m"
+ramp_time = "{rig.ramp_time!r} s"
+
+[initial]
+state = "static"
+backlash_side = "drive"
+
+[simulation]
+duration = "{length - rig.pretrigger!r} s"
+sample_period = "{period!r} s"
+'''
+
+
+def chain_reference(rig: ChainRig) -> tuple[float, float]:
+    """(K_o [N·m/rad], ω_o [rad/s]) of the rigid reduction: the nominal damper stage holding θ_3 at
+    rest under T_o, ω_o = √(K_o/ΣJ) (the diagnosis' reference stage)."""
+    drig = rig.damper_rig()
+    theta3 = rt.static_equilibrium(drig, rt.Truth(), rig.initial_torque)
+    K = rt.stage_at(rig.elastic, theta3).slope
+    return K, math.sqrt(K / rig.inertia)
+
+
+CHAIN_VOCABULARY = ("spline_compliance", "stage_damping", "coulomb_friction", "viscous_damping",
+                    "hysteresis_level")
+
+
+def chain_magnitudes(mechanisms, rig: ChainRig, rng: np.random.Generator) -> tuple[ChainTruth, dict]:
+    """The hidden truth of a chain scenario and its parameters (JSON names of docs/diagnosis.md).
+
+    * ``spline_compliance``: a softer spline, K_23 × 0.2–0.5 (a worn spline), the free play kept
+      (``spline_stiffness`` [N·m/rad], ``spline_backlash`` [rad] = the nominal b);
+    * ``stage_damping``: β = c_s ω_o ∈ [0.03, 0.06] (ω_o of :func:`chain_reference`);
+    * ``coulomb_friction``: T_c ∈ [5, 15] N·m (H of the main stage is 40 N·m);
+    * ``viscous_damping``: ΔC_3 = Δζ · 2√(ΣJ K_o), Δζ ∈ [0.01, 0.02]; ``damping`` the total C_3;
+    * ``hysteresis_level``: k_h ∈ [0.4, 0.6] or [1.5, 2.0].
+    """
+    K, w = chain_reference(rig)
+    kw, params, spline = {}, {}, {}
+    for m in mechanisms:
+        if m == "spline_compliance":
+            k = float(rng.uniform(0.2, 0.5)) * rig.spline_stiffness
+            spline["spline_stiffness"] = k
+            params[m] = {"spline_stiffness": k, "spline_backlash": rig.backlash}
+        elif m == "stage_damping":
+            c_s = float(rng.uniform(0.03, 0.06)) / w
+            kw["stage_damping"] = c_s
+            params[m] = {"stage_damping": c_s}
+        elif m == "coulomb_friction":
+            Tc = float(rng.uniform(5.0, 15.0))
+            kw["coulomb_torque"] = Tc
+            params[m] = {"coulomb_torque": Tc}
+        elif m == "viscous_damping":
+            dC = float(rng.uniform(0.01, 0.02)) * 2.0 * math.sqrt(rig.inertia * K)
+            kw["extra_damping"] = dC
+            params[m] = {"damping": rig.bearing_damping + dC}
+        elif m == "hysteresis_level":
+            kh = float(rng.uniform(0.4, 0.6)) if rng.random() < 0.5 else float(rng.uniform(1.5, 2.0))
+            kw["hysteresis_scale"] = kh
+            params[m] = {"hysteresis_scale": kh}
+        else:
+            raise KeyError(m)
+    return ChainTruth(damper=rt.Truth(**kw), **spline), params
+
+
+# =============================================================================================
 # records and sidecars
 # =============================================================================================
 @dataclass
@@ -554,15 +983,22 @@ def make(scn: Scenario, directory: Path) -> dict:
     its parameters by the JSON keys of docs/diagnosis.md (``{"stage_damping": {"stage_damping":
     c_s}}``, ``{"stiffness_error": {"stiffness_scale": f, "stage": "III+"}}``), ``causes`` (sorted
     names), ``nuisance`` (``{"torque_gain": g}`` when g ≠ 1), ``rig``, and per record its
-    pre-trigger, chains (σ before and after the filter) and vibrometer geometry.
+    pre-trigger, chains (σ before and after the filter) and vibrometer geometry. A chain rig
+    (:data:`CHAIN_RIGS`) is simulated by :func:`simulate_chain` and gets :func:`chain_case_text`.
     """
     directory = Path(directory)
     rng = np.random.default_rng(scn.seed)
     P = scn.period
     PT = P * scn.torque_rate
-    base = daq_rig(scn.rig, rng, P, PT / OVERSAMPLE)
-    truth, params = rt._magnitudes(rt.Scenario(name=scn.name, group="single", rig=scn.rig,
-                                               mechanisms=tuple(scn.mechanisms)), base, rng)
+    if scn.rig in CHAIN_RIGS:  # the 3-inertia chain rig: its own equations (simulate_chain)
+        base = chain_rig(scn.rig, rng, P, PT / OVERSAMPLE)
+        truth, params = chain_magnitudes(scn.mechanisms, base, rng)
+        simulate, text = simulate_chain, chain_case_text(base, P)
+    else:
+        base = daq_rig(scn.rig, rng, P, PT / OVERSAMPLE)
+        truth, params = rt._magnitudes(rt.Scenario(name=scn.name, group="single", rig=scn.rig,
+                                                   mechanisms=tuple(scn.mechanisms)), base, rng)
+        simulate, text = rt.simulate, case_text(base, P)
     rigs = [base]
     if scn.loads == 2:
         rigs.append(dataclasses.replace(base, initial_torque=base.initial_torque * float(rng.uniform(0.78, 0.88)),
@@ -575,7 +1011,7 @@ def make(scn: Scenario, directory: Path) -> dict:
         def sim_at(times, rg=rg, sims=sims):
             key = (float(times[0]), float(times[1] - times[0]), len(times))
             if key not in sims:
-                sims[key] = rt.simulate(rg, truth, times)
+                sims[key] = simulate(rg, truth, times)
             return sims[key]
 
         ref = sim_at(fine_times(t))
@@ -628,7 +1064,7 @@ def make(scn: Scenario, directory: Path) -> dict:
     out = dict(params)
     out.update(causes=sorted(scn.mechanisms), rig=base.name, records=records,
                nuisance={"torque_gain": scn.torque_gain} if scn.torque_gain != 1.0 else {})
-    return {"files": files, "case_text": case_text(base, P), "truth": out}
+    return {"files": files, "case_text": text, "truth": out}
 
 
 def _seed(name: str) -> int:
@@ -637,7 +1073,7 @@ def _seed(name: str) -> int:
 
 def scenarios(kind: str = "full") -> list[Scenario]:
     """The DAQ scenario catalogue; ``kind`` ``"full"`` (2 seeds per family, plus families only in
-    the full set) or ``"quick"`` (one seed of the main families, 16 scenarios).
+    the full set) or ``"quick"`` (one seed of the main families, 18 scenarios).
 
     Families: null records through the chain (Butterworth-filtered ω and torque with 0.2 % load-cell
     noise) with a truthful sidecar and without one (and, full only, a sidecar without noise
@@ -650,7 +1086,10 @@ def scenarios(kind: str = "full") -> list[Scenario]:
     u̇ in mm/s (A none; full: C stiffness_error); MF4 with the torque at half rate (B
     stage_damping); TDMS with the torque at half rate and a 0.5-ms velocity delay (A none); two
     load levels of rig C with stage_damping, raw u̇ with a geometry per record; an angle encoder
-    (B none; full: C hysteresis_level).
+    (B none; full: C hysteresis_level); the 3-inertia chain rig S (:func:`simulate_chain`, a
+    ``chain`` case, ω of the arm and the torque through the Butterworth chain with a truthful
+    sidecar): none, spline_compliance (quick: one of each; full: two), stage_damping (full, two)
+    and coulomb_friction (full, one).
     """
     if kind not in ("full", "quick"):
         raise ValueError("kind must be 'full' or 'quick'")
@@ -691,4 +1130,9 @@ def scenarios(kind: str = "full") -> list[Scenario]:
     add("encoder/none", "sensor", "B", sensor="encoder")
     add("encoder/hysteresis_level", "single", "C", 1, quick=False, sensor="encoder",
         mechanisms=("hysteresis_level",))
+    # the 3-inertia chain rig S (arm - spring - shaft - spline - hub - clutch damper, simulate_chain)
+    add("chain/none", "none", "S")
+    add("chain/spline_compliance", "single", "S", mechanisms=("spline_compliance",))
+    add("chain/stage_damping", "single", "S", quick=False, mechanisms=("stage_damping",))
+    add("chain/coulomb_friction", "single", "S", 1, quick=False, mechanisms=("coulomb_friction",))
     return out

@@ -8,10 +8,19 @@ convolution; the quantiser's error within ±q/2; the vibrometer's rigid-arm inve
 2016 Eqs. 11–12 (round trip to 1e-12 rad) and its velocity against a numerical derivative; the
 chain's sampling alignment, delay, gain, pre-trigger and half-rate torque time stamps; the files
 read back with pandas, asammdf and npTDMS (values and units) and the sidecars with tomllib.
+
+The 3-inertia chain rig (:func:`daq_truth.simulate_chain`): undamped and in one linear stage, the
+response equals the modal superposition of eig(M⁻¹K) of its own 3×3 matrices with each mode's
+ramp response in closed form; the eigenvalues against hand formulas in two limits (light shaft and
+hub: the series stiffness; rigid arm and spline: the rigid reduction); at rest in the static state
+under T_o before the release and under T_f after it (the hysteresis band with friction); the
+undamped chain's energy balance through the preload and the spline's clearance; the chain case
+text and its record through the DAQ chain.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 
@@ -187,14 +196,18 @@ def test_filtered_chain_starts_at_rest_and_lags_the_ramp():
 
 def test_scenario_catalogue():
     quick, full = dq.scenarios("quick"), dq.scenarios("full")
-    assert 12 <= len(quick) <= 16 and len(full) > len(quick)
+    assert 12 <= len(quick) <= 18 and len(full) > len(quick)
+    chain = [s for s in full if s.rig in dq.CHAIN_RIGS]
+    assert {s.name.rsplit("/", 1)[0] for s in chain} == {"S/chain/none", "S/chain/spline_compliance",
+                                                        "S/chain/stage_damping", "S/chain/coulomb_friction"}
+    assert {s.name for s in quick if s.rig in dq.CHAIN_RIGS} == {"S/chain/none/0", "S/chain/spline_compliance/0"}
     assert len({s.name for s in full}) == len(full)
     families = {s.name.rsplit("/", 1)[0] for s in quick}
     assert all(sum(1 for s in full if s.name.rsplit("/", 1)[0] == f) == 2 for f in families)
     rig_seeds = {s.seed for s in rt.scenarios("full")}
     assert not rig_seeds & {s.seed for s in full}
     for s in full:
-        assert set(s.mechanisms) <= set(rt.VOCABULARY)
+        assert set(s.mechanisms) <= set(dq.CHAIN_VOCABULARY if s.rig in dq.CHAIN_RIGS else rt.VOCABULARY)
         assert s.torque_rate == 1 or s.fmt in ("mf4", "tdms")
     with pytest.raises(ValueError):
         dq.scenarios("huge")
@@ -387,3 +400,152 @@ def test_every_scenario_builds(tmp_path):
         out = scn.build(tmp_path / scn.name.replace("/", "_"))
         assert all(p.exists() for p in out["files"])
         assert set(out["truth"]["causes"]) == set(scn.mechanisms)
+
+
+# ----------------------------------------------------------------------------- the 3-inertia chain rig
+def linear_chain(To=1000.0, Tf=900.0, **kw):
+    """The nominal rig S without damping (c_12 = c_23 = C_3 = 0), loaded in the main stage III+
+    (θ_3 ≈ 7°) with the spline closed: a linear chain M θ̈ + K θ = T(t) e_1 + const."""
+    rg = dq.chain_rig("S", None)
+    rg = dataclasses.replace(rg, arm_damping=0.0, spline_damping=0.0, bearing_damping=0.0,
+                             initial_torque=To, final_torque=Tf, **kw)
+    return rg, dq.ChainTruth(damper=rt.Truth(hysteresis_scale=0.0))
+
+
+def ramp_modal_response(omega, g, te, t):
+    """q(t) of q̈ + ω² q = g r(t) from rest, r the unit ramp over t_e (closed form, undamped)."""
+    t = np.asarray(t, dtype=float)
+    during = g / omega ** 2 * (t / te - np.sin(omega * t) / (omega * te))
+    after = g / omega ** 2 * (1.0 - (np.sin(omega * t) - np.sin(omega * (t - te))) / (omega * te))
+    return np.where(t < 0, 0.0, np.where(t <= te, during, after))
+
+
+def test_chain_linear_response_is_the_modal_superposition_of_eig_K_M():
+    """Friction and damping off, one linear damper stage (III+), the spline in contact: the free
+    response after the ramp is the modal superposition with the frequencies √eig(M⁻¹K) of the
+    3×3 matrices (numpy.linalg.eig), each mode's ramp response in closed form; the simulated arm,
+    shaft and hub angles agree to 1e-6 of the swing. The three modes: the damper mode (~10 Hz),
+    the arm mode (~150 Hz), the spline mode (~950 Hz)."""
+    rg, truth = linear_chain()
+    x_o = np.array(dq.chain_static_state(rg, truth, rg.initial_torque))
+    M, K, C = dq.chain_matrices(rg, truth, x_o[2])
+    assert np.all(C == 0.0) and K[2, 2] - rg.spline_stiffness == pytest.approx(1e4, rel=1e-4)  # K_D of III+
+    w2, phi = np.linalg.eig(np.linalg.solve(M, K))
+    order = np.argsort(w2.real)
+    w, phi = np.sqrt(w2.real[order]), phi.real[:, order]
+    f = w / (2 * math.pi)
+    assert 8 < f[0] < 12 and 120 < f[1] < 200 and 800 < f[2] < 1200
+    t = np.concatenate([np.linspace(0.0, rg.ramp_time, 41), np.arange(1, 400) * 0.5e-3 + rg.ramp_time])
+    sim = dq.simulate_chain(rg, truth, t)
+    g = np.linalg.solve(phi, np.linalg.solve(M, [rg.final_torque - rg.initial_torque, 0.0, 0.0]))
+    q = np.column_stack([ramp_modal_response(w[k], g[k], rg.ramp_time, t) for k in range(3)])
+    exact = x_o + q @ phi.T
+    swing = np.ptp(exact[:, 2])
+    for i in range(3):
+        assert np.max(np.abs(sim.states[:, 2 * i] - exact[:, i])) <= 1e-6 * swing
+    # the damper stays in III+ and the spline in contact throughout (the model is linear)
+    assert np.all(sim.states[:, 4] > 2 * dq.DEG) and np.all(sim.states[:, 2] - sim.states[:, 4] > 0.5 * rg.backlash)
+
+
+def test_chain_eigenfrequencies_limiting_cases():
+    """Hand formulas: light shaft and hub (J_2, J_3 → 0) give one mode ω² = k_s/J_1 with the
+    series stiffness 1/k_s = 1/k_12 + 1/K_23 + 1/K_D; a rigid arm and spline (k_12, K_23 → ∞)
+    give the rigid-reduction mode ω² = K_D/(J_1 + J_2 + J_3)."""
+    rg, truth = linear_chain()
+    theta3 = dq.chain_static_state(rg, truth, rg.initial_torque)[2]
+    K_D = 1e4 * 1.0  # the nominal main stage III+ [N·m/rad]
+    light = dataclasses.replace(rg, shaft_inertia=1e-7, hub_inertia=1e-7)  # the correction is O(J_2/J_1)
+    M, K, _ = dq.chain_matrices(light, truth, theta3)
+    assert K[2, 2] - K[1, 1] + rg.arm_stiffness == pytest.approx(K_D, rel=1e-3)
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
+    k_s = 1.0 / (1 / rg.arm_stiffness + 1 / rg.spline_stiffness + 1 / (K[2, 2] - rg.spline_stiffness))
+    assert w2[0] == pytest.approx(k_s / rg.arm_inertia, rel=1e-5)
+    rigid = dataclasses.replace(rg, arm_stiffness=1e10, spline_stiffness=1e11)  # the correction is O(K_D/k_12)
+    M, K, _ = dq.chain_matrices(rigid, truth, theta3)
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
+    assert w2[0] == pytest.approx((K[2, 2] - 1e11) / rg.inertia, rel=1e-5)
+
+
+def test_chain_static_equilibrium_at_rest_and_under_the_final_torque():
+    """At rest in the pre-trigger (a creep below 1e-5 rad over 50 ms); after the response, at
+    rest under T_f: without friction exactly the static state (θ_3 = T_K⁻¹(T_f), the spline
+    twist b/2 + T_f/K_23, the arm twist T_f/k_12), with the damper's hysteresis inside its band
+    |T_K(θ_3) − T_f| ≤ H(θ_3) and the same spline and arm twists."""
+    base = dq.chain_rig("S", None)
+    # ζ ≈ 0.3 of the damper mode on III+ (C_3) and of the arm rocking on a stuck hub (c_12; with the
+    # nominal c_12 that 23-Hz mode has ζ ≈ 0.003): at rest after 2 s (with friction: creeping at a
+    # few v_s)
+    heavy = dict(bearing_damping=2 * 0.3 * math.sqrt(base.inertia * 1e4),
+                 arm_damping=2 * 0.3 * math.sqrt(base.arm_stiffness * base.arm_inertia))
+    t = np.concatenate([[-0.05], np.linspace(0.0, 2.0, 201)])
+    for truth, exact in ((dq.ChainTruth(damper=rt.Truth(hysteresis_scale=0.0)), True), (dq.ChainTruth(), False)):
+        rg = dataclasses.replace(base, initial_torque=1700.0, final_torque=900.0, **heavy)
+        sim = dq.simulate_chain(rg, truth, t)
+        x_o = dq.chain_static_state(rg, truth, rg.initial_torque)
+        # t = 0 after 50 ms at rest: the regularised friction creeps by ~2e-6 rad (0.1 % of the noise of
+        # θ integrated from a vibrometer)
+        assert np.allclose(sim.states[1, ::2], x_o, rtol=0, atol=1e-5)
+        th1, th2, th3 = sim.states[-1, ::2]
+        assert np.max(np.abs(sim.states[-1, 1::2])) < (1e-8 if exact else 10 * rt.VELOCITY_SCALE)  # creep at rest
+        assert th2 - th3 == pytest.approx(0.5 * rg.backlash + rg.final_torque / rg.spline_stiffness, abs=1e-9)
+        assert th1 - th2 == pytest.approx(rg.final_torque / rg.arm_stiffness, abs=1e-9)
+        elastic = rt.Curve(rg.elastic, extend=True)
+        if exact:
+            assert th3 == pytest.approx(dq.chain_static_state(rg, truth, rg.final_torque)[2], abs=1e-8)
+            assert elastic(th3) == pytest.approx(rg.final_torque, abs=1e-4)
+        else:
+            h = rt.Curve(rg.hysteresis, extend=False)(th3)
+            assert h == 40.0 and abs(elastic(th3) - rg.final_torque) <= h * (1 + 1e-6)
+
+
+def test_chain_energy_balance_of_the_undamped_chain():
+    """No damping and no friction, the full release T_o = 1700 → T_f = 20 N·m (the hub crosses the
+    preload at 2° and the pre-damper stage, the spline opens and closes): the mechanical energy
+    (:func:`daq_truth.chain_energy`) changes by the work of the applied torque, ΔE = ∫ T θ̇_1 dt
+    (exact on the ramp's fine grid and T_f Δθ_1 after), to 1e-6 of the energy released."""
+    rg, truth = linear_chain(To=1700.0, Tf=20.0)
+    t = np.concatenate([np.linspace(0.0, rg.ramp_time, 201), rg.ramp_time + np.arange(1, 1001) * 0.5e-3])
+    sim = dq.simulate_chain(rg, truth, t)
+    E = dq.chain_energy(rg, truth, sim.states)
+    T = dq.ramp(rg, t)
+    # W = ∫ T dθ_1 by the trapezoid: exact after the ramp (T constant), on the ramp 200 steps of
+    # ~1e-8 rad of θ_1 each (T falls by 8 N·m per step: an error far below 1e-6 J)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (T[1:] + T[:-1]) * np.diff(sim.theta))])
+    released = rg.initial_torque * (sim.theta[0] - np.min(sim.theta))
+    d = sim.states[:, 2] - sim.states[:, 4]
+    assert np.any(np.abs(d) < 0.5 * rg.backlash) and np.min(sim.states[:, 4]) < 2 * dq.DEG
+    assert np.max(np.abs((E - E[0]) - work)) <= 1e-6 * released
+    # the potential of the curve with its smooth preload steps against a trapezoid on a 5e-9-rad grid
+    curve = rt.Curve(rg.elastic, extend=True)
+    for x in (0.01, 0.0349, 0.03491, 0.1, -0.05):
+        grid = np.linspace(0.0, x, round(abs(x) / 5e-9) + 1)
+        assert dq._curve_potential(curve, x)[0] == pytest.approx(np.trapezoid(curve.values(grid), grid), abs=1e-9)
+
+
+def test_chain_case_text_is_the_nominal_rig(tmp_path):
+    """The chain case (tomllib): model chain, the arm carrying the ramp, the nominal spline
+    (not the hidden one), the damper curves; the record through the DAQ chain: ω of the arm and
+    the torque, a truthful sidecar, 40–80 ms pre-trigger, 0.2 % load-cell noise."""
+    scn = next(s for s in dq.scenarios("full") if s.name == "S/chain/spline_compliance/0")
+    out = scn.build(tmp_path)
+    case = tomllib.loads(out["case_text"])
+    assert case["case"]["model"] == "chain" and case["initial"]["backlash_side"] == "drive"
+    assert [i["name"] for i in case["inertias"]] == ["arm", "shaft", "hub", "ground"]
+    (load,) = case["loads"]
+    assert load["inertia"] == "arm" and load["type"] == "ramp"
+    spline = next(c for c in case["couplings"] if c["name"] == "spline")
+    truth = out["truth"]["spline_compliance"]
+    K_nominal = float(spline["stiffness"].split()[0])
+    assert 0.2 <= truth["spline_stiffness"] / K_nominal <= 0.5
+    assert truth["spline_backlash"] == pytest.approx(float(spline["backlash"].split()[0]), rel=1e-15)
+    rec = out["truth"]["records"][0]
+    assert 0.04 - dq.RECORD_PERIOD <= rec["pretrigger"] <= 0.08 + dq.RECORD_PERIOD
+    assert rec["chains"]["torque"]["noise"] == pytest.approx(dq.LOADCELL_NOISE * rec["initial_torque"], rel=1e-12)
+    df = pd.read_csv(out["files"][0])
+    assert list(df.columns) == ["t [s]", "omega [rad/s]", "torque [N*m]"]
+    side = tomllib.loads(dq.sidecar_path(out["files"][0]).read_text())["measurement"]
+    assert side["omega"]["filter"] == "butterworth" and side["torque"]["filter"] == "butterworth"
+    rg = dq.chain_rig("S", np.random.default_rng(scn.seed))  # the generator's first draws: the same rig
+    assert rg.initial_torque == rec["initial_torque"] and rg.spline_stiffness == K_nominal
+    arm = dq.chain_static_state(rg, dq.ChainTruth(spline_stiffness=truth["spline_stiffness"]), rg.initial_torque)[0]
+    assert rec["theta_o"] == pytest.approx(arm, rel=1e-12)

@@ -22,7 +22,8 @@ The fits always simulate the full chain (:func:`simulate`), by its exact matrix-
 path (``designcalc.chain.solver``, ``method = "expm"``). A chain rig starts at rest in static
 equilibrium under the measured torque at t = 0 (the rig is released from rest; the case's
 ``[initial]`` angles are recomputed for each run and each candidate, since the static twist
-depends on the fitted parameters).
+depends on the fitted parameters; a measured torque whose knots the channel's group delay moved
+before t = 0 holds the rig at rest under its initial plateau, :attr:`ChainRig.rest_time`).
 """
 
 from __future__ import annotations
@@ -134,9 +135,18 @@ class ChainRig:
     coulomb_torque = 0.0  # a chain rig's dry friction is part of the damper's H (coupling key coulomb_torque)
     initial_velocity = 0.0
 
+    @property
+    def rest_time(self) -> float:
+        """Time [s] at which the loads hold the rig at rest: min(0, first excitation knot). A
+        measured torque whose knots were moved earlier by its channel's group delay starts its
+        release before t = 0; the rig was at rest under the torque before the release (the
+        forcing's initial plateau, as the single-inertia model's static state under
+        ``excitation.initial_torque``), not under the already falling T(0)."""
+        return min(0.0, float(self.excitation.times[0]))
+
     @cached_property
     def _static0(self) -> np.ndarray:
-        return self.chain.static_state(0.0)
+        return self.chain.static_state(self.rest_time)
 
     def _twist(self, theta: np.ndarray) -> float:
         e = [c.name for c in self.chain.couplings].index(self.clutch)
@@ -186,6 +196,8 @@ class ChainRig:
 def simulate(rig: ChainRig, samples: np.ndarray, t_end: float):
     """Exact simulation of the rig's chain at ``samples`` [s] (0 ≤ samples ≤ t_end).
 
+    The chain starts at rest in static equilibrium under the torque before the release
+    (:attr:`ChainRig.rest_time`; T(0) unless the excitation's first knot is before t = 0).
     Returns θ, θ̇, θ̈ of the measured inertia and the clutch damper torque [N·m], each (n,).
     Raises :class:`~designcalc.errors.SimulationError` when the event budget
     :data:`MAX_EVENTS` is exceeded or the trial parameters have no static initial state.
@@ -194,6 +206,9 @@ def simulate(rig: ChainRig, samples: np.ndarray, t_end: float):
 
     m = rig.chain
     try:
+        if rig.rest_time < 0.0:  # the release began before t = 0: at rest under the torque before it
+            m = dataclasses.replace(m, initial_angles=tuple(float(x) for x in rig._static0),
+                                    initial_velocities=None)
         theta, omega, alpha, force, _, _, _ = integrate_at(m, samples, t_end, max_events=MAX_EVENTS)
     except InputError as exc:  # e.g. no static equilibrium for the trial parameters
         raise SimulationError(str(exc)) from None
