@@ -40,6 +40,7 @@ only in how a linear segment is integrated:
 
 from __future__ import annotations
 
+import warnings
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -275,8 +276,12 @@ class _Runner:
             t_lim = float(knots[np.searchsorted(knots, t, side="right")])
             self._t0, self._y0 = t, y
             (A, B, F_y, F_u), rhs, evs, specs, values = self.functions()
-            sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
-                            events=evs or None, dense_output=True)
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                # a degenerate input (a speed step over 1e-300 s) overflows inside the step-size
+                # control; its failure is reported below in one line, not as numpy warnings
+                warnings.simplefilter("ignore", RuntimeWarning)
+                sol = solve_ivp(rhs, (t, t_lim), y, method=self.method, rtol=self.rtol, atol=scale,
+                                events=evs or None, dense_output=True)
             if not sol.success:
                 raise SimulationError(f"chain solver failed at t = {t:.6g} s: {sol.message}")
             t1 = float(sol.t[-1])
