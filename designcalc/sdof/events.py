@@ -19,7 +19,20 @@ form: :mod:`designcalc.sdof.exact`; DOP853: :mod:`designcalc.sdof.reference`; fi
 * :func:`after_stage_change`: the state after the inertia reaches a segment edge (it goes on,
   stops there and decides from rest, or sticks on a preload edge after a vanishing bounce);
 * :func:`after_reversal`: the state after a velocity zero (reverse or stick);
-* :func:`record`: the event record (time, kind, angle, segment after the event).
+* :func:`record`: the event record (time, kind, angle, segment after the event);
+* :func:`velocity_torque` and :func:`breakaway_table`: the optional velocity-dependent friction
+  (Stribeck friction with stiction, quadratic drag; :class:`designcalc.sdof.model.SdofStepModel`).
+
+Velocity-dependent friction. With a Stribeck term the friction of slip at speed v is
+T_c + (T_s − T_c)·exp(−(|v|/v_s)^δ), which tends to the breakaway torque T_s as v → 0, and quadratic
+drag c_q v|v| vanishes there. Every decision of this module is taken at rest or at a vanishing
+speed (a rest decision, the stick band, a release, a turning point, a vanishing bounce), so an
+integrator with these terms passes the segment table of the friction *at zero speed*,
+:func:`breakaway_table` (``h_a`` raised by T_s − T_c), to these functions, and adds
+:func:`velocity_torque` to the slip equation between events. The stick band is then
+[T_K − H − T_s, T_K + H + T_s] and stick-slip can occur. Without the terms both tables are the
+same and nothing changes. (At a turning point the speed is below 1e-9 |θ̈|, where the table at zero
+speed errs by less than (T_s − T_c)·(1e-9 |θ̈|/v_s)^δ.)
 
 The nonlinear memory (slip direction s ∈ {−1, 0, +1}, segment j) is explicit state of the caller's
 loop, passed in and returned; nothing here keeps state. The segment table is
@@ -31,6 +44,8 @@ available (:mod:`designcalc._jit`) and otherwise run as plain Python with identi
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -175,3 +190,26 @@ def record(events, n_ev, t, kind, x, j):
 def event_record(n_initial: int = 64) -> np.ndarray:
     """An empty event array for :func:`record` (rows: time, kind, angle, segment)."""
     return np.empty((max(int(n_initial), 1), 4))
+
+
+@njit
+def velocity_torque(v, s, excess, v_s, delta, c_q):
+    """Velocity-dependent resisting torque [N·m] in slip direction s at speed v [rad/s]:
+    s·(T_s − T_c)·exp(−(|v|/v_s)^δ) (the Stribeck excess over the kinetic level T_c, ``excess`` =
+    T_s − T_c [N·m], v_s [rad/s]) plus the quadratic drag c_q v|v| (c_q [N·m·s²/rad²]); it enters the
+    slip equation as J x'' = ... − velocity_torque(x', s, ...)."""
+    r = 0.0
+    if excess != 0.0:
+        r = s * excess * math.exp(-((abs(v) / v_s) ** delta))
+    if c_q != 0.0:
+        r += c_q * v * abs(v)
+    return r
+
+
+def breakaway_table(table, excess: float):
+    """The segment table (edges, tk_a, tk_k, h_a, h_k) of the friction at zero speed: ``h_a``
+    raised by the Stribeck excess T_s − T_c [N·m] (the table itself when it is 0)."""
+    if excess == 0.0:
+        return table
+    edges, tk_a, tk_k, h_a, h_k = table
+    return edges, tk_a, tk_k, h_a + excess, h_k

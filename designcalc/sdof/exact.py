@@ -239,7 +239,20 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
     -------
     (out, events) : (ndarray (n, 4), ndarray (m, 4))
         Samples of θ [rad], θ̇ [rad/s], θ̈ [rad/s²], slip state; events (time, kind, θ, segment).
+
+    Notes
+    -----
+    A model with velocity-dependent terms (Stribeck friction, quadratic drag:
+    ``model.velocity_dependent``) has no closed-form segments; it is forwarded to the event-located
+    DOP853 path (:func:`designcalc.sdof.reference.run_event_located`, rtol 1e-12, same outputs), so
+    callers need no change. A model without them is solved here, unchanged.
     """
+    if model.velocity_dependent:
+        from .reference import run_event_located  # scipy.integrate: imported when needed
+
+        theta, omega, alpha, slip, raw = run_event_located(model, samples, t_end, max_events=max_events,
+                                                           snap=snap)
+        return np.column_stack([theta, omega, alpha, slip]), raw
     seg = model.damper.segments
     x0, v0 = model.initial_state()
     k_ref = max(float(np.max(np.abs(seg.tk_k))), 1.0)

@@ -7,10 +7,25 @@ J is the torsion arm plus shaft inertia, C a viscous damping to ground, T_D the 
 constant dry-friction torque of bearings and seals (0 in Krak's model) and T(t) the step-like
 excitation (a ramp from T_o to T_f over t_e).
 
+Optional velocity-dependent terms (absent by default; a model without them is the equation above,
+solved exactly by :mod:`designcalc.sdof.exact`):
+
+* Stribeck friction with stiction: the bearing/seal friction T_c sgn θ̇ becomes
+  F(θ̇) = sgn(θ̇)·[T_c + (T_s − T_c)·exp(−(|θ̇|/v_s)^δ)] in slip, with the breakaway torque T_s ≥ T_c
+  at rest (the stick band is [T_K − H − T_s, T_K + H + T_s]): ``static_friction_torque`` T_s,
+  ``stribeck_velocity`` v_s, ``stribeck_exponent`` δ (2 by default);
+* quadratic drag c_q θ̇|θ̇| to ground: ``quadratic_drag`` c_q.
+
+With them, J θ̈ = T − C θ̇ − T_K − s(H + T_c) − c_s K_D θ̇ − s(T_s − T_c)exp(−(|θ̇|/v_s)^δ) − c_q θ̇|θ̇|
+in slip (s = sgn θ̇), which has no closed form: :func:`designcalc.sdof.exact.run` forwards such a
+model to the event-located DOP853 path (:func:`designcalc.sdof.reference.run_event_located`), whose
+decisions at rest take the breakaway level (:mod:`designcalc.sdof.events`).
+
 Initial state: unless given, the rig rests in static equilibrium under T_o reached by quasi-static
 loading away from θ = 0: for T_o ≥ 0 the smallest θ ≥ 0 with T_K(θ) + H(θ) + T_c ≥ T_o (loading from
 below, as the rig is preloaded by the pneumatic cylinders), for T_o < 0 the largest θ ≤ 0 with
-T_K(θ) − H(θ) − T_c ≤ T_o; a preload jump holds the rig at its angle when T_o falls inside the jump.
+T_K(θ) − H(θ) − T_c ≤ T_o (T_s in place of T_c with a Stribeck term: quasi-static loading
+slips at vanishing speed, where the friction is the breakaway level); a preload jump holds the rig at its angle when T_o falls inside the jump.
 """
 
 from __future__ import annotations
@@ -45,6 +60,14 @@ class SdofStepModel:
         θ(0) [rad]; None = static equilibrium under T(0⁻) (see module docstring).
     initial_velocity : float
         θ̇(0) [rad/s].
+    static_friction_torque : float or None
+        Breakaway torque T_s [N·m] ≥ T_c of the Stribeck friction; None = no Stribeck term.
+    stribeck_velocity : float or None
+        v_s [rad/s] > 0, required with ``static_friction_torque`` (and only with it).
+    stribeck_exponent : float
+        δ in exp(−(|θ̇|/v_s)^δ), 0.5 ≤ δ ≤ 10 (default 2).
+    quadratic_drag : float
+        c_q [N·m·s²/rad²] ≥ 0 of the drag torque c_q θ̇|θ̇|.
     """
 
     inertia: float
@@ -54,6 +77,10 @@ class SdofStepModel:
     coulomb_torque: float = 0.0
     initial_angle: float | None = None
     initial_velocity: float = 0.0
+    static_friction_torque: float | None = None
+    stribeck_velocity: float | None = None
+    stribeck_exponent: float = 2.0
+    quadratic_drag: float = 0.0
 
     def __post_init__(self):
         for name, value, ok, allowed in (
@@ -66,15 +93,36 @@ class SdofStepModel:
                 raise InputError(name, value, allowed)
         if self.initial_angle is not None and not math.isfinite(self.initial_angle):
             raise InputError("initial.theta", self.initial_angle, "must be finite")
+        check_velocity_terms(self.inertia, self.coulomb_torque, self.static_friction_torque,
+                             self.stribeck_velocity, self.stribeck_exponent, self.quadratic_drag)
         check_time_scales(self.inertia, self.damper, self.damping, self.initial_angle,
-                          self.excitation.initial_torque, self.coulomb_torque)
-        check_twist(self.damper, self.excitation, self.coulomb_torque, self.initial_angle)
+                          self.excitation.initial_torque, self.breakaway_torque)
+        check_twist(self.damper, self.excitation, self.breakaway_torque, self.initial_angle)
+
+    @property
+    def breakaway_torque(self) -> float:
+        """The bearing/seal friction at rest [N·m]: T_s with a Stribeck term, else T_c."""
+        return float(self.coulomb_torque if self.static_friction_torque is None else self.static_friction_torque)
+
+    @property
+    def velocity_dependent(self) -> bool:
+        """True when the model has a Stribeck term or quadratic drag (no closed-form solution)."""
+        return self.static_friction_torque is not None or self.quadratic_drag != 0.0
+
+    @property
+    def velocity_friction(self) -> tuple[float, float, float, float]:
+        """(T_s − T_c [N·m], v_s [rad/s], δ, c_q [N·m·s²/rad²]) for the event core
+        (:func:`designcalc.sdof.events.velocity_torque`); (0, 1, 2, 0) without the terms."""
+        if self.static_friction_torque is None:
+            return 0.0, 1.0, float(self.stribeck_exponent), float(self.quadratic_drag)
+        return (float(self.static_friction_torque - self.coulomb_torque), float(self.stribeck_velocity),
+                float(self.stribeck_exponent), float(self.quadratic_drag))
 
     def initial_state(self) -> tuple[float, float]:
         """(θ(0) [rad], θ̇(0) [rad/s])."""
         if self.initial_angle is not None:
             return float(self.initial_angle), float(self.initial_velocity)
-        return static_equilibrium(self.damper, self.excitation.initial_torque, self.coulomb_torque), \
+        return static_equilibrium(self.damper, self.excitation.initial_torque, self.breakaway_torque), \
             float(self.initial_velocity)
 
 
@@ -87,6 +135,37 @@ MAX_PERIOD = 1e4
 #: the damper's stiffness is
 SMALL_INERTIA = 1e-6
 LARGE_INERTIA = 1e6
+
+
+def check_velocity_terms(inertia: float, coulomb_torque: float, static_friction_torque: float | None,
+                         stribeck_velocity: float | None, stribeck_exponent: float = 2.0,
+                         quadratic_drag: float = 0.0) -> None:
+    """Refuse bad Stribeck or drag parameters (:class:`SdofStepModel`), naming the case field:
+    c_q ≥ 0; 0.5 ≤ δ ≤ 10; T_s ≥ T_c; v_s > 0 given with T_s and only with it; the Stribeck time
+    scale J v_s/(T_s − T_c) not below :data:`MIN_PERIOD`."""
+    Ts, vs, delta, cq = static_friction_torque, stribeck_velocity, stribeck_exponent, quadratic_drag
+    if not (math.isfinite(cq) and cq >= 0):
+        raise InputError("friction.quadratic_drag", cq, "must be finite and >= 0 N·m·s²/rad²")
+    if not (math.isfinite(delta) and 0.5 <= delta <= 10):
+        raise InputError("friction.stribeck_exponent", delta, "must lie within [0.5, 10]")
+    if Ts is None:
+        if vs is not None:
+            raise InputError("friction.stribeck_velocity", vs,
+                             "needs friction.static_friction_torque (the breakaway torque T_s)")
+        return
+    if not (math.isfinite(Ts) and Ts >= coulomb_torque):
+        raise InputError("friction.static_friction_torque", Ts, "must be finite and >= friction.coulomb_torque "
+                         f"= {coulomb_torque:g} N·m (the breakaway level is at least the kinetic one)")
+    if vs is None:
+        raise InputError("friction.stribeck_velocity", None,
+                         "is required with friction.static_friction_torque: a Stribeck velocity v_s > 0 rad/s")
+    if not (math.isfinite(vs) and vs > 0):
+        raise InputError("friction.stribeck_velocity", vs, "must be finite and > 0 rad/s")
+    excess = Ts - coulomb_torque
+    if excess > 0 and inertia * vs / excess < MIN_PERIOD:
+        raise InputError("friction.stribeck_velocity", vs,
+                         f"the Stribeck time scale J v_s/(T_s − T_c) = {inertia * vs / excess:.3g} s is "
+                         f"below {MIN_PERIOD:g} s (J = {inertia:.3g} kg·m²)")
 
 
 def check_time_scales(inertia: float, damper: ClutchDamper, damping: float = 0.0,

@@ -31,7 +31,8 @@ from scipy.optimize import brentq
 
 from ..errors import SimulationError
 from .events import (EV_RELEASE, EV_STAGE, EV_STICK, about_to_reverse, after_reversal, after_stage_change,
-                     record, release_direction, rest_decision, segment_of, stick_band)
+                     breakaway_table, record, release_direction, rest_decision, segment_of, stick_band,
+                     velocity_torque)
 from .model import equation_of_motion
 
 
@@ -96,7 +97,7 @@ class Trajectory:
 
 
 def integrate_events(rig, table, forcing, start, samples, *, rtol: float = 1e-12, atol=None,
-                     reversals: str = "all", max_events: int = 200_000) -> Trajectory:
+                     reversals: str = "all", max_events: int = 200_000, velocity_friction=None) -> Trajectory:
     """Event-located DOP853 solution of (S) sampled at ``samples`` (see the module docstring).
 
     Parameters
@@ -123,9 +124,20 @@ def integrate_events(rig, table, forcing, start, samples, *, rtol: float = 1e-12
         then watched as well).
     max_events : int
         Event budget; more raises :class:`~designcalc.errors.SimulationError`.
+    velocity_friction : tuple of float, optional
+        (T_s − T_c [N·m], v_s [rad/s], δ, c_q [N·m·s²/rad²]): Stribeck friction and quadratic drag
+        (:attr:`designcalc.sdof.model.SdofStepModel.velocity_friction`). The slip equation gets
+        −:func:`~designcalc.sdof.events.velocity_torque`; the decisions of the event core take the
+        friction at zero speed (:func:`~designcalc.sdof.events.breakaway_table`). None: the
+        equation (S) as it is.
     """
     J, C, c_s, snap = rig
-    edges, tk_a, tk_k, h_a, h_k = table
+    if velocity_friction is not None:
+        excess, v_s, delta, c_q = (float(z) for z in velocity_friction)
+        # the decisions at rest see the breakaway level; the slip equation keeps ``table``
+        edges, tk_a, tk_k, h_a, h_k = breakaway_table(table, excess)
+    else:
+        edges, tk_a, tk_k, h_a, h_k = table
     x, v, t_end = (float(z) for z in start)
     samples = np.asarray(samples, dtype=float)
     ns = len(samples)
@@ -189,8 +201,13 @@ def integrate_events(rig, table, forcing, start, samples, *, rtol: float = 1e-12
                 ev_funcs.append(ev_edge)
                 tags.append(("stage", d))
 
-        def rhs(tt, y, j=j, s=s):
-            return [y[1], equation_of_motion(y[0], y[1], forcing.value(tt), j, s, J, C, c_s, table)]
+        if velocity_friction is None:
+            def rhs(tt, y, j=j, s=s):
+                return [y[1], equation_of_motion(y[0], y[1], forcing.value(tt), j, s, J, C, c_s, table)]
+        else:
+            def rhs(tt, y, j=j, s=s):
+                return [y[1], equation_of_motion(y[0], y[1], forcing.value(tt), j, s, J, C, c_s, table)
+                        - velocity_torque(float(y[1]), s, excess, v_s, delta, c_q) / J]
 
         sol = solve_ivp(rhs, (t, t_lim), [x, v], method="DOP853", rtol=rtol, atol=list(atol),
                         events=ev_funcs or None, dense_output=True)
@@ -295,7 +312,8 @@ def _missed_edge(sol, t0: float, t1: float, edges: list, include_end: bool = Tru
 
 def run_event_located(model, samples, t_end, rtol=1e-12, max_events=200_000, snap=1e-12):
     """Event-located DOP853 solution of a :class:`designcalc.sdof.model.SdofStepModel` sampled at
-    ``samples`` [s] (:func:`integrate_events` with every velocity zero an event).
+    ``samples`` [s] (:func:`integrate_events` with every velocity zero an event), with the model's
+    Stribeck friction and quadratic drag when it has them (``velocity_friction``).
 
     Returns
     -------
@@ -307,7 +325,8 @@ def run_event_located(model, samples, t_end, rtol=1e-12, max_events=200_000, sna
     x0, v0 = model.initial_state()
     scale = max(abs(x0), float(np.max(np.abs(seg.edges))), 1e-6)
     tr = integrate_events(rig, table, model.excitation, (x0, v0, t_end), samples, rtol=rtol,
-                          atol=(1e-14 * scale, 1e-12 * scale), reversals="all", max_events=max_events)
+                          atol=(1e-14 * scale, 1e-12 * scale), reversals="all", max_events=max_events,
+                          velocity_friction=model.velocity_friction if model.velocity_dependent else None)
     return tr.x, tr.v, tr.a, tr.slip, tr.events
 
 
@@ -338,9 +357,17 @@ def run_regularized(model, samples, t_end, displacement_regularization=1e5, velo
     if atol is None:
         atol = 1e-12 * scale
 
-    def accel(tt, x, v):
-        T = exc(tt)
-        return (T - C * v - d.regularized_torque(x, v, gam, eta) - Tc * np.tanh(eta * v)) / J
+    if model.velocity_dependent:  # Stribeck excess and quadratic drag, the sign regularized as T_c's
+        excess, v_s, delta, c_q = model.velocity_friction
+
+        def accel(tt, x, v):
+            T = exc(tt)
+            extra = excess * np.exp(-(np.abs(v) / v_s) ** delta) * np.tanh(eta * v) + c_q * v * np.abs(v)
+            return (T - C * v - d.regularized_torque(x, v, gam, eta) - Tc * np.tanh(eta * v) - extra) / J
+    else:
+        def accel(tt, x, v):
+            T = exc(tt)
+            return (T - C * v - d.regularized_torque(x, v, gam, eta) - Tc * np.tanh(eta * v)) / J
 
     def rhs(tt, y):
         return np.array([y[1], accel(tt, y[0], y[1])])

@@ -3,7 +3,9 @@
 Methods:
 
 * ``"exact"`` (default): closed-form segments between located events
-  (:mod:`designcalc.sdof.exact`), exact to rounding (≈1e-12 rad).
+  (:mod:`designcalc.sdof.exact`), exact to rounding (≈1e-12 rad). A model with Stribeck friction
+  or quadratic drag has no closed form: it is solved by the event-located path and the response
+  says ``method = "reference"``.
 * ``"reference"``: an independent check, scipy's DOP853 at rtol 1e-12 with every event located
   by scipy's event finder (:mod:`designcalc.sdof.reference`). Slower.
 * ``"regularized"``: Krak 2016's own approach, the smoothed model of Eq. 19 integrated with a stiff
@@ -36,14 +38,15 @@ def damper_torque(model: SdofStepModel, t, theta, omega, slip) -> np.ndarray:
     While slipping, T_K + H sgn(θ̇) + c_s K_D θ̇ (Krak 2016, Eq. 16; Saleh 2015, Eq. 11). While stuck
     the friction is set-valued: the total resisting torque equals T(t); the elastic part is T_K
     (clipped into [T_K−, T_K+] at a preload angle) and the friction part is shared between the
-    damper hysteresis and the extra Coulomb torque in proportion to their limits.
+    damper hysteresis and the extra Coulomb torque in proportion to their limits (the breakaway
+    torque T_s with a Stribeck term; the Stribeck and drag torques act to ground, not in the damper).
     """
     d = model.damper
     seg = d.segments
     return _damper_torque(np.asarray(t, dtype=float), np.asarray(theta, dtype=float),
                           np.asarray(omega, dtype=float), np.asarray(slip, dtype=float),
                           seg.edges, seg.tk_a, seg.tk_k, seg.h_a, seg.h_k, float(d.stage_damping),
-                          float(model.coulomb_torque), model.excitation.times, model.excitation.torques)
+                          float(model.breakaway_torque), model.excitation.times, model.excitation.torques)
 
 
 @njit
@@ -107,9 +110,10 @@ def run_step_response(model: SdofStepModel, duration: float, sample_period: floa
         raise InputError("method", method, f"must be one of {METHODS}")
     t = sample_times(duration, sample_period)
     if method == "exact":
-        out, raw_events = exact.run(model, t, duration)
+        out, raw_events = exact.run(model, t, duration)  # forwards a velocity-dependent model
         theta, omega, alpha, slip = out.T
         events = _events(model.damper, raw_events)
+        method = solved_by(model)
     elif method == "reference":
         from . import reference  # scipy.integrate: imported when this method is used
 
@@ -166,4 +170,10 @@ def step_summary(model: SdofStepModel, duration: float, sample_period: float) ->
     theta, omega, alpha, slip = out.T
     torque = damper_torque(model, t, theta, omega, slip)
     rests = stick_intervals([(float(time), EVENT_NAMES[int(kind)]) for time, kind, _, _ in raw_events], float(t[-1]))
-    return StepSummary("exact", _metrics(model, t, theta, alpha, torque), len(raw_events), rests)
+    return StepSummary(solved_by(model), _metrics(model, t, theta, alpha, torque), len(raw_events), rests)
+
+
+def solved_by(model: SdofStepModel) -> str:
+    """The method that :func:`designcalc.sdof.exact.run` uses for ``model``: ``"exact"``, or
+    ``"reference"`` (event-located DOP853) for a model with Stribeck friction or quadratic drag."""
+    return "reference" if model.velocity_dependent else "exact"

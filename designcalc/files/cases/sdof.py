@@ -9,18 +9,50 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional
 
-from pydantic import AfterValidator, field_validator, model_validator
+from pydantic import AfterValidator, BeforeValidator, field_validator, model_validator
 
 from ...elements.damper import ClutchDamper
 from ...errors import InputError
 from ...timegrid import check_time_grid
 from ...elements.excitation import TorqueTable
-from ...sdof.model import MIN_PERIOD, SdofStepModel, check_time_scales, static_equilibrium
+from ...sdof.model import MIN_PERIOD, SdofStepModel, check_time_scales, check_velocity_terms, static_equilibrium
 from . import register_model
 from .stages import (STAGE_KEYS, DamperStageTable, StageDamperTable, check_convention, check_form, curves_of,
                      stage_field, stage_table)
 from .common import Angle, AngularVelocity, CaseInfo, Damping, Dimensionless, Inertia, Table, Time, Torque
 from .rigtable import RigTable, rig_problem
+
+
+def _parse_quadratic_drag(value) -> float:
+    """A quadratic drag coefficient c_q [N·m·s²/rad²]: a bare number (SI) or a string whose unit
+    is a torque times s²/angle². pint treats the radian as dimensionless, so the power of the
+    angle is checked here as :func:`designcalc.files.units.parse_quantity` does for its kinds
+    (``"0.002 N*m*s^2"`` and ``"0.002 N*m*s^2/rad"`` are refused)."""
+    from ..units import MAX_MAGNITUDE, Q_, _angle_power, _parse_string
+
+    allowed = "a quadratic drag coefficient: a number in N·m·s²/rad² or e.g. '0.002 N*m*s^2/rad^2'"
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ValueError(f"expected {allowed}")
+    if isinstance(value, str):
+        try:
+            q = _parse_string(value.strip())
+        except Exception as exc:  # pint raises many exception types for bad syntax
+            raise ValueError(f"cannot be read ({type(exc).__name__}); expected {allowed}") from None
+        if not hasattr(q, "units"):
+            number = float(q)
+        else:
+            if q.dimensionality != Q_(1.0, "N*m*s^2").dimensionality or _angle_power(q) != -2:
+                raise ValueError(f"wrong unit ({q.units:~}); expected {allowed}")
+            number = float(q.to("N*m*s^2/rad^2").magnitude)
+    else:
+        number = float(value)
+    if not math.isfinite(number) or abs(number) > MAX_MAGNITUDE:
+        raise ValueError(f"must be finite and within ±{MAX_MAGNITUDE:g}; expected {allowed}")
+    return number
+
+
+#: a quadratic drag coefficient [N·m·s²/rad²] (a bare number or a string with a unit)
+QuadraticDrag = Annotated[float, BeforeValidator(_parse_quadratic_drag)]
 
 
 class InertiaTable(Table):
@@ -101,6 +133,18 @@ Damper = Annotated[DamperTable, AfterValidator(_one_form)]
 
 class FrictionTable(Table):
     coulomb_torque: Torque = 0.0
+    # Stribeck friction with stiction (optional): breakaway torque T_s >= T_c, Stribeck velocity
+    # v_s > 0 and exponent delta in T_c + (T_s - T_c) exp(-(|v|/v_s)^delta)
+    static_friction_torque: Optional[Torque] = None
+    stribeck_velocity: Optional[AngularVelocity] = None
+    stribeck_exponent: Dimensionless = 2.0
+    # quadratic drag c_q θ̇|θ̇| of bearings, seals and air to ground (optional, default 0: none)
+    quadratic_drag: QuadraticDrag = 0.0
+
+    @property
+    def breakaway_torque(self) -> float:
+        """T_s when given, else T_c [N·m]: the friction at rest."""
+        return self.coulomb_torque if self.static_friction_torque is None else self.static_friction_torque
 
 
 class RampExcitation(Table):
@@ -204,9 +248,14 @@ def build(doc: SdofStepDocument) -> SdofStepModel:
     damper = damper_from_table(doc.damper)
     excitation = TorqueTable.ramp(doc.excitation.initial_torque, doc.excitation.final_torque,
                                   doc.excitation.ramp_time)
+    fr = doc.friction
+    if not (math.isfinite(fr.coulomb_torque) and fr.coulomb_torque >= 0):
+        raise InputError("friction.coulomb_torque", fr.coulomb_torque, "must be >= 0 N·m")
+    check_velocity_terms(doc.inertia.J, fr.coulomb_torque, fr.static_friction_torque, fr.stribeck_velocity,
+                         fr.stribeck_exponent, fr.quadratic_drag)
     try:  # absurd time scales are refused before anything is computed from them (C from zeta)
         check_time_scales(doc.inertia.J, damper, doc.damping.C or 0.0, doc.initial.theta,
-                          excitation.initial_torque, doc.friction.coulomb_torque)
+                          excitation.initial_torque, fr.breakaway_torque)
     except InputError as exc:
         raise _damper_field(exc, doc.damper) from None
     if doc.rig is not None:  # refused on loading, like every other table (the design itself is 'size')
@@ -226,15 +275,17 @@ def build(doc: SdofStepDocument) -> SdofStepModel:
         if not (math.isfinite(zeta) and zeta >= 0):
             raise InputError("damping.zeta", zeta, "must be a damping ratio >= 0")
         theta0 = doc.initial.theta if doc.initial.theta is not None else static_equilibrium(
-            damper, excitation.initial_torque, doc.friction.coulomb_torque)
+            damper, excitation.initial_torque, doc.friction.breakaway_torque)
         k0 = float(damper.stiffness(theta0))
         C = 2.0 * zeta * math.sqrt(doc.inertia.J * k0)  # Krak 2016, Section 6: C = 2ζ√(J K_III+)
         if C > 0 and doc.inertia.J / C < MIN_PERIOD:
             raise InputError("damping.zeta", zeta, f"gives C = {C:.3g} N·m·s/rad and a viscous time constant "
                              f"J/C = {doc.inertia.J / C:.3g} s, below {MIN_PERIOD:g} s")
     return SdofStepModel(inertia=doc.inertia.J, damping=C, damper=damper, excitation=excitation,
-                         coulomb_torque=doc.friction.coulomb_torque, initial_angle=doc.initial.theta,
-                         initial_velocity=doc.initial.omega)
+                         coulomb_torque=fr.coulomb_torque, initial_angle=doc.initial.theta,
+                         initial_velocity=doc.initial.omega, static_friction_torque=fr.static_friction_torque,
+                         stribeck_velocity=fr.stribeck_velocity, stribeck_exponent=fr.stribeck_exponent,
+                         quadratic_drag=fr.quadratic_drag)
 
 
 def step_rig_problem(doc: SdofStepDocument, damper: ClutchDamper | None = None):
@@ -247,5 +298,5 @@ def step_rig_problem(doc: SdofStepDocument, damper: ClutchDamper | None = None):
                          "must be 'total' in an sdof-step case: its [damper] is the curve acting on J (for n identical "
                          "dampers scale it with damper.elastic_scale and damper.hysteresis_scale)")
     theta0 = doc.initial.theta if doc.initial.theta is not None else static_equilibrium(
-        damper, doc.excitation.initial_torque, doc.friction.coulomb_torque)
+        damper, doc.excitation.initial_torque, doc.friction.breakaway_torque)
     return rig_problem(doc.rig, doc.damper, damper, operating_angle=float(theta0))
