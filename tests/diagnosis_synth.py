@@ -22,11 +22,13 @@ import pandas as pd
 from designcalc.files.cases import parse_case
 from designcalc.elements.excitation import TorqueTable
 from designcalc.signals.measurement import cumulative_trapezoid
+from designcalc.diagnosis import mechanisms as mech
 from designcalc.diagnosis.simulate import solve
 from designcalc.elements.variants import scale_stage_stiffness
 
 SAMPLE_PERIOD = 0.781e-3  # [s] Krak 2016, Section 4
-MECHANISMS = ("stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error", "none")
+#: the vocabulary a single-inertia rig expresses (the registry's, in fitting order, with ``none``)
+MECHANISMS = tuple(m for m in mech.vocabulary() if m not in mech.ABSENT)
 NOISE_LEVELS = (0.002, 0.01, 0.03)  # σ_ω / max|ω| [-]
 
 ELASTIC_DEG = [(-10, -1500), (-6, -300), (-0.5, 0), (0.5, 0), (8, 150), (8, 400), (16, 2000)]
@@ -148,8 +150,8 @@ def scenario(seed: int, mechanism: str, noise: float, duration: float = 2.0):
 # chain rigs: the 3-inertia model with a compliant spline (Saleh 2015, Fig. 5a)
 # ---------------------------------------------------------------------------------------------
 CHAIN_CASE = Path(__file__).resolve().parent.parent / "cases" / "saleh2015-a1-3dof.toml"
-CHAIN_MECHANISMS = ("spline_compliance", "stage_damping", "viscous_damping", "coulomb_friction",
-                    "hysteresis_level", "stiffness_error", "none")
+#: the whole vocabulary: the mechanisms only a chain expresses first, then the single-inertia ones
+CHAIN_MECHANISMS = tuple(mech.ABSENT) + MECHANISMS
 CHAIN_DURATION = 0.8  # [s] the case's duration; the motion has died out by then
 
 

@@ -73,8 +73,7 @@ def test_hidden_stage_damping_found(tmp_path):
     result, truth, _, _ = diagnose(tmp_path, "stage_damping", 0.01, seed=11, duration=0.8, n_starts=1)
     check_recovered(result, "stage_damping", truth)
     ranking = result.ranking()
-    assert {r["cause"] for r in ranking} == {"stage_damping", "viscous_damping", "coulomb_friction",
-                                             "hysteresis_level", "stiffness_error", "none"}
+    assert {r["cause"] for r in ranking} == set(synth.MECHANISMS)  # the registry's, spline_compliance absent
 
 
 def test_null_case_returns_none(tmp_path):
@@ -209,8 +208,7 @@ def test_fit_signal_theta_when_no_velocity(tmp_path):
     assert problem.signal == "theta" and problem.protocol == "window"
 
 
-@pytest.mark.parametrize("cause", ["stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level",
-                                   "stiffness_error"])
+@pytest.mark.parametrize("cause", [m for m in synth.MECHANISMS if m != "none"])
 def test_extended_case_expresses_each_mechanism(cause):
     """The case patch of every candidate, written to TOML and read back, builds the same model as
     the candidate's ``build`` (so ``designcalc simulate`` runs exactly the extended model)."""

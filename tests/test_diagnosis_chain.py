@@ -77,8 +77,7 @@ def test_chain_coulomb_torque_key_adds_to_the_hysteresis():
     assert "coulomb_torque" in e.value.field
 
 
-@pytest.mark.parametrize("cause", ["spline_compliance", "stage_damping", "viscous_damping", "coulomb_friction",
-                                   "hysteresis_level", "stiffness_error"])
+@pytest.mark.parametrize("cause", [m for m in synth.CHAIN_MECHANISMS if m != "none"])
 def test_chain_extended_case_expresses_each_mechanism(cause):
     """The chain case patch of every candidate, written to TOML and read back, builds the same
     chain as the candidate's ``build``."""

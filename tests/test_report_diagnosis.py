@@ -43,7 +43,7 @@ def test_report_with_measured_has_the_diagnosis_section(measured_report):
                      "Kass &amp; Raftery 1995", "Held-out error"):
         assert expected in html, expected
     # the ranking lists every candidate and the baseline
-    for cause in ("viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error", "none"):
+    for cause in synth.MECHANISMS:  # the registry's vocabulary for a single inertia, with none
         assert cause in html
     # the diagnosis section sits after the step-response results
     assert html.index('id="diagnosis"') > html.index('id="results"')

@@ -192,6 +192,82 @@ class ChainRig:
     def with_damper(self, damper: ClutchDamper) -> "ChainRig":
         return self.with_coupling(dataclasses.replace(self.clutch_coupling, damper=damper))
 
+    # ------------------------------------------------------------------ rig protocol (.sdofrig)
+    starts_at_static_rest = True  # released from rest: static state under the measured T(0)
+    heavy_simulation = True  # a chain simulation: worth worker processes
+
+    def with_torques(self, torques) -> "ChainRig":
+        """The rig with its excitation's knot torques replaced [N·m]."""
+        return self.with_excitation(dataclasses.replace(self.excitation, torques=np.asarray(torques, dtype=float)))
+
+    def damper_key(self, key: str) -> str:
+        """Parameter path of a clutch-damper key: ``couplings.CLUTCH.damper.KEY``."""
+        return f"couplings.{self.clutch}.damper.{key}"
+
+    def _viscous_target(self) -> tuple[str, float]:
+        """(name of the viscous coupling in parallel with the clutch that carries a fitted C, the
+        damping of the other parallel couplings [N·m·s/rad]): the first parallel coupling (bearing
+        loss C3), or a new ``diagnosed_viscous`` one."""
+        par = self.parallel_viscous
+        return (par[0].name if par else "diagnosed_viscous"), sum(c.damping for c in par[1:])
+
+    def with_viscous_damping(self, c: float) -> "ChainRig":
+        """The rig with the total viscous damping C [N·m·s/rad] in parallel with the clutch."""
+        name, rest = self._viscous_target()
+        c = max(float(c) - rest, 0.0)
+        if self.parallel_viscous:
+            return self.with_coupling(dataclasses.replace(self.coupling(name), damping=c))
+        cc = self.clutch_coupling
+        new = ViscousDamper(name, cc.a, cc.b, c)
+        return dataclasses.replace(self, chain=dataclasses.replace(self.chain, couplings=self.chain.couplings + (new,)))
+
+    def viscous_damping_patch(self, c: float) -> dict:
+        name, rest = self._viscous_target()
+        c = max(float(c) - rest, 0.0)
+        if self.parallel_viscous:
+            return {f"couplings.{name}.damping": c}
+        cc = self.clutch_coupling
+        return {f"couplings.{name}": {"name": name, "type": "viscous", "a": cc.a, "b": cc.b, "damping": c}}
+
+    @staticmethod
+    def coulomb_range(ctx) -> tuple[float, float]:
+        """(the case's clutch T_c, the lowest fitted T_c) [N·m]: the case's value is already inside
+        the clutch damper's H, only an addition is fitted."""
+        return ctx.coulomb_torque, ctx.coulomb_torque
+
+    def with_coulomb_torque(self, total: float, lower: float) -> "ChainRig":
+        """The rig with the clutch's total T_c [N·m]: ``total − lower`` added to its H."""
+        return self.with_damper(self.damper.with_friction(max(float(total) - lower, 0.0)))
+
+    @property
+    def coulomb_key(self) -> str:
+        return f"couplings.{self.clutch}.coulomb_torque"
+
+    def implied_patch(self, extended) -> dict:
+        """The clutch's c_s [s] of the extended rig ``extended()``, written explicitly when it is not
+        zero (a case's ``beta`` is relative to ω₁ of the chain, which a fitted spline or stage
+        stiffness would change on reading)."""
+        c_s = extended().damper.stage_damping
+        return {f"couplings.{self.clutch}.damper.stage_damping": float(c_s)} if c_s else {}
+
+    def initial_twist(self) -> float:
+        """Damper twist δ₀ in the initial static state [rad]."""
+        return float(self.initial_angle)
+
+    def visited_span(self, t: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """The twist after the excitation's last knot [rad] (θ − angle_offset approximates the
+        damper twist at the final torque), or all of it when that leaves fewer than two samples."""
+        after = t >= float(self.excitation.times[-1]) - 1e-12
+        return theta[after] if np.count_nonzero(after) > 1 else theta
+
+    def sample(self, through, tau: np.ndarray, t_end: float, with_torque: bool):
+        """The chain's exact simulation (:func:`simulate`) through the acquisition chains; no slip
+        state (NaN), the clutch torque [N·m] (NaN unless ``with_torque``)."""
+        theta, omega, alpha, torque = through(lambda x: simulate(self, x, max(t_end, 1e-12)))
+        if not with_torque:
+            torque = np.full_like(theta, np.nan)
+        return theta, omega, alpha, np.full_like(theta, np.nan), torque
+
 
 def simulate(rig: ChainRig, samples: np.ndarray, t_end: float):
     """Exact simulation of the rig's chain at ``samples`` [s] (0 ≤ samples ≤ t_end).

@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..sdof.model import SdofStepModel
 from . import mechanisms as mech
-from .chainrig import ChainRig
+from .sdofrig import as_rig
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
 from .fit import FitResult, Problem, error_ratio, fit_baseline, fit_candidate, make_problem, simulate_windows
 from .simulate import Simulated, measured, prepare_run, simulate_run
@@ -394,7 +394,7 @@ def _nuisances(problem: Problem, model, ctx: mech.Context) -> mech.Candidate | N
     * when a torque channel gives a gain uncertainty: the torque gain, shared by the records
       (:func:`.mechanisms.torque_gain_nuisance`)."""
     parts = []
-    chain = isinstance(model, ChainRig)
+    chain = as_rig(model).starts_at_static_rest  # a chain rig: released from its static rest
     if len(problem.runs) == 1 and not chain:
         run0 = problem.runs[0]
         if run0.unsettled_torque > 0:
@@ -670,7 +670,7 @@ def _fit_all(problem: Problem, cands, n_starts: int, max_nfev: int, workers: int
     global _JOBS
     counter = counter or _Counter()
     counter.plan(len(cands))
-    n = _workers(workers, len(cands), isinstance(problem.runs[0].model, ChainRig))
+    n = _workers(workers, len(cands), as_rig(problem.runs[0].model).heavy_simulation)
     if n <= 1:
         out = []
         for c in cands:

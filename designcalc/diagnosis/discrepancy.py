@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sdof.metrics import StepMetrics, contact_angles, normalization, step_metrics
-from .chainrig import ChainRig
+from .sdofrig import as_rig
 from .envelope import DecayFit, peak_amplitudes, stage_decay
 from .simulate import PreparedRun, Simulated, initial_twist
 
@@ -81,10 +81,7 @@ def signature(run: PreparedRun, t, theta, alpha, torque) -> Signature:
         periods = [pt[i + 1] - pt[i] for i in idx if i + 1 < len(pt)]
         stages.append(StageDecay(label, stage_decay(amp[longest]),
                                  float(np.mean(periods)) if periods else float("nan"), len(periods)))
-    span = theta
-    if isinstance(model, ChainRig):
-        after = tt >= float(model.excitation.times[-1]) - 1e-12
-        span = theta[after] if np.count_nonzero(after) > 1 else theta
+    span = as_rig(model).visited_span(tt, theta)
     visited = tuple(dict.fromkeys(model.damper.stage_at(float(x)).short
                                   for x in np.linspace(np.min(span), np.max(span), 400)))
     return Signature(metrics=m, peak_times=pt, amplitudes=amp, stages=tuple(stages), visited=visited)

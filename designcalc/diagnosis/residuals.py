@@ -156,6 +156,7 @@ import numpy as np
 from scipy import optimize, signal, stats
 
 from ..errors import InputError
+from .mechanisms import hints
 
 ALPHA = 1e-3  # family-wise significance level of every test (Bonferroni within a kind)
 RMS_EXPLAINED = 1.3  # [-] residual RMS / σ at or below which the level is "at the noise"
@@ -677,6 +678,14 @@ def _filter_gain(sos, dt: float):
     return gain, band_noise
 
 
+def _listing(phrases, conjunction: str) -> str:
+    """``"a, b and c"``: the phrases joined (the mechanisms' hints, :func:`.mechanisms.hints`)."""
+    phrases = list(phrases)
+    if not phrases:
+        return "no registered mechanism"
+    return phrases[0] if len(phrases) == 1 else f"{', '.join(phrases[:-1])} {conjunction} {phrases[-1]}"
+
+
 def _suggestion(f: float, excited: bool, suspects: dict) -> str:
     fn = suspects.get("natural_frequency_hz")
     arm = suspects.get("arm_flexural_hz")
@@ -696,7 +705,7 @@ def _suggestion(f: float, excited: bool, suspects: dict) -> str:
                     return (f"the residual oscillates at the rig's own natural frequency ({_q(f, 'Hz')} against "
                             f"{_q(fn, 'Hz')}): the model's natural frequency or its decay is off (the stiffness "
                             f"of the stage the motion is in, the inertia, or the damping); the candidate "
-                            f"mechanisms stiffness_error, stage_damping and viscous_damping address it.")
+                            f"mechanisms {_listing(hints('natural_frequency'), 'and')} address it.")
                 return (f"{_q(f, 'Hz')} is {h} times the rig's natural frequency ({_q(fn, 'Hz')}): a harmonic "
                         f"of the rig's own motion, which the impacts make non-sinusoidal; the model's impact "
                         f"timing is off (the stage stiffness, the clearance or the preload).")
@@ -928,8 +937,7 @@ def _label_finding(kind: str, b: dict) -> dict:
     s = b["label"]
     if kind == "stage":
         what, others = (f"stage {s}" if s != "clearance" else "the clearance"), "stages"
-        sug = (f"the model of {what} is off: its stiffness (stiffness_error in {s}), its hysteresis "
-               f"(hysteresis_level) or its damping (stage_damping)" if s != "clearance" else
+        sug = (f"the model of {what} is off: {_listing(hints('stage', stage=s), 'or')}" if s != "clearance" else
                "the model of the clearance is off: its width, the preloads at its ends, or friction in it")
     else:
         what, others = f"the {REGIME_NAMES.get(s, s)} regime", "regimes"

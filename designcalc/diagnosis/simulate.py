@@ -26,8 +26,8 @@ from ..signals.measurement import Measurement, difference_noise
 from ..signals.noise import fit_noise
 from ..sdof.model import SdofStepModel
 from ..sdof import exact as sdof_exact
-from . import chainrig
 from .chainrig import ChainRig
+from .sdofrig import as_rig
 
 
 #: samples of the initial torque plateau below which T(0) counts as unsettled (a nuisance)
@@ -141,7 +141,8 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     # the noise level of the at-rest test: the white estimate, or the tail's spread (a filtered
     # velocity's second differences read low)
     noise = max(difference_noise(tail), float(np.std(tail - np.mean(tail))))
-    if (measurement.torque is None and first > 0 and not isinstance(nominal, ChainRig)
+    rig = as_rig(nominal)
+    if (measurement.torque is None and first > 0 and not rig.starts_at_static_rest
             and abs(float(omega[0])) <= 3.0 * noise):
         first = 0  # no measured torque: start at rest before the trigger, the release time is fitted
     t_start = float(t[first])
@@ -157,8 +158,8 @@ def prepare_run(nominal: SdofStepModel | ChainRig, measurement: Measurement) -> 
     else:
         excitation = TorqueTable(nominal.excitation.times - t_start, nominal.excitation.torques)
     common = dict(torque_plateaus=plateaus, torque_gain_uncertainty=gain_u, forcing_note=note)
-    if isinstance(nominal, ChainRig):  # released from rest: static state under the measured T(0)
-        return PreparedRun(measurement=measurement, model=nominal.with_excitation(excitation), t_start=t_start,
+    if rig.starts_at_static_rest:  # released from rest: static state under the measured T(0)
+        return PreparedRun(measurement=measurement, model=rig.with_excitation(excitation), t_start=t_start,
                            index=index, at_rest=True, **common)
     v0 = float(omega[first])
     if abs(v0) <= 3.0 * noise:
@@ -309,32 +310,21 @@ def measured(run: PreparedRun, sim: Simulated, name: str) -> np.ndarray:
 
 def initial_twist(model) -> float:
     """Damper twist in the model's initial state [rad] (for a chain rig: of its clutch damper)."""
-    if isinstance(model, ChainRig):
-        return float(model.initial_angle)
-    return float(model.initial_state()[0])
+    return as_rig(model).initial_twist()
 
 
 def simulate_run(run: PreparedRun, model: SdofStepModel | None = None, until: float | None = None,
                  with_torque: bool = True) -> Simulated:
     """Simulate ``model`` (default: the run's) on the run's samples up to record time ``until``
     (the damper torque, slow to evaluate in stick, only when ``with_torque``; else NaN)."""
-    from ..sdof.response import damper_torque
-
     model = run.model if model is None else model
     tau = run.times
     if until is not None:
         tau = tau[tau <= until - run.t_start + 1e-12]
     t_end = float(tau[-1]) if len(tau) else 0.0
     m = run.measurement
-    if isinstance(model, ChainRig):
-        theta, omega, alpha, torque = _through_chains(
-            m, lambda x: chainrig.simulate(model, x, max(t_end, 1e-12)), tau)
-        if not with_torque:
-            torque = np.full_like(theta, np.nan)
-        return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha,
-                         slip=np.full_like(theta, np.nan), damper_torque=torque, theta_shift=run.theta_shift(model))
-    theta, omega, alpha, slip = _through_chains(m, lambda x: tuple(solve(model, x, max(t_end, 1e-12)).T), tau)
-    torque = damper_torque(model, tau, theta, omega, slip) if with_torque else np.full_like(theta, np.nan)
+    theta, omega, alpha, slip, torque = as_rig(model).sample(lambda f: _through_chains(m, f, tau), tau, t_end,
+                                                            with_torque)
     return Simulated(t=tau + run.t_start, theta=theta, omega=omega, alpha=alpha, slip=slip,
                      damper_torque=torque, theta_shift=run.theta_shift(model))
 

@@ -92,32 +92,13 @@ def metric_rows(result) -> list[dict]:
     return rows
 
 
-#: the equation of each mechanism as the extended model uses it: (LaTeX, description, citation,
-#: status of equations.md)
-MECHANISM_EQUATIONS = {
-    "stage_damping": (r"T_{v} = c_{s}\,K_{D}(\theta)\,\dot{\theta},\quad c_{s} = \beta/\omega_{1}",
-                      "viscous damping in the damper springs, proportional to the local stage stiffness K_D; "
-                      "c_s [s] is the fitted parameter (beta is dimensionless on the normalised time omega_1 t)",
-                      "Saleh 2015, Eqs. 11–12", "DERIVED"),
-    "viscous_damping": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) = T(t)",
-                        "uniform viscous damping: the fitted C [N·m·s/rad] replaces the case's C",
-                        "Krak 2016, Eq. 15", "SEED"),
-    "coulomb_friction": (r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) "
-                         r"+ T_{c}\,\mathrm{sgn}(\dot{\theta}) = T(t)",
-                         "a constant dry-friction torque T_c [N·m] independent of the stage (bearings, seals) "
-                         "added to the single-inertia model (chain case: added to the clutch damper's H, the "
-                         "same law between its two ends)", "Krak 2016, Eq. 15 with an added term", "DERIVED"),
-    "hysteresis_level": (r"T_{D} = T_{K}(\theta) + k\,H(\theta)\,\Psi(\dot{\theta})",
-                         "the damper hysteresis scaled by the fitted factor k [-]", "Krak 2016, Eq. 16", "DERIVED"),
-    "stiffness_error": (r"K_{D}(\theta) \to f\,K_{D}(\theta)\ \text{in one stage}",
-                        "one stage's stiffness scaled by the fitted factor f [-] about its end nearest theta = 0, "
-                        "the curve beyond shifted to stay continuous", "Krak 2016, Eq. 17", "DERIVED"),
-    "spline_compliance": (r"T_{23} = K_{23}\,f(\theta_{2}-\theta_{3};\,b/2) + C_{23}\,(\dot{\theta}_{2}-\dot{\theta}_{3})"
-                          r"\ \text{in contact},\ 0\ \text{in the free play}",
-                          "compliant spline contact with total free play b: the fitted contact stiffness K_23 "
-                          "[N·m/rad] and free play b [rad] replace the case's (f is the dead-zone function)",
-                          "Saleh 2015, Eq. 6", "RECON"),
-}
+def mechanism_equation(cause: str) -> tuple[str, str, str, str]:
+    """(LaTeX, description, citation, status of equations.md) of a mechanism's equation as the
+    extended model uses it, from the mechanism registry (:mod:`designcalc.diagnosis.mechanisms`)."""
+    from ...diagnosis import mechanisms as mech
+
+    m = mech.mechanism(cause)
+    return m.equation, m.description, m.citation, m.status
 
 
 def _paragraphs(lines, prefix: str = "• "):
@@ -189,7 +170,7 @@ def diagnosis_section(d, case):
                                                           "errors from the Jacobian, the noise level and the "
                                                           "residual's effective sample size)"))
         for cause in doc["causes"]:
-            latex, desc, cite, status = MECHANISM_EQUATIONS[cause]
+            latex, desc, cite, status = mechanism_equation(cause)
             blocks.append(Paragraph(f"Equation of the named mechanism {cause}:"))
             blocks.append(equation(latex, desc, cite, status))
         if doc["remaining_discrepancies"]:
