@@ -81,6 +81,7 @@ class DiagnosisResult:
     steps: tuple[tuple[FitResult, ...], ...] = ()  # the fits of each forward-selection step
     residual_baseline: object = None  # designcalc.diagnosis.residuals.ResidualAnalysis
     residual_extended: object = None
+    torque_gain_alternative: dict | None = None  # :func:`_torque_gain_alternative`
 
     @property
     def verdict(self) -> str:
@@ -247,6 +248,7 @@ class DiagnosisResult:
                          "error); gain_excess = 1 - extended.error_excess / baseline.error_excess",
             },
             "nuisance": self.nuisance(),
+            "torque_gain_alternative": self.torque_gain_alternative,
             "absent": mech.absent(p.runs[0].model),
             "warnings": list(self.warnings),
         }
@@ -419,7 +421,8 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                   signal: str = "auto", holdout: str = "auto", train_fraction: float = 0.6,
                   n_starts: int = 2, max_nfev: int = 40, hysteresis_scale: float = 1.0,
                   coulomb_torque: float = 0.0, workers: int | None = None,
-                  progress: Callable[[int, int, str], None] | None = None) -> DiagnosisResult:
+                  progress: Callable[[int, int, str], None] | None = None,
+                  torque_gain_uncertainty: float | None = None) -> DiagnosisResult:
     """Diagnose what ``model`` gets wrong about ``measurements`` (see the module docstring).
 
     Parameters
@@ -449,9 +452,19 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     progress : callable, optional
         ``progress(done, total, label)`` after each candidate fit (a progress bar); ``total``
         grows when the forward selection plans more fits.
+    torque_gain_uncertainty : float, optional
+        Fit the torque transducer's gain as a nuisance of every model with this relative
+        uncertainty [-] at least (as a channel's ``gain_uncertainty``). Without it, and with no
+        channel declaring one, the gain is tried after the selection when the named causes are
+        ones it can pass for (:func:`_torque_gain_alternative`); when the gain explains the record
+        better by the evidence rules, the diagnosis is run again with the gain as a nuisance
+        (prior N(1, 0.1²)) and says so: the record demands it.
     """
     measurements = list(measurements)
     runs = [prepare_run(model, m) for m in measurements]
+    if torque_gain_uncertainty is not None:
+        runs = [dataclasses.replace(r, torque_gain_uncertainty=max(r.torque_gain_uncertainty,
+                                                                   float(torque_gain_uncertainty))) for r in runs]
     problem = make_problem(runs, signal, train_fraction, holdout)
     warnings = [f"{m.source}: {w}" for m in measurements for w in m.warnings]
 
@@ -546,6 +559,19 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                         f"{HOLDOUT_THRESHOLD:.0f} lower)")
         discrepancies.insert(0, "no candidate mechanism explains the data better than the baseline beyond "
                                 f"the noise: cause = none{best_txt}.")
+    gain_alt = _torque_gain_alternative(problem, nuis, accepted, baseline_fit, max_nfev)
+    if gain_alt is not None and gain_alt["better"]:
+        # the record demands the gain: the diagnosis again with it as a nuisance of every model
+        again = run_diagnosis(model, measurements, causes=causes, signal=signal, holdout=holdout,
+                              train_fraction=train_fraction, n_starts=n_starts, max_nfev=max_nfev,
+                              hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque, workers=workers,
+                              progress=progress, torque_gain_uncertainty=UNDECLARED_GAIN_UNCERTAINTY)
+        said = (f"the torque transducer's gain was fitted as a nuisance of every model (prior N(1, "
+                f"{UNDECLARED_GAIN_UNCERTAINTY:g}²), no gain_uncertainty declared) because the record demands it: "
+                + gain_alt["note"])
+        return dataclasses.replace(again, warnings=(said,) + again.warnings, torque_gain_alternative=gain_alt)
+    if gain_alt is not None:
+        warnings.append(gain_alt["note"])
     remaining = []
     if final is not None:
         for i, (r, sm, se) in enumerate(zip(problem.runs, measured, extended.signatures)):
@@ -563,7 +589,63 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                            problem=problem, baseline=baseline, extended=extended, measured=measured,
                            discrepancies=tuple(discrepancies), remaining=tuple(remaining), gain=gain,
                            warnings=tuple(warnings), first=first, steps=tuple(steps),
-                           residual_baseline=residual_baseline, residual_extended=residual_extended)
+                           residual_baseline=residual_baseline, residual_extended=residual_extended,
+                           torque_gain_alternative=gain_alt)
+
+
+#: causes a torque transducer's calibration error can pass for: they move the static angles under
+#: the measured plateaus (a gain g scales the applied torque step and both static torques by 1/g)
+GAIN_MIMICS = ("stiffness_error", "hysteresis_level", "coulomb_friction")
+#: relative standard uncertainty of the gain prior of the alternative [-]: a load cell whose
+#: calibration nobody stated, within ±10 % (one standard deviation)
+UNDECLARED_GAIN_UNCERTAINTY = 0.1
+
+
+def _torque_gain_alternative(problem: Problem, nuis, accepted: FitResult | None, baseline_fit: FitResult,
+                             max_nfev: int) -> dict | None:
+    """Can a torque transducer gain stand for the named causes? (issue: a 3 % calibration error
+    was named a stiffness error at its bound, or three mechanisms.)
+
+    Only when no torque channel declared a ``gain_uncertainty`` (then the gain is a nuisance of
+    every model already), every record has a measured torque and the named causes include one of
+    :data:`GAIN_MIMICS`: the named causes it cannot pass for, the test's nuisances and the gain
+    (prior N(1, 0.1²), :func:`.mechanisms.torque_gain_nuisance`) are fitted on the training
+    windows and compared with the named causes by the same score. When the gain scores within :data:`BIC_THRESHOLD` of them
+    or better (and beats the baseline by the evidence rules), the record cannot tell a calibration
+    error from the named causes, or prefers it: ``{"value", "stderr", "score", "score_named",
+    "chi2_holdout", "chi2_holdout_named", "better", "note"}`` (score = BIC on the training data,
+    χ² on the held-out data; ``note`` the warning in words). None otherwise."""
+    if accepted is None or not set(accepted.candidate.causes) & set(GAIN_MIMICS):
+        return None
+    if any(r.torque_gain_uncertainty > 0 or r.measurement.torque is None for r in problem.runs):
+        return None
+    gain = mech.torque_gain_nuisance(UNDECLARED_GAIN_UNCERTAINTY)
+    # the named causes the gain cannot pass for stay; the test's nuisances and the gain are added
+    kept = [p for p in accepted.candidate.parts if p.cause not in mech.NUISANCES and p.cause not in GAIN_MIMICS]
+    alt = mech.combine(*kept, *(nuis.parts if nuis is not None else ()), gain)
+    try:
+        fit = fit_candidate(problem, alt, n_starts=1, max_nfev=max_nfev)
+    except SimulationError:
+        return None
+    if not (baseline_fit.bic - fit.bic > BIC_THRESHOLD and baseline_fit.chi2_holdout - fit.chi2_holdout > HOLDOUT_THRESHOLD):
+        return None  # the gain alone explains nothing
+    if fit.bic - accepted.bic > BIC_THRESHOLD:
+        return None  # the named causes are clearly better: the record tells them apart
+    k = next(i for i, spec in enumerate(fit.candidate.parameters) if spec.name == "torque_gain")
+    g, se = float(fit.values[k]), float(fit.stderr[k])
+    better = bool(accepted.bic - fit.bic > BIC_THRESHOLD and accepted.chi2_holdout - fit.chi2_holdout > HOLDOUT_THRESHOLD)
+    named = " + ".join(accepted.candidate.causes)
+    with_ = " + ".join(p.cause for p in kept)
+    how = "explains the record better than" if better else "explains the record as well as"
+    note = (f"a torque transducer gain of {g:.4g} ± {se:.2g} (reading = gain × true torque, "
+            f"{'with ' + with_ if kept else 'no other cause'}) {how} "
+            f"{named} (score {fit.bic:.1f} against {accepted.bic:.1f}; held-out chi2 {fit.chi2_holdout:.1f} against "
+            f"{accepted.chi2_holdout:.1f}): {'the named causes may be a calibration error' if better else 'this record cannot tell a calibration error from the named causes'}; "
+            "declare the load cell's gain_uncertainty in [measurement.torque] (then the gain is fitted with every "
+            "model), or calibrate it")
+    return {"value": g, "stderr": se, "score": float(fit.bic), "score_named": float(accepted.bic),
+            "chi2_holdout": float(fit.chi2_holdout), "chi2_holdout_named": float(accepted.chi2_holdout),
+            "better": better, "note": note}
 
 
 def _select(fits, current: FitResult) -> FitResult | None:
