@@ -18,6 +18,7 @@ import pytest
 from scipy import signal as sps
 
 import daq_truth as dq
+from daq_diagnose import diagnose_scenario
 from designcalc.cli import main
 from designcalc.signals.acquisition import ChannelChain, apply_chain, noise_autocorrelation
 from designcalc.signals.forcing import fit_forcing, level_plateaus
@@ -89,14 +90,8 @@ def test_the_plateau_mean_is_the_initial_torque():
 
 # ------------------------------------------------------------------ end to end
 def _diagnose(tmp_path, name):
-    scn = next(s for s in dq.scenarios("full") if s.name == name)
-    built = scn.build(tmp_path / "records")
-    case = tmp_path / "case.toml"
-    case.write_text(built["case_text"])
-    out = tmp_path / "out"
-    code = main(["diagnose", str(case), "--measured", *map(str, built["files"]), "--out", str(out)])
-    assert code == 0
-    return json.loads((out / "diagnosis.json").read_text()), built["truth"]
+    doc, _, truth = diagnose_scenario(tmp_path, name)
+    return doc, truth
 
 
 def test_a_filtered_null_record_names_no_cause_and_is_explained(tmp_path):

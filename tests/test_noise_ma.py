@@ -113,26 +113,14 @@ def test_long_run_level_is_the_standard_error_of_a_mean():
     assert nm.long_run_sd / math.sqrt(n) == pytest.approx(math.sqrt(total) / n, rel=1e-3)
 
 
-def _diagnose(tmp_path, name):
-    import json
-
-    from designcalc.cli import main
-
-    scn = next(s for s in dq.scenarios("full") if s.name == name)
-    built = scn.build(tmp_path / "records")
-    case = tmp_path / "case.toml"
-    case.write_text(built["case_text"])
-    out = tmp_path / "out"
-    assert main(["diagnose", str(case), "--measured", *map(str, built["files"]), "--out", str(out)]) == 0
-    return json.loads((out / "diagnosis.json").read_text()), built["truth"]
-
-
 @pytest.mark.parametrize("name", ["C/fir/none/0", pytest.param("A/fir/hysteresis_level/0", marks=pytest.mark.slow)])
 def test_an_fir_filtered_record_is_explained(tmp_path, name):
     """FIR-filtered velocity and torque of the independent generator, the taps in the sidecar: the
     hidden cause exactly (none, or the hysteresis level), verdict explained (neither was with the
     AR model of the chain), the noise model MA(15)."""
-    doc, truth = _diagnose(tmp_path, name)
+    from daq_diagnose import diagnose_scenario
+
+    doc, _, truth = diagnose_scenario(tmp_path, name)
     assert sorted(c for c in doc["causes"] if c != "none") == sorted(truth["causes"])
     assert doc["verdict"] == "explained"
     assert doc["noise"]["per_run"][0]["model"] == f"MA({len(TAPS) - 1})"

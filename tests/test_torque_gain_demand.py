@@ -8,23 +8,13 @@ Records of the independent generator ``tests/daq_truth.py`` with no sidecar (not
 
 from __future__ import annotations
 
-import dataclasses
-import json
-
 import pytest
 
-import daq_truth as dq
-from designcalc.cli import main
+from daq_diagnose import diagnose_scenario
 
 
 def _diagnose(tmp_path, name, sidecar="none"):
-    scn = dataclasses.replace(next(s for s in dq.scenarios("full") if s.name == name), sidecar=sidecar)
-    built = scn.build(tmp_path / "records")
-    case = tmp_path / "case.toml"
-    case.write_text(built["case_text"])
-    out = tmp_path / "out"
-    assert main(["diagnose", str(case), "--measured", *map(str, built["files"]), "--out", str(out)]) == 0
-    return json.loads((out / "diagnosis.json").read_text()), scn, built["truth"]
+    return diagnose_scenario(tmp_path, name, sidecar=sidecar)
 
 
 def test_an_undeclared_gain_error_is_the_nuisance_not_a_stiffness_error(tmp_path):
