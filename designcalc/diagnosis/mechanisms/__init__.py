@@ -54,8 +54,8 @@ from .nuisances import (MAX_TRIGGER_DELAY, initial_angle_nuisance, start_angle_n
                         torque_level_nuisance, trigger_delay_nuisance, with_nuisance)
 
 # the vocabulary, in fitting order (each module registers its Mechanism on import)
-from . import stage_damping, viscous_damping, coulomb_friction, hysteresis_level, stiffness_error  # noqa: E402,I001
-from . import spline_compliance  # noqa: E402
+from . import stage_damping, viscous_damping, coulomb_friction, hysteresis_level, stiffness_error  # noqa: E402,I001,F401
+from . import spline_compliance  # noqa: E402,F401
 
 
 def mechanisms() -> tuple[Mechanism, ...]:
