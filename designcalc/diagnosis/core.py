@@ -627,13 +627,13 @@ def _torque_gain_alternative(problem: Problem, nuis, accepted: FitResult | None,
         fit = fit_candidate(problem, alt, n_starts=1, max_nfev=max_nfev)
     except SimulationError:
         return None
-    if not (baseline_fit.bic - fit.bic > BIC_THRESHOLD and baseline_fit.chi2_holdout - fit.chi2_holdout > HOLDOUT_THRESHOLD):
-        return None  # the gain alone explains nothing
+    if _select((fit,), baseline_fit) is None:
+        return None  # the gain explains nothing beyond the baseline
     if fit.bic - accepted.bic > BIC_THRESHOLD:
         return None  # the named causes are clearly better: the record tells them apart
     k = next(i for i, spec in enumerate(fit.candidate.parameters) if spec.name == "torque_gain")
     g, se = float(fit.values[k]), float(fit.stderr[k])
-    better = bool(accepted.bic - fit.bic > BIC_THRESHOLD and accepted.chi2_holdout - fit.chi2_holdout > HOLDOUT_THRESHOLD)
+    better = _select((fit,), accepted) is not None
     named = " + ".join(accepted.candidate.causes)
     with_ = " + ".join(p.cause for p in kept)
     how = "explains the record better than" if better else "explains the record as well as"
