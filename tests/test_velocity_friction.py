@@ -1,8 +1,10 @@
 """Velocity-dependent friction of the single-inertia rig: Stribeck friction with stiction and
 quadratic drag (``SdofStepModel.static_friction_torque``, ``stribeck_velocity``,
-``stribeck_exponent``, ``quadratic_drag``), solved by the event-located DOP853 path that
-``designcalc.sdof.exact.run`` forwards such a model to. Each test checks against something
-independent of that path: the exact closed-form solver, an energy balance, the first-order
+``stribeck_exponent``, ``quadratic_drag``), solved by ``designcalc.sdof.exact.run``: its event
+loop with the slip segments integrated by the compiled Dormand–Prince segment
+(``designcalc.sdof.located``); the DOP853 path ``sdof.reference.run_event_located`` is the
+reference (``tests/test_located_solver.py`` compares the two). Each test checks against something
+independent of the located path: the exact closed-form solver, an energy balance, the first-order
 averaging result, a closed-form breakaway, an own smooth ODE with solve_ivp, tolerance refinement,
 and the command line.
 
@@ -48,32 +50,33 @@ def _events_of(raw, kind):
 # (a) ------------------------------------------------------------------------------------------
 
 def test_equal_levels_and_no_drag_equal_the_exact_solver():
-    """T_s = T_c and c_q = 0: the model takes the event-located path (a Stribeck term is given) and
-    must reproduce the closed-form solver. The bound is derived from the reference itself: its
-    change between rtol 1e-10 and 1e-12 bounds its error at 1e-12 (DOP853 is 8th order, so the
-    1e-12 error is far below that change)."""
+    """T_s = T_c and c_q = 0: the model takes the located path (a Stribeck term is given, so every
+    slip segment is integrated numerically) and must reproduce the closed-form solver. The bound
+    is derived from the located path itself: its change between step tolerances 1e-10 (the
+    default) and 1e-12 bounds its error at 1e-10 (a 5th-order method: the 1e-12 error is smaller
+    by about 100^(5/6)), with a factor 2 of margin."""
     m = _krak_model()
     m_eq = dataclasses.replace(m, static_friction_torque=m.coulomb_torque, stribeck_velocity=0.1)
     assert not m.velocity_dependent and m_eq.velocity_dependent
     t_end = 2.5
     t = sample_times(t_end, 0.781e-3)
     out_x, ev_x = exact.run(m, t, t_end)
-    out_r, ev_r = exact.run(m_eq, t, t_end)  # forwarded to reference.run_event_located (rtol 1e-12)
-    th10 = reference.run_event_located(m_eq, t, t_end, rtol=1e-10)[0]
-    change = float(np.max(np.abs(th10 - out_r[:, 0])))
-    bound = max(change, 1e-11)
-    err = float(np.max(np.abs(out_r[:, 0] - out_x[:, 0])))
-    print(f"\n(a) krak2016-single, T_s = T_c: max |theta_event - theta_exact| = {err:.2e} rad "
-          f"(reference change rtol 1e-10 -> 1e-12: {change:.2e} rad); events {len(ev_r)} = {len(ev_x)}")
-    assert err <= bound and err < 1e-9
-    assert len(ev_r) == len(ev_x)
-    assert np.array_equal(ev_r[:, 1], ev_x[:, 1]) and np.array_equal(ev_r[:, 3], ev_x[:, 3])
-    assert np.max(np.abs(ev_r[:, 0] - ev_x[:, 0])) < 1e-9
-    np.testing.assert_array_equal(out_r[:, 3], out_x[:, 3])
+    out_l, ev_l = exact.run(m_eq, t, t_end)  # located segments, step tolerance 1e-10
+    th12 = exact.run(m_eq, t, t_end, located_rtol=1e-12)[0][:, 0]
+    change = float(np.max(np.abs(th12 - out_l[:, 0])))
+    bound = 2.0 * max(change, 1e-12)
+    err = float(np.max(np.abs(out_l[:, 0] - out_x[:, 0])))
+    print(f"\n(a) krak2016-single, T_s = T_c: max |theta_located - theta_exact| = {err:.2e} rad "
+          f"(located change rtol 1e-10 -> 1e-12: {change:.2e} rad); events {len(ev_l)} = {len(ev_x)}")
+    assert err <= bound and err < 1e-8
+    assert len(ev_l) == len(ev_x)
+    assert np.array_equal(ev_l[:, 1], ev_x[:, 1]) and np.array_equal(ev_l[:, 3], ev_x[:, 3])
+    assert np.max(np.abs(ev_l[:, 0] - ev_x[:, 0])) < 1e-8
+    np.testing.assert_array_equal(out_l[:, 3], out_x[:, 3])
     # the step response (method label, metrics) through the same entry
     r = run_step_response(m_eq, t_end, 0.781e-3)
     r0 = run_step_response(m, t_end, 0.781e-3)
-    assert r.method == "reference" and r0.method == "exact"
+    assert r.method == "located" and r0.method == "exact"
     assert r.metrics.t_ds_ss == pytest.approx(r0.metrics.t_ds_ss, abs=1e-6)
     assert r.metrics.t_ss_ni == pytest.approx(r0.metrics.t_ss_ni, abs=1e-6)
 
@@ -278,7 +281,7 @@ def test_case_file_with_the_keys_runs_through_simulate(tmp_path):
     proc = _simulate(tmp_path, KEYS_CASE)
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
-    assert metrics["method"] == "reference"
+    assert metrics["method"] == "located"
     ts = pd.read_csv(tmp_path / "out" / "timeseries.csv")
     events = pd.read_csv(tmp_path / "out" / "events.csv")
     assert len(ts) == 3202 and len(events) == metrics["n_events"] > 0

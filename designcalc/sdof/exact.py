@@ -41,7 +41,25 @@ from ..errors import SimulationError
 from .closed_form import (MAX_ZEROS, evaluate_derivative, evaluate_state, first_zero, root_in,
                           segment_coefficients, state_coefficients)
 from .events import (EV_RELEASE, EV_REVERSAL, EV_STAGE, EV_STICK, EVENT_NAMES, about_to_reverse,  # noqa: F401
-                     after_reversal, after_stage_change, record, rest_decision, segment_of, stick_band)
+                     after_reversal, after_stage_change, breakaway_table, record, rest_decision, segment_of,
+                     stick_band)
+from .located import slip_segment as located_segment
+
+
+#: ``vf`` of :func:`solve` for a model without velocity-dependent friction (closed-form segments)
+NO_VELOCITY_TERMS = (0.0, 1.0, 2.0, 0.0, 0.0, 1e-14, 1e-12, 1e-4)
+
+#: natural periods of the stiffest segment per run above which a velocity-dependent model is
+#: refused before it is integrated (its steps would exceed :data:`designcalc.sdof.located.MAX_STEPS`);
+#: a 2-s rig record with a 1 kHz stopper has 2,000
+MAX_PERIODS = 100_000
+
+_OUT_OF_PROPORTION = ("a segment's natural period is below the resolution of the record "
+                      "(inertia and stiffness out of proportion); check inertia.J and the damper curve")
+
+#: relative step tolerance of the located slip segments (tests/test_located_solver.py: the solution
+#: then agrees with the DOP853 reference at rtol 1e-12 to about 1e-9 of the motion)
+LOCATED_RTOL = 1e-10
 
 
 @njit
@@ -117,7 +135,7 @@ def _slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, wo
 
 
 @njit
-def solve(rig, table, forcing, start, samples, max_events):
+def solve(rig, table, forcing, start, samples, max_events, vf):
     """Integrate the single-inertia rig exactly from t = 0 and sample the solution.
 
     Parameters
@@ -139,6 +157,13 @@ def solve(rig, table, forcing, start, samples, max_events):
         Sorted output times in [0, t_end] [s].
     max_events : int
         Abort (status 1) when more events than this occur.
+    vf : tuple of float
+        Velocity-dependent friction (T_s − T_c [N·m], v_s [rad/s], δ, c_q [N·m·s²/rad²], rtol,
+        atol of θ [rad], atol of θ̇ [rad/s], first step [s]). When rtol > 0 the
+        slip segments are integrated by :func:`designcalc.sdof.located.slip_segment`
+        (Dormand–Prince 5(4), events located on its interpolant) and ``table`` must be the table at
+        zero speed (:func:`~designcalc.sdof.events.breakaway_table`); every event decision is the
+        same. :data:`NO_VELOCITY_TERMS`: closed-form segments only.
 
     Returns
     -------
@@ -157,6 +182,8 @@ def solve(rig, table, forcing, start, samples, max_events):
     events = np.empty((64, 4))
     n_ev = 0
     work = np.empty(MAX_ZEROS)
+    located = vf[4] > 0.0
+    step = np.zeros(2)  # the located segments' step size and step count, carried between segments
     t = 0.0
     x = x0
     v = v0
@@ -186,8 +213,12 @@ def solve(rig, table, forcing, start, samples, max_events):
             v = 0.0
             events, n_ev = record(events, n_ev, t, EV_RELEASE, x, j)
             continue
-        kind, t, xn, vn, edge, k = _slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing,
-                                                  t_end, work)
+        if located:
+            kind, t, xn, vn, edge, k = located_segment(t, x, v, s, j, k, out, samples, rig, table, forcing,
+                                                       t_end, vf, step)
+        else:
+            kind, t, xn, vn, edge, k = _slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing,
+                                                      t_end, work)
         if kind < 0:
             return 2, out, events, n_ev
         T = forcing_at(t, times, torques)[0]
@@ -219,7 +250,7 @@ def solve(rig, table, forcing, start, samples, max_events):
     return 0, out, events, n_ev
 
 
-def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
+def run(model, samples, t_end, snap=1e-12, max_events=1_000_000, located_rtol=LOCATED_RTOL):
     """Solve a :class:`designcalc.sdof.model.SdofStepModel` exactly; see :func:`solve`.
 
     Parameters
@@ -234,6 +265,8 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
         Preload-bounce excursion [rad] below which the inertia sticks on a preload edge.
     max_events : int
         Event budget; more raises :class:`~designcalc.errors.SimulationError`.
+    located_rtol : float
+        Step tolerance of the located slip segments of a velocity-dependent model (see Notes).
 
     Returns
     -------
@@ -243,16 +276,11 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
     Notes
     -----
     A model with velocity-dependent terms (Stribeck friction, quadratic drag:
-    ``model.velocity_dependent``) has no closed-form segments; it is forwarded to the event-located
-    DOP853 path (:func:`designcalc.sdof.reference.run_event_located`, rtol 1e-12, same outputs), so
-    callers need no change. A model without them is solved here, unchanged.
+    ``model.velocity_dependent``) has no closed-form slip segments; they are integrated by the
+    compiled event-located Dormand–Prince segment (:mod:`designcalc.sdof.located`, step tolerance
+    :data:`LOCATED_RTOL`) inside the same event loop, with the same outputs. The DOP853 path
+    :func:`designcalc.sdof.reference.run_event_located` is its independent reference.
     """
-    if model.velocity_dependent:
-        from .reference import run_event_located  # scipy.integrate: imported when needed
-
-        theta, omega, alpha, slip, raw = run_event_located(model, samples, t_end, max_events=max_events,
-                                                           snap=snap)
-        return np.column_stack([theta, omega, alpha, slip]), raw
     seg = model.damper.segments
     x0, v0 = model.initial_state()
     k_ref = max(float(np.max(np.abs(seg.tk_k))), 1.0)
@@ -262,13 +290,25 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000):
     k_zero = max(1e-12 * k_ref, float(model.inertia) * (1e-4 / max(float(t_end), 1e-12)) ** 2)
     rig = (float(model.inertia), float(model.damping), float(model.damper.stage_damping), k_zero, float(snap))
     table = (seg.edges, seg.tk_a, seg.tk_k, seg.h_a + model.coulomb_torque, seg.h_k)
+    vf = NO_VELOCITY_TERMS
+    if model.velocity_dependent:
+        excess, v_s, delta, c_q = model.velocity_friction
+        table = breakaway_table(table, excess)
+        # absolute tolerances: 1e-13 of the angle scale, and of the speed scale ω·θ at the
+        # stiffest segment's natural frequency; the first step a fiftieth of that period
+        scale = max(abs(x0), float(np.max(np.abs(seg.edges))) if seg.edges.size else 0.0, 1e-6)
+        k_max = max(float(np.max(np.abs(seg.tk_k) + np.abs(seg.h_k))), k_zero)
+        omega = math.sqrt(k_max / float(model.inertia))
+        if omega * float(t_end) > 2.0 * math.pi * MAX_PERIODS:
+            raise SimulationError(_OUT_OF_PROPORTION)
+        vf = (excess, v_s, delta, c_q, float(located_rtol), 1e-13 * scale, 1e-13 * scale * omega,
+              0.02 * 2.0 * math.pi / omega)
     forcing = (model.excitation.times, model.excitation.torques)
     status, out, events, n_ev = solve(rig, table, forcing, (float(x0), float(v0), float(t_end)),
-                                      np.ascontiguousarray(samples, dtype=float), int(max_events))
+                                      np.ascontiguousarray(samples, dtype=float), int(max_events), vf)
     if status == 1:
         raise SimulationError(f"more than {max_events} events before t = {t_end} s; "
                               "the motion chatters (check friction at preload angles)")
     if status == 2:
-        raise SimulationError("a segment's natural period is below the resolution of the record "
-                              "(inertia and stiffness out of proportion); check inertia.J and the damper curve")
+        raise SimulationError(_OUT_OF_PROPORTION)
     return out, events[:n_ev].copy()

@@ -4,8 +4,9 @@ Methods:
 
 * ``"exact"`` (default): closed-form segments between located events
   (:mod:`designcalc.sdof.exact`), exact to rounding (≈1e-12 rad). A model with Stribeck friction
-  or quadratic drag has no closed form: it is solved by the event-located path and the response
-  says ``method = "reference"``.
+  or quadratic drag has no closed form between events: the same event loop integrates its slip
+  segments numerically (:mod:`designcalc.sdof.located`, Dormand–Prince 5(4) with the events located
+  on its interpolant) and the response says ``method = "located"``.
 * ``"reference"``: an independent check, scipy's DOP853 at rtol 1e-12 with every event located
   by scipy's event finder (:mod:`designcalc.sdof.reference`). Slower.
 * ``"regularized"``: Krak 2016's own approach, the smoothed model of Eq. 19 integrated with a stiff
@@ -175,5 +176,6 @@ def step_summary(model: SdofStepModel, duration: float, sample_period: float) ->
 
 def solved_by(model: SdofStepModel) -> str:
     """The method that :func:`designcalc.sdof.exact.run` uses for ``model``: ``"exact"``, or
-    ``"reference"`` (event-located DOP853) for a model with Stribeck friction or quadratic drag."""
-    return "reference" if model.velocity_dependent else "exact"
+    ``"located"`` (the same event loop with numerically integrated slip segments) for a model with
+    Stribeck friction or quadratic drag."""
+    return "located" if model.velocity_dependent else "exact"

@@ -35,7 +35,8 @@ class StepResponse:
     model : SdofStepModel
         The model that produced it.
     method : str
-        'exact' (closed-form events), 'reference' (tight-tolerance event-located RK) or
+        'exact' (closed-form events), 'located' (the same events, slip segments integrated by
+        Dormand–Prince 5(4): friction that depends on velocity), 'reference' (DOP853 at rtol 1e-12) or
         'regularized' (Krak 2016, Eq. 19).
     t, theta, omega, alpha : ndarray
         Time [s], angle [rad], velocity [rad/s], acceleration [rad/s²].

@@ -27,6 +27,9 @@ REGIME_NAMES = {"DS": "DS (double-sided impacts)", "SS": "SS (single-sided impac
 _METHODS = {
     "exact": "exact event-driven solution: closed-form segments between located events "
              "(stage transitions, velocity reversals, stick and release), exact to rounding",
+    "located": "exact event-driven solution with numerically integrated slip segments (the friction "
+               "depends on velocity): Dormand–Prince 5(4) at step tolerance 1e-10 between the same "
+               "located events",
     "reference": "reference solution: scipy DOP853 at rtol 1e-12 with every event located",
     "regularized": "regularized model of Krak 2016, Eq. 19, integrated with a stiff solver "
                    "(it creeps instead of sticking)",
@@ -138,6 +141,11 @@ def model_section(ctx) -> Section | None:
         return None
     model: SdofStepModel = case.model
     sim = case.validated.simulation
+    solver = sim.solver
+    if solver == "exact":
+        from ...sdof.response import solved_by
+
+        solver = solved_by(model)  # "located" when the friction depends on velocity
     theta0, omega0 = model.initial_state()
     params = Table(
         columns=[Column("Parameter"), Column("Symbol"), Column("Value")],
@@ -152,11 +160,11 @@ def model_section(ctx) -> Section | None:
               ["initial velocity", "ω_o", Value(omega0, "angular_velocity")],
               ["simulated duration", "", Value(sim.duration, "time")],
               ["sample period", "τ_s", Value(sim.sample_period, "time")],
-              ["solver", "", sim.solver]],
+              ["solver", "", solver]],
         caption="The model as simulated (after unit conversion, scale factors and the damping ratio).")
     intro = Paragraph(
         "Single inertia J coupled to ground through the clutch damper and excited by a step-like "
-        "torque (Krak 2016, Section 6). Solver: " + _METHODS[sim.solver] + ". Tags: [FIX] a corrected "
+        "torque (Krak 2016, Section 6). Solver: " + _METHODS[solver] + ". Tags: [FIX] a corrected "
         "form of a garbled printed equation, [DERIVED] derived for designcalc, [RECON] a "
         "reconstruction that is not the authors' form.")
     return Section(key="model", title="Model and equations", blocks=[intro, *model_equations(case), params],
