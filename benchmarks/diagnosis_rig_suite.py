@@ -1,8 +1,9 @@
 """The diagnosis on records of an independent truth simulator: the rig scenario suite.
 
 Every scenario of ``tests/rig_truth.py`` (its own equations and LSODA integrator, nothing imported
-from designcalc: two rigs, every mechanism of the vocabulary, pairs, out-of-vocabulary effects, a
-flexible torsion arm, sensor nuisances, velocity-only and angle-only records) is written as a CSV
+from designcalc: two rigs, every mechanism of the vocabulary (the second-stage quadratic_drag and
+stribeck_friction included: expected named, their parameters scored like the others'), pairs, the
+out-of-vocabulary load-dependent friction, a flexible torsion arm, sensor nuisances, velocity-only and angle-only records) is written as a CSV
 and its nominal case as TOML to a temporary directory and diagnosed exactly as a user does::
 
     designcalc diagnose case.toml --measured run.csv --out DIR      (then DIR/diagnosis.json)

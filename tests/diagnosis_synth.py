@@ -27,7 +27,9 @@ from designcalc.diagnosis.simulate import solve
 from designcalc.elements.variants import scale_stage_stiffness
 
 SAMPLE_PERIOD = 0.781e-3  # [s] Krak 2016, Section 4
-#: the vocabulary a single-inertia rig expresses (the registry's, in fitting order, with ``none``)
+#: the first-stage vocabulary a single-inertia rig expresses (the registry's, in fitting order, with
+#: ``none``; the second-stage mechanisms, absent on chains, have their own tests:
+#: tests/test_velocity_mechanisms.py)
 MECHANISMS = tuple(m for m in mech.vocabulary() if m not in mech.ABSENT)
 NOISE_LEVELS = (0.002, 0.01, 0.03)  # σ_ω / max|ω| [-]
 
@@ -150,8 +152,8 @@ def scenario(seed: int, mechanism: str, noise: float, duration: float = 2.0):
 # chain rigs: the 3-inertia model with a compliant spline (Saleh 2015, Fig. 5a)
 # ---------------------------------------------------------------------------------------------
 CHAIN_CASE = Path(__file__).resolve().parent.parent / "cases" / "saleh2015-a1-3dof.toml"
-#: the whole vocabulary: the mechanisms only a chain expresses first, then the single-inertia ones
-CHAIN_MECHANISMS = tuple(mech.ABSENT) + MECHANISMS
+#: the chain's vocabulary: the mechanisms only a chain expresses first, then the single-inertia ones
+CHAIN_MECHANISMS = tuple(mech.absent(nominal_model(rig_parameters()))) + MECHANISMS
 CHAIN_DURATION = 0.8  # [s] the case's duration; the motion has died out by then
 
 

@@ -29,9 +29,10 @@ Model (Krak 2016, Eq. 15, single inertia, regularised)::
   stage end nearest θ = 0 and the curve beyond shifted to stay continuous (the convention of the
   diagnosis vocabulary, docs/diagnosis.md; reimplemented here on the breakpoint list,
   :func:`scale_stage`).
-* Out of the vocabulary: quadratic drag c_q θ̇|θ̇| (windage, oil churning); Stribeck-like friction
-  (T_c,s kinetic, T_st static, v_st the Stribeck velocity: bearings and seals at breakaway); a
-  load-dependent friction μ |T_K(θ)| (the coil springs rub on their windows with a force that
+* ``quadratic_drag``: c_q θ̇|θ̇| (windage, oil churning); ``stribeck_friction``: T_c,s kinetic,
+  T_st static, v_st the Stribeck velocity (bearings and seals at breakaway), the law
+  sgn(θ̇)[T_c,s + (T_st − T_c,s) exp(−(θ̇/v_st)²)] (exponent 2) with the sign regularised.
+* Out of the vocabulary: a load-dependent friction μ |T_K(θ)| (the coil springs rub on their windows with a force that
   grows with the spring torque: a hysteresis proportional to the transmitted torque, not to the
   case's H(θ)).
 * Flexible torsion arm (two inertias): the damper's moving side J_h (hub, shaft, arm root) and the
@@ -97,8 +98,9 @@ RTOL = 1e-8
 ATOL = (1e-10, 1e-8)  # (θ [rad], ω [rad/s]); for the arm the same per inertia
 
 DEG = math.pi / 180.0
-VOCABULARY = ("stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error")
-OUT_OF_VOCABULARY = ("quadratic_drag", "stribeck_friction", "load_friction")
+VOCABULARY = ("stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error",
+              "quadratic_drag", "stribeck_friction")
+OUT_OF_VOCABULARY = ("load_friction",)
 ROMAN = ["0", "I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX", "X"]
 
 
@@ -600,7 +602,7 @@ def reference(rig: Rig) -> tuple[float, float]:
 @dataclass(frozen=True)
 class Scenario:
     """A named scenario: rig, hidden mechanisms (vocabulary), an out-of-vocabulary ``effect``
-    (``quadratic_drag``, ``stribeck_friction``, ``load_friction``, ``flexible_arm``) and sensors.
+    (``load_friction``, ``flexible_arm``) and sensors.
 
     ``group``: ``single``, ``none``, ``pair``, ``oov``, ``arm``, ``sensor``. ``seed`` makes the rig
     variation, the magnitudes and the noise.
@@ -664,22 +666,23 @@ def _magnitudes(scn: Scenario, rg: Rig, rng: np.random.Generator) -> tuple[Truth
             f = float(rng.uniform(0.85, 0.92)) if rng.random() < 0.5 else float(rng.uniform(1.08, 1.15))
             kw["stiffness"] = (label, f)
             params[m] = {"stiffness_scale": f, "stage": label}
+        elif m == "quadratic_drag":
+            ref = simulate(rg, Truth(), sample_times(rg))
+            w_ref = float(np.max(np.abs(ref.omega)))
+            c_q = float(rng.uniform(1.5, 2.5)) * rg.damping / w_ref
+            kw["quadratic_drag"] = c_q
+            params[m] = {"quadratic_drag": c_q}
+            params["omega_ref"] = w_ref
+        elif m == "stribeck_friction":
+            Tcs = float(rng.uniform(3.0, 6.0))
+            Tst = Tcs * float(rng.uniform(2.5, 3.5))
+            vst = float(rng.uniform(0.05, 0.2))
+            kw["stribeck"] = (Tcs, Tst, vst)
+            params[m] = {"kinetic_friction_torque": Tcs, "static_friction_torque": Tst, "stribeck_velocity": vst}
         else:
             raise KeyError(m)
     e = scn.effect
-    if e == "quadratic_drag":
-        ref = simulate(rg, Truth(), sample_times(rg))
-        w_ref = float(np.max(np.abs(ref.omega)))
-        c_q = float(rng.uniform(1.5, 2.5)) * rg.damping / w_ref
-        kw["quadratic_drag"] = c_q
-        params.update(effect=e, quadratic_drag=c_q, omega_ref=w_ref)
-    elif e == "stribeck_friction":
-        Tcs = float(rng.uniform(3.0, 6.0))
-        Tst = Tcs * float(rng.uniform(2.5, 3.5))
-        vst = float(rng.uniform(0.05, 0.2))
-        kw["stribeck"] = (Tcs, Tst, vst)
-        params.update(effect=e, kinetic_torque=Tcs, static_torque=Tst, stribeck_velocity=vst)
-    elif e == "load_friction":
+    if e == "load_friction":
         mu = float(rng.uniform(0.012, 0.02))
         kw["load_friction"] = mu
         params.update(effect=e, load_friction=mu)
@@ -745,8 +748,7 @@ def scenarios(kind: str = "full") -> list[Scenario]:
 
     Families (each on rigs A and B unless said): every single mechanism of the vocabulary (2
     seeds); ``none`` (4 seeds); the pairs stage_damping + coulomb_friction and hysteresis_level +
-    viscous_damping (2 seeds); the out-of-vocabulary effects (quadratic drag, Stribeck friction,
-    load-dependent friction); the flexible arm alone (2 seeds) and with a mechanism (A:
+    viscous_damping (2 seeds); the out-of-vocabulary effect (load-dependent friction); the flexible arm alone (2 seeds) and with a mechanism (A:
     stage_damping, B: coulomb_friction); on the nominal model a load cell with 0.5 N·m of noise and
     a vibrometer with a constant velocity offset of 0.3 σ_ω; velocity-only records (A:
     stage_damping, A and B: none) and angle-only records (A: stage_damping, B: none and

@@ -223,10 +223,10 @@ def test_extended_case_expresses_each_mechanism(cause):
     k, w = synth.reference(model)
     ctx = mech.Context(k, w, 1000.0, ("III+", "I+", "I-"), hysteresis_scale=1.5)
     cand = next(c for c in mech.candidates(model, ctx, (cause,)))
-    spec = cand.parameters[0]
-    value = np.array([spec.lower + 0.37 * (spec.upper - spec.lower)])
+    value = np.array([p.lower + 0.37 * (p.upper - p.lower) for p in cand.parameters])
     out = extended_case_text(parse_case(text), cand.case_patch(value), cause,
-                             {spec.name: {"value": float(value[0]), "stderr": 0.0, "unit": spec.unit}}, ["m.csv"])
+                             {p.name: {"value": float(v), "stderr": 0.0, "unit": p.unit}
+                              for p, v in zip(cand.parameters, value)}, ["m.csv"])
     back = parse_case(out).model
     want = cand.build(model, value)
     assert back.inertia == want.inertia and back.damping == pytest.approx(want.damping, rel=1e-12)

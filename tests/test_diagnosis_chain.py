@@ -46,7 +46,7 @@ def test_rig_view_of_the_saleh_case():
     assert float(d.elastic_torque(rig.initial_angle) + d.hysteresis(rig.initial_angle)) == pytest.approx(1700.0)
     # arm minus damper twist under T_f = 20 N·m: arm spring + spline contact + half the free play
     assert rig.angle_offset == pytest.approx(20 / 6e4 + 20 / 5e5 + math.radians(0.2), rel=1e-9)
-    assert mech.absent(rig) == {}
+    assert set(mech.absent(rig)) == {"quadratic_drag", "stribeck_friction"}  # no velocity-dependent law
     assert "spline_compliance" in mech.absent(parse_case(synth.case_text(synth.rig_parameters())).model)
 
 

@@ -29,7 +29,7 @@ DIAGNOSIS = ROOT / "designcalc" / "diagnosis"
 
 #: the JSON contract (docs/diagnosis.md, "Candidate vocabulary"): changing it breaks diagnosis.json readers
 CONTRACT = ("stage_damping", "viscous_damping", "coulomb_friction", "hysteresis_level", "stiffness_error",
-            "spline_compliance")
+            "spline_compliance", "hysteresis_asymmetry", "quadratic_drag", "stribeck_friction")
 NUISANCE_CONTRACT = ("initial_angle", "trigger_delay", "torque_levels", "torque_gain", "start_angle")
 
 
@@ -78,16 +78,23 @@ def test_the_vocabulary_the_docs_show_is_the_registry():
 
 def test_the_test_generators_derive_or_match_the_vocabulary():
     assert synth.MECHANISMS == tuple(m for m in mech.vocabulary() if m not in mech.ABSENT)
-    assert set(synth.CHAIN_MECHANISMS) == set(mech.vocabulary())
+    # the chain rigs: every mechanism but the velocity-dependent ones (absent there: no such law)
+    assert set(synth.CHAIN_MECHANISMS) | {"quadratic_drag", "stribeck_friction"} == set(mech.vocabulary())
     # the independent rig simulators implement the mechanisms themselves (no designcalc import):
     # a new mechanism is added there too
-    assert rt.VOCABULARY == tuple(m for m in mech.REGISTRY if m not in mech.ABSENT)
+    sdof = parse_case(synth.case_text(synth.rig_parameters())).model
+    # hysteresis_asymmetry needs a record that visits both sides (the rig suite's releases come to
+    # rest on the drive side): its independent records are made in tests/test_hysteresis_asymmetry.py
+    own_generator = ("hysteresis_asymmetry",)
+    assert rt.VOCABULARY == tuple(m for m in mech.REGISTRY if m not in mech.absent(sdof) and m not in own_generator)
     assert set(dq.CHAIN_VOCABULARY) <= set(mech.REGISTRY)
 
 
 def test_absent_and_residual_hints_come_from_the_registry():
     sdof = parse_case(synth.case_text(synth.rig_parameters())).model
-    assert mech.absent(sdof) == mech.ABSENT == {"spline_compliance": mech.mechanism("spline_compliance").absent}
+    assert mech.absent(sdof) == {"spline_compliance": mech.mechanism("spline_compliance").absent}
+    assert mech.ABSENT == {m.name: m.absent for m in mech.mechanisms() if m.absent}
+    assert {"spline_compliance", "quadratic_drag", "stribeck_friction"} <= set(mech.ABSENT)
     assert as_rig(sdof).contacts == () and isinstance(as_rig(sdof), SdofRig)
     assert mech.hints("stage", stage="II+") == ("its stiffness (stiffness_error in II+)",
                                                  "its hysteresis (hysteresis_level)", "its damping (stage_damping)")

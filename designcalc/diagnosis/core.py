@@ -13,6 +13,13 @@
    ΔBIC > :data:`BIC_THRESHOLD` on the training data *and* by Δχ² > :data:`HOLDOUT_THRESHOLD` on
    the held-out data; when none does, the answer is ``none`` (the baseline explains the data
    within the noise);
+   a forward selection then adds one mechanism at a time under the same rules (at most
+   :data:`MAX_MECHANISMS`; never two that exclude each other, ``Mechanism.excludes``);
+   the second stage: mechanisms marked ``Mechanism.second_stage`` (no closed form, about 10 times
+   slower to simulate, or nesting a first-stage mechanism) are fitted only when the first-stage result leaves the record not
+   ``explained`` (:func:`designcalc.diagnosis.residuals.verdict`), then as single mechanisms and in
+   the forward selection as usual, their answer kept only when it beats the first stage's by the
+   same evidence rules (all at once when ``causes`` names them);
 5. the accepted mechanism is refitted on all the data (training and held out) for the reported
    parameters and standard errors; the gain 1 − error_extended/error_baseline is measured on the
    held-out data with the training-fit parameters.
@@ -37,6 +44,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..sdof.model import SdofStepModel
 from . import mechanisms as mech
+from .mechanisms.base import excluded, second_stage
 from .sdofrig import as_rig
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
 from .fit import FitResult, Problem, error_ratio, fit_baseline, fit_candidate, make_problem, simulate_windows
@@ -378,9 +386,13 @@ def _context(problem: Problem, measured: tuple[Signature, ...], hysteresis_scale
             k = float(np.max(model.damper.segments.tk_k))
     steps = [abs(r.model.excitation.initial_torque - r.model.excitation.final_torque) for r in problem.runs]
     visited = tuple(dict.fromkeys(s for sig in measured for s in sig.visited))
+    speeds = [float(np.nanmax(np.abs(r.measurement.omega))) for r in problem.runs
+              if r.measurement.omega is not None and len(r.measurement.omega)]
+    speed = max(speeds, default=0.0)
     return mech.Context(reference_stiffness=k, reference_frequency=math.sqrt(k / model.inertia),
                         torque_step=float(max(steps)), visited_stages=visited,
-                        hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque)
+                        hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque,
+                        velocity_scale=speed if math.isfinite(speed) else 0.0)
 
 
 def _nuisances(problem: Problem, model, ctx: mech.Context) -> mech.Candidate | None:
@@ -487,9 +499,70 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
 
     cands = mech.candidates(model, ctx, causes)
     counter = _Counter(progress)
-    fits = tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in cands], n_starts, max_nfev, workers,
+    # the second stage: costly or nesting mechanisms are tried only when the first-stage
+    # vocabulary leaves the record not explained (all at once when the causes are named explicitly)
+    staged = causes is None
+    first_cands = [c for c in cands if not (staged and second_stage(c.cause))]
+    later = [c for c in cands if staged and second_stage(c.cause)]
+    cache: dict = {}
+    residual_baseline = _residual_analysis(problem, baseline)
+    fits = tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in first_cands], n_starts, max_nfev, workers,
                           counter=counter))
+    out = _select_and_extend(problem, model, first_cands, fits, baseline_fit, baseline, residual_baseline, measured,
+                             nuis, n_starts, max_nfev, workers, counter, cache)
+    if later and _verdict_of(out["residual_extended"], residual_baseline if out["final"] is not None else None) \
+            != "explained":
+        fits = fits + tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in later], n_starts, max_nfev,
+                                     workers, counter=counter))
+        second = _select_and_extend(problem, model, first_cands + later, fits, baseline_fit, baseline,
+                                    residual_baseline, measured, nuis, n_starts, max_nfev, workers, counter, cache)
+        # the second stage's answer replaces the first's only when it beats it by the same evidence
+        # rules (a Stribeck law nests the Coulomb one: an equal fit with more parameters is not named)
+        if second["accepted"] is not None and _select([second["accepted"]], out["accepted"] or baseline_fit):
+            out = second
+    warnings += out["warnings"]
+    gain_alt = _torque_gain_alternative(problem, nuis, out["accepted"], baseline_fit, max_nfev)
+    if gain_alt is not None and gain_alt["better"]:
+        # the record demands the gain: the diagnosis again with it as a nuisance of every model
+        again = run_diagnosis(model, measurements, causes=causes, signal=signal, holdout=holdout,
+                              train_fraction=train_fraction, n_starts=n_starts, max_nfev=max_nfev,
+                              hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque, workers=workers,
+                              progress=progress, torque_gain_uncertainty=UNDECLARED_GAIN_UNCERTAINTY)
+        said = (f"the torque transducer's gain was fitted as a nuisance of every model (prior N(1, "
+                f"{UNDECLARED_GAIN_UNCERTAINTY:g}²), no gain_uncertainty declared) because the record demands it: "
+                + gain_alt["note"])
+        return dataclasses.replace(again, warnings=(said,) + again.warnings, torque_gain_alternative=gain_alt)
+    if gain_alt is not None:
+        warnings.append(gain_alt["note"])
+    discrepancies.insert(0, out["sentence"])
+    final, residual_extended = out["final"], out["residual_extended"]
+    from .residuals import verdict_sentence
 
+    discrepancies.insert(1, "verdict: " + verdict_sentence(residual_extended,
+                                                           residual_baseline if final is not None else None))
+    return DiagnosisResult(cause=out["cause"], accepted=out["accepted"], final=final, baseline_fit=baseline_fit,
+                           fits=fits, problem=problem, baseline=baseline, extended=out["extended"], measured=measured,
+                           discrepancies=tuple(discrepancies), remaining=tuple(out["remaining"]), gain=out["gain"],
+                           warnings=tuple(warnings), first=out["first"], steps=tuple(out["steps"]),
+                           residual_baseline=residual_baseline, residual_extended=residual_extended,
+                           torque_gain_alternative=gain_alt)
+
+
+def _verdict_of(extended, baseline) -> str:
+    """The verdict of :func:`designcalc.diagnosis.residuals.verdict` (what the second stage asks)."""
+    from .residuals import verdict
+
+    return verdict(extended, baseline)
+
+
+def _select_and_extend(problem: Problem, model, cands, fits, baseline_fit: FitResult, baseline: ModelView,
+                       residual_baseline, measured, nuis, n_starts: int, max_nfev: int, workers, counter, cache: dict) -> dict:
+    """The selection among the fitted single candidates ``fits``, the forward selection over
+    ``cands`` (never two mechanisms that exclude each other, :func:`.mechanisms.base.excluded`),
+    the backward elimination, the refit on all the data and the extended model's view and
+    residual analysis; forward-step fits are kept in ``cache`` (a second stage refits none of
+    the first's)."""
+    warnings: list[str] = []
     accepted = final = first = None
     cause = mech.NONE
     steps: list[tuple[FitResult, ...]] = []
@@ -512,11 +585,16 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
             named = set(accepted.candidate.causes)
             pieces = [(p, v) for p, v in accepted.candidate.split(accepted.values) if p.cause not in mech.NUISANCES]
             more = [mech.with_nuisance(mech.combine(*(p for p, _ in pieces), c), nuis)
-                    for c in cands if c.cause not in named]
+                    for c in cands if c.cause not in named and not excluded(c.cause, named)]
             if not more:
                 break
             prefix = np.concatenate([v for _, v in pieces])
-            step = tuple(_fit_all(problem, more, n_starts, max_nfev, workers, prefix=prefix, counter=counter))
+            keys = [(c.label, prefix.tobytes()) for c in more]
+            todo = [c for c, k in zip(more, keys) if k not in cache]
+            for c, f in zip(todo, _fit_all(problem, todo, n_starts, max_nfev, workers, prefix=prefix,
+                                           counter=counter)):
+                cache[(c.label, prefix.tobytes())] = f
+            step = tuple(cache[k] for k in keys)
             steps.append(step)
             better = _select(step, accepted)
             if better is None:
@@ -541,7 +619,7 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         extended = ModelView(final.candidate.build(model, final.values), extended.sims, extended.signatures,
                              extended.error_full, extended.error_theta_full)
         gain = 1.0 - accepted.error_holdout / baseline_fit.error_holdout
-        discrepancies.insert(0, _verdict(accepted, baseline_fit, final))
+        sentence = _verdict(accepted, baseline_fit, final)
     else:
         extended = ModelView(model, baseline.sims, baseline.signatures, baseline.error_full,
                              baseline.error_theta_full)
@@ -557,21 +635,8 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
                         f"{words.score(abs(d))}: {words.evidence(d)} evidence; on the held-out data its chi2 is "
                         f"{'lower' if dh >= 0 else 'higher'} by {words.score(abs(dh))}, the threshold is "
                         f"{HOLDOUT_THRESHOLD:.0f} lower)")
-        discrepancies.insert(0, "no candidate mechanism explains the data better than the baseline beyond "
-                                f"the noise: cause = none{best_txt}.")
-    gain_alt = _torque_gain_alternative(problem, nuis, accepted, baseline_fit, max_nfev)
-    if gain_alt is not None and gain_alt["better"]:
-        # the record demands the gain: the diagnosis again with it as a nuisance of every model
-        again = run_diagnosis(model, measurements, causes=causes, signal=signal, holdout=holdout,
-                              train_fraction=train_fraction, n_starts=n_starts, max_nfev=max_nfev,
-                              hysteresis_scale=hysteresis_scale, coulomb_torque=coulomb_torque, workers=workers,
-                              progress=progress, torque_gain_uncertainty=UNDECLARED_GAIN_UNCERTAINTY)
-        said = (f"the torque transducer's gain was fitted as a nuisance of every model (prior N(1, "
-                f"{UNDECLARED_GAIN_UNCERTAINTY:g}²), no gain_uncertainty declared) because the record demands it: "
-                + gain_alt["note"])
-        return dataclasses.replace(again, warnings=(said,) + again.warnings, torque_gain_alternative=gain_alt)
-    if gain_alt is not None:
-        warnings.append(gain_alt["note"])
+        sentence = ("no candidate mechanism explains the data better than the baseline beyond "
+                    f"the noise: cause = none{best_txt}.")
     remaining = []
     if final is not None:
         for i, (r, sm, se) in enumerate(zip(problem.runs, measured, extended.signatures)):
@@ -579,18 +644,10 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
             name = r.measurement.source if len(problem.runs) > 1 else ""
             remaining += findings(sm, se, res, problem.noise[i], problem.signal, name, what="predicted by the extended model",
                                   p2p_noise=p2p_noise(r, sm))
-    residual_baseline = _residual_analysis(problem, baseline)
     residual_extended = _residual_analysis(problem, extended) if final is not None else residual_baseline
-    from .residuals import verdict_sentence
-
-    discrepancies.insert(1, "verdict: " + verdict_sentence(residual_extended,
-                                                           residual_baseline if final is not None else None))
-    return DiagnosisResult(cause=cause, accepted=accepted, final=final, baseline_fit=baseline_fit, fits=fits,
-                           problem=problem, baseline=baseline, extended=extended, measured=measured,
-                           discrepancies=tuple(discrepancies), remaining=tuple(remaining), gain=gain,
-                           warnings=tuple(warnings), first=first, steps=tuple(steps),
-                           residual_baseline=residual_baseline, residual_extended=residual_extended,
-                           torque_gain_alternative=gain_alt)
+    return dict(accepted=accepted, final=final, first=first, cause=cause, steps=steps, warnings=warnings,
+                extended=extended, gain=gain, sentence=sentence, remaining=remaining,
+                residual_extended=residual_extended)
 
 
 #: causes a torque transducer's calibration error can pass for: they move the static angles under

@@ -30,6 +30,10 @@ Protocol (every method returns the plain model: an ``SdofStepModel`` or a ``Chai
 ``coulomb_range(ctx)``, ``with_coulomb_torque(total, lower)``, ``coulomb_key``
     the case's Coulomb torque and the lowest fitted value [N·m] (a chain clutch's value is already
     inside its H: only an addition is fitted), the model with the total T_c [N·m], and its path.
+``velocity_friction``, ``with_quadratic_drag(c_q)``, ``with_stribeck(kinetic, static, velocity)``
+    whether the rig solves a velocity-dependent friction law (``False`` when the attribute is
+    missing: :class:`.chainrig.ChainRig` does not), the model with quadratic drag c_q
+    [N·m·s²/rad²] and with Stribeck friction (kinetic T_c, breakaway T_s [N·m], v_s [rad/s]).
 ``implied_patch(extended)``
     keys the case patch of a candidate must also write (``extended()`` builds the extended model).
 ``initial_twist()``
@@ -101,6 +105,19 @@ class SdofRig:
         return dataclasses.replace(self.model, coulomb_torque=float(total))
 
     coulomb_key = "friction.coulomb_torque"
+
+    velocity_friction = True  # the located slip segments of designcalc.sdof.exact (designcalc.sdof.located)
+
+    def with_quadratic_drag(self, c_q: float) -> SdofStepModel:
+        """The model with quadratic drag c_q θ̇|θ̇| [N·m·s²/rad²] (replacing the case's)."""
+        return dataclasses.replace(self.model, quadratic_drag=float(c_q))
+
+    def with_stribeck(self, kinetic: float, static: float, velocity: float) -> SdofStepModel:
+        """The model with Stribeck friction: kinetic level T_c, breakaway T_s = max(static, T_c)
+        [N·m] and Stribeck velocity v_s [rad/s] (the case's exponent δ kept)."""
+        return dataclasses.replace(self.model, coulomb_torque=float(kinetic),
+                                   static_friction_torque=max(float(static), float(kinetic)),
+                                   stribeck_velocity=float(velocity))
 
     @staticmethod
     def implied_patch(extended: Callable) -> dict:

@@ -56,6 +56,8 @@ from .nuisances import (MAX_TRIGGER_DELAY, initial_angle_nuisance, start_angle_n
 # the vocabulary, in fitting order (each module registers its Mechanism on import)
 from . import stage_damping, viscous_damping, coulomb_friction, hysteresis_level, stiffness_error  # noqa: E402,I001,F401
 from . import spline_compliance  # noqa: E402,F401
+from . import hysteresis_asymmetry  # noqa: E402,F401
+from . import quadratic_drag, stribeck_friction  # noqa: E402,I001,F401
 
 
 def mechanisms() -> tuple[Mechanism, ...]:

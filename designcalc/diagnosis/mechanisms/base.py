@@ -158,7 +158,8 @@ class Context:
     """What the builders may use: reference stiffness K_o [N·m/rad] and angular frequency
     ω_o [rad/s] of the stage holding the initial angle, torque step |T_o − T_f| [N·m], the stages
     the measured motion visits, and the case's own values of the keys a patch multiplies or adds
-    to (hysteresis scale [-]; a chain clutch's coulomb_torque [N·m], already inside its H)."""
+    to (hysteresis scale [-]; a chain clutch's coulomb_torque [N·m], already inside its H), and the
+    largest measured speed max|ω| [rad/s] (the scale of a velocity-dependent law; 0 when unknown)."""
 
     reference_stiffness: float
     reference_frequency: float
@@ -166,6 +167,7 @@ class Context:
     visited_stages: tuple[str, ...]
     hysteresis_scale: float = 1.0
     coulomb_torque: float = 0.0
+    velocity_scale: float = 0.0  # max|ω| of the measured records [rad/s] (0: unknown)
 
 
 
@@ -199,6 +201,16 @@ class Mechanism:
         None: every model can.
     expressible : callable or None
         ``expressible(rig) -> bool`` on the rig protocol; None: always.
+    excludes : tuple of str
+        Mechanisms never combined with this one in the forward selection (they set the same key
+        of the model, e.g. ``stribeck_friction`` and ``coulomb_friction`` both set the Coulomb
+        level); the rule is symmetric (:func:`excluded`).
+    second_stage : bool
+        Fitted only when the first-stage vocabulary leaves the record not ``explained``
+        (:func:`designcalc.diagnosis.core.run_diagnosis`): a costly mechanism (no closed-form
+        solution: the located slip segments of :mod:`designcalc.sdof.located`, about 10 times the
+        closed form's time) or one that nests a first-stage mechanism with more parameters
+        (``hysteresis_asymmetry`` nests ``hysteresis_level``).
     """
 
     name: str
@@ -212,6 +224,8 @@ class Mechanism:
     hints: tuple[tuple[str, int, str], ...] = ()
     absent: str | None = None
     expressible: Callable[[object], bool] | None = None
+    excludes: tuple[str, ...] = ()
+    second_stage: bool = False
 
     def expressed_by(self, model) -> bool:
         """Whether ``model`` (nominal, either kind) can express the mechanism."""
@@ -228,6 +242,18 @@ def register(mechanism: Mechanism) -> Mechanism:
         raise ValueError(f"mechanism {mechanism.name!r} is already a name of the vocabulary")
     REGISTRY[mechanism.name] = mechanism
     return mechanism
+
+
+def excluded(cause: str, named) -> bool:
+    """Whether ``cause`` may not join the mechanisms ``named`` (either side's
+    :attr:`Mechanism.excludes` lists the other; nuisances and unregistered names exclude nothing)."""
+    own = REGISTRY[cause].excludes if cause in REGISTRY else ()
+    return any(n in own or (n in REGISTRY and cause in REGISTRY[n].excludes) for n in named)
+
+
+def second_stage(cause: str) -> bool:
+    """Whether ``cause`` is a second-stage mechanism (:attr:`Mechanism.second_stage`)."""
+    return cause in REGISTRY and REGISTRY[cause].second_stage
 
 
 def grid(lo: float, hi: float, nominal: float, n: int = 5) -> tuple[float, ...]:
