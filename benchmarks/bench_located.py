@@ -42,7 +42,6 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from designcalc import _jit  # noqa: E402
 from designcalc.files.cases import load_case  # noqa: E402
 from designcalc.sdof import exact, reference  # noqa: E402
 from designcalc.timegrid import sample_times  # noqa: E402

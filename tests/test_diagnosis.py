@@ -23,6 +23,7 @@ from diagnosis_synth import check_recovered  # noqa: E402
 from designcalc.files.cases import parse_case  # noqa: E402
 from designcalc.cli import main  # noqa: E402
 from designcalc.diagnosis import run_diagnosis  # noqa: E402
+from designcalc.diagnosis.mechanisms.base import second_stage  # noqa: E402
 from designcalc.diagnosis.envelope import stage_decay  # noqa: E402
 from designcalc.signals.forcing import simplify_polyline  # noqa: E402
 from designcalc.files.measured import read_measured  # noqa: E402
@@ -73,7 +74,9 @@ def test_hidden_stage_damping_found(tmp_path):
     result, truth, _, _ = diagnose(tmp_path, "stage_damping", 0.01, seed=11, duration=0.8, n_starts=1)
     check_recovered(result, "stage_damping", truth)
     ranking = result.ranking()
-    assert {r["cause"] for r in ranking} == set(synth.MECHANISMS)  # the registry's, spline_compliance absent
+    # the registry's first stage (spline_compliance absent): the record is explained there, so the
+    # second stage (hysteresis_asymmetry) and the discovered terms are never fitted
+    assert {r["cause"] for r in ranking} == {m for m in synth.MECHANISMS if not second_stage(m)}
 
 
 def test_null_case_returns_none(tmp_path):

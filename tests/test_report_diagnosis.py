@@ -42,9 +42,12 @@ def test_report_with_measured_has_the_diagnosis_section(measured_report):
                      "Fitted parameters of stage_damping", "Standard error", "Saleh 2015, Eqs. 11–12",
                      "Kass &amp; Raftery 1995", "Held-out error"):
         assert expected in html, expected
-    # the ranking lists every candidate and the baseline
+    # the ranking lists every first-stage candidate and the baseline (the record is explained in
+    # the first stage: the second stage is not fitted)
+    from designcalc.diagnosis.mechanisms.base import second_stage
+
     for cause in synth.MECHANISMS:  # the registry's vocabulary for a single inertia, with none
-        assert cause in html
+        assert (cause in html) != second_stage(cause), cause
     # the diagnosis section sits after the step-response results
     assert html.index('id="diagnosis"') > html.index('id="results"')
     pypdf = pytest.importorskip("pypdf", reason="pypdf is in the dev extra")

@@ -191,9 +191,14 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
     doc = {"case_id": case.id, "case_sha256": case.sha256, "designcalc_version": __version__}
     doc.update(result.to_json())
     text = None
-    if result.cause != "none":
-        text = extended_case_text(case, result.case_patch(), " + ".join(result.causes), result.parameters(),
-                                  list(files))
+    if result.cause != "none" or result.extension:
+        said = " + ".join(c for c in result.causes if c != "none")
+        if result.extension:
+            said = " + ".join(filter(None, [said, "data-driven extra torque " + ", ".join(
+                e["term"] + (f"[{e['stage']}]" if "stage" in e else "") for e in result.extension)]))
+        fitted = dict(result.parameters())
+        fitted.update({e["term"] + (f"[{e['stage']}]" if "stage" in e else ""): e for e in result.extension})
+        text = extended_case_text(case, result.case_patch(), said, fitted, list(files))
     doc["extended_case"] = "extended_case.toml" if text is not None else None
     if per_record and len(runs) > 1:
         doc["per_record"] = per_record_findings(model, runs, doc, options, jobs=jobs, dask_scheduler=dask_scheduler,
@@ -404,6 +409,10 @@ def _apply(case, doc: dict, text: str, value) -> dict:
         new[table] = entries + [dict(value)]
         return new
     key = text.rsplit(".", 1)[-1]
+    if text == "extra_torque":  # discovered terms: [[extra_torque]] tables added to the case's own
+        new = dict(doc)
+        new["extra_torque"] = list(doc.get("extra_torque", [])) + [dict(v) for v in value]
+        return new
     if isinstance(value, list):  # a whole field (a list of stage factors)
         doc = paths.set_field(doc, paths.field_location(case, text), value)
     else:

@@ -125,8 +125,10 @@ def diagnose(
     doc = d.document
     for w in doc["warnings"]:
         typer.echo(f"warning: {w}", err=True)
-    typer.echo(f"{case.id}: cause = {doc['cause']}, gain = {doc['gain']:.2f}, "
-               f"noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")
+    found = ", ".join(e["term"] + (f"[{e['stage']}]" if "stage" in e else "") for e in doc["extension"])
+    typer.echo(f"{case.id}: cause = {doc['cause']}, verdict = {doc['verdict']}"
+               + (f" (data-driven extra torque: {found})" if found else "")
+               + f", gain = {doc['gain']:.2f}, noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")
     for entry in doc.get("per_record", []):
         typer.echo(f"  {record_line(entry)}")
 

@@ -44,6 +44,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..sdof.model import SdofStepModel
 from . import mechanisms as mech
+from . import terms
 from .mechanisms.base import excluded, second_stage
 from .sdofrig import as_rig
 from .discrepancy import Signature, findings, measured_signature, p2p_noise, simulated_signature
@@ -94,10 +95,21 @@ class DiagnosisResult:
     @property
     def verdict(self) -> str:
         """``explained``, ``partially explained`` or ``not explained``: the extended model's
-        residual against the noise, level and whiteness (:func:`designcalc.diagnosis.residuals.verdict`)."""
+        residual against the noise, level and whiteness (:func:`designcalc.diagnosis.residuals.verdict`);
+        ``extended`` when it is explained only with discovered terms in the model (:attr:`extension`:
+        data-driven terms outside the physical vocabulary)."""
         from .residuals import verdict
 
-        return verdict(self.residual_extended, self.residual_baseline if self.final is not None else None)
+        v = verdict(self.residual_extended, self.residual_baseline if self.final is not None else None)
+        if v == "explained" and self.extension:
+            return "extended"
+        return v
+
+    @property
+    def extension(self) -> list[dict]:
+        """The discovered terms of the extended model (``extension`` of diagnosis.json,
+        :func:`designcalc.diagnosis.terms.extension`); [] when the named mechanisms suffice."""
+        return terms.extension(self.final)
 
     @property
     def unexplained(self) -> list[dict]:
@@ -110,7 +122,8 @@ class DiagnosisResult:
     def causes(self) -> tuple[str, ...]:
         """The named mechanisms in the order the forward selection added them (the most important
         first), ``("none",)`` when nothing is named."""
-        return self.accepted.candidate.causes if self.accepted is not None else (mech.NONE,)
+        causes = self.accepted.candidate.causes if self.accepted is not None else ()
+        return causes or (mech.NONE,)
 
     @property
     def gain_excess(self) -> float:
@@ -188,7 +201,7 @@ class DiagnosisResult:
         for f in rows:
             out.append({
                 "cause": f.cause,
-                "parameters": _params(f),
+                "parameters": _params(f, with_terms=True),
                 "score": f.bic,
                 "delta_score": base.bic - f.bic,
                 "error": f.error_holdout,
@@ -221,6 +234,7 @@ class DiagnosisResult:
             "cause": self.cause,
             "causes": list(self.causes),
             "verdict": self.verdict,
+            "extension": self.extension,
             "unexplained": self.unexplained,
             "parameters": self.parameters(),
             "ranking": self.ranking(),
@@ -325,7 +339,9 @@ def _residual_analysis(problem: Problem, view: ModelView):
     return analyse(runs, suspects={"natural_frequency_hz": f_n} if f_n else None)
 
 
-def _params(f: FitResult) -> dict:
+def _params(f: FitResult, with_terms: bool = False) -> dict:
+    """The fitted parameters of ``f``'s mechanisms (SI, standard errors); its discovered terms'
+    coefficients too with ``with_terms`` (they are reported under ``extension``)."""
     if f.candidate is None:
         return {}
     out = {}
@@ -335,7 +351,7 @@ def _params(f: FitResult) -> dict:
             entry = {"value": float(f.values[i]), "stderr": float(f.stderr[i]), "unit": spec.unit}
             if part.variant is not None:
                 entry["stage"] = part.variant
-            if part.cause not in mech.NUISANCES:
+            if part.cause not in mech.NUISANCES and (with_terms or part.term is None):
                 out[spec.name] = entry
             i += 1
     return out
@@ -520,6 +536,21 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
         # rules (a Stribeck law nests the Coulomb one: an equal fit with more parameters is not named)
         if second["accepted"] is not None and _select([second["accepted"]], out["accepted"] or baseline_fit):
             out = second
+    # the third stage: discovered terms (data-driven, designcalc.diagnosis.terms) when the named
+    # mechanisms still leave structure; kept only when they beat the named answer by the same rules
+    term_cands = terms.candidates(model, ctx) if staged else []
+    if term_cands and _verdict_of(out["residual_extended"], residual_baseline if out["final"] is not None else None) \
+            != "explained":
+        fits_t = fits
+        if out["accepted"] is None:  # nothing named: each term alone first
+            fits_t = fits + tuple(_fit_all(problem, [mech.with_nuisance(c, nuis) for c in term_cands], n_starts,
+                                           max_nfev, workers, counter=counter))
+        third = _select_and_extend(problem, model, first_cands + later + term_cands, fits_t, baseline_fit, baseline,
+                                   residual_baseline, measured, nuis, n_starts, max_nfev, workers, counter, cache)
+        if third["accepted"] is not None and third["accepted"].candidate.terms \
+                and _select([third["accepted"]], out["accepted"] or baseline_fit):
+            out = third
+            fits = fits_t
     warnings += out["warnings"]
     gain_alt = _torque_gain_alternative(problem, nuis, out["accepted"], baseline_fit, max_nfev)
     if gain_alt is not None and gain_alt["better"]:
@@ -538,8 +569,13 @@ def run_diagnosis(model: SdofStepModel, measurements, *, causes: tuple[str, ...]
     final, residual_extended = out["final"], out["residual_extended"]
     from .residuals import verdict_sentence
 
-    discrepancies.insert(1, "verdict: " + verdict_sentence(residual_extended,
-                                                           residual_baseline if final is not None else None))
+    line = verdict_sentence(residual_extended, residual_baseline if final is not None else None)
+    found = terms.extension(final)
+    if found and line.startswith("explained"):
+        line = ("extended: explained only with data-driven terms outside the physical vocabulary ("
+                + ", ".join(e["term"] + (f"[{e['stage']}]" if "stage" in e else "") for e in found) + "), not a named "
+                "cause; " + line)
+    discrepancies.insert(1, "verdict: " + line)
     return DiagnosisResult(cause=out["cause"], accepted=out["accepted"], final=final, baseline_fit=baseline_fit,
                            fits=fits, problem=problem, baseline=baseline, extended=out["extended"], measured=measured,
                            discrepancies=tuple(discrepancies), remaining=tuple(out["remaining"]), gain=out["gain"],
@@ -570,7 +606,7 @@ def _select_and_extend(problem: Problem, model, cands, fits, baseline_fit: FitRe
         accepted = first = _select(fits, baseline_fit)
         steps.append(fits)
         if accepted is not None:
-            cause = accepted.cause
+            cause = accepted.candidate.causes[0] if accepted.candidate.causes else mech.NONE
             ordered = sorted(fits, key=lambda f: f.bic)
             for f in ordered:
                 if f.bic < accepted.bic and f is not accepted:
@@ -581,11 +617,14 @@ def _select_and_extend(problem: Problem, model, cands, fits, baseline_fit: FitRe
                 warnings.append(f"{accepted.cause} and {second.cause} are not clearly separated "
                                 f"(score difference {second.bic - accepted.bic:.1f} < {BIC_THRESHOLD:.0f})")
         # forward selection: add one more mechanism while one passes the same evidence rules
-        while accepted is not None and len(accepted.candidate.causes) < MAX_MECHANISMS:
-            named = set(accepted.candidate.causes)
+        while accepted is not None:
+            named = {p.cause for p in accepted.candidate.parts if p.cause not in mech.NUISANCES}
+            room_m = len(accepted.candidate.causes) < MAX_MECHANISMS
+            room_t = len(accepted.candidate.terms) < terms.MAX_TERMS
             pieces = [(p, v) for p, v in accepted.candidate.split(accepted.values) if p.cause not in mech.NUISANCES]
             more = [mech.with_nuisance(mech.combine(*(p for p, _ in pieces), c), nuis)
-                    for c in cands if c.cause not in named and not excluded(c.cause, named)]
+                    for c in cands if c.cause not in named and not excluded(c.cause, named)
+                    and (room_t if c.term is not None else room_m)]
             if not more:
                 break
             prefix = np.concatenate([v for _, v in pieces])
@@ -600,9 +639,9 @@ def _select_and_extend(problem: Problem, model, cands, fits, baseline_fit: FitRe
             if better is None:
                 break
             accepted = better
-        if accepted is not None and len(accepted.candidate.causes) > 1:
+        if accepted is not None and len(accepted.candidate.causes) + len(accepted.candidate.terms) > 1:
             accepted = _eliminate(problem, accepted, max_nfev)
-            cause = accepted.candidate.causes[0]
+            cause = accepted.candidate.causes[0] if accepted.candidate.causes else mech.NONE
         if accepted is not None:
             final = fit_candidate(problem, accepted.candidate, windows=problem.all_windows, start=accepted.values,
                                   max_nfev=max_nfev)
@@ -843,7 +882,7 @@ def _verdict(acc: FitResult, base: FitResult, final: FitResult) -> str:
     """The first finding: the named mechanisms, their parameters and the evidence, in words."""
     from . import words
 
-    named = []
+    named, extra = [], []
     for part, values in final.candidate.split(final.values):
         if part.cause in mech.NUISANCES:
             continue
@@ -852,10 +891,17 @@ def _verdict(acc: FitResult, base: FitResult, final: FitResult) -> str:
         pars = ", ".join(f"{spec.name} = {words.quantity(v, final.stderr[offset + j], spec.unit)}"
                          for j, (spec, v) in enumerate(zip(part.parameters, values)))
         where = f" in stage {part.variant}" if part.variant else ""
+        if part.term is not None:
+            extra.append(f"{part.term.label}: {pars} × {part.term.expression}")
+            continue
         named.append(f"{part.cause}{where} ({pars})")
     delta = base.bic - acc.bic
     gain = 1 - acc.error_holdout / base.error_holdout
-    return (f"cause{'s' if len(named) > 1 else ''}: {' + '.join(named)}. The evidence is {words.evidence(delta)} "
+    said = f"cause{'s' if len(named) > 1 else ''}: {' + '.join(named)}" if named else "no named cause"
+    if extra:
+        said += ("; with the data-driven extra torque " + " + ".join(extra)
+                 + " (terms outside the physical vocabulary, not a named cause)")
+    return (f"{said}. The evidence is {words.evidence(delta)} "
             f"(the score falls by {words.score(delta)}, the threshold is {BIC_THRESHOLD:.0f}); the held-out error "
             f"falls from {words.percent(base.error_holdout)} to {words.percent(acc.error_holdout)} of the signal "
             f"(gain {gain:.2f}{_excess_txt(acc, base)}).")

@@ -403,7 +403,10 @@ def fit_candidate(problem: Problem, candidate: Candidate, n_starts: int = 2, max
 
     def to_x(u):
         w = lo + np.clip(u, 0.0, 1.0) * span
-        return np.where(log, np.exp(w), w)
+        if log.any():  # exp only of the log-scaled ones (a linear bound above ~709 would overflow)
+            w = w.copy()
+            w[log] = np.exp(w[log])
+        return w
 
     def to_u(x):
         x = np.asarray(x, dtype=float)

@@ -34,6 +34,10 @@ Protocol (every method returns the plain model: an ``SdofStepModel`` or a ``Chai
     whether the rig solves a velocity-dependent friction law (``False`` when the attribute is
     missing: :class:`.chainrig.ChainRig` does not), the model with quadratic drag c_q
     [N·m·s²/rad²] and with Stribeck friction (kinetic T_c, breakaway T_s [N·m], v_s [rad/s]).
+``extra_torque``, ``with_extra_torque(terms)``
+    whether the rig takes the extra torque terms of :mod:`designcalc.elements.extra_torque` (the
+    diagnosis' discovered terms; ``False`` when the attribute is missing: a chain rig), and the model
+    with ``terms`` added.
 ``implied_patch(extended)``
     keys the case patch of a candidate must also write (``extended()`` builds the extended model).
 ``initial_twist()``
@@ -107,6 +111,12 @@ class SdofRig:
     coulomb_key = "friction.coulomb_torque"
 
     velocity_friction = True  # the located slip segments of designcalc.sdof.exact (designcalc.sdof.located)
+
+    extra_torque = True  # extra torque terms (designcalc.elements.extra_torque): discovered terms
+
+    def with_extra_torque(self, terms) -> SdofStepModel:
+        """The model with the extra torque terms added (:meth:`SdofStepModel.with_extra_torque`)."""
+        return self.model.with_extra_torque(terms)
 
     def with_quadratic_drag(self, c_q: float) -> SdofStepModel:
         """The model with quadratic drag c_q θ̇|θ̇| [N·m·s²/rad²] (replacing the case's)."""

@@ -135,7 +135,7 @@ def _slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, wo
 
 
 @njit
-def solve(rig, table, forcing, start, samples, max_events, vf):
+def solve(rig, table, forcing, start, samples, max_events, vf, terms):
     """Integrate the single-inertia rig exactly from t = 0 and sample the solution.
 
     Parameters
@@ -164,6 +164,9 @@ def solve(rig, table, forcing, start, samples, max_events, vf):
         (Dormand–Prince 5(4), events located on its interpolant) and ``table`` must be the table at
         zero speed (:func:`~designcalc.sdof.events.breakaway_table`); every event decision is the
         same. :data:`NO_VELOCITY_TERMS`: closed-form segments only.
+    terms : ndarray (n, 4)
+        Extra velocity terms of the located segments
+        (:func:`designcalc.elements.extra_torque.velocity_array`; shape (0, 4) without any).
 
     Returns
     -------
@@ -215,7 +218,7 @@ def solve(rig, table, forcing, start, samples, max_events, vf):
             continue
         if located:
             kind, t, xn, vn, edge, k = located_segment(t, x, v, s, j, k, out, samples, rig, table, forcing,
-                                                       t_end, vf, step)
+                                                       t_end, vf, terms, step)
         else:
             kind, t, xn, vn, edge, k = _slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing,
                                                       t_end, work)
@@ -291,6 +294,7 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000, located_rtol=LO
     rig = (float(model.inertia), float(model.damping), float(model.damper.stage_damping), k_zero, float(snap))
     table = (seg.edges, seg.tk_a, seg.tk_k, seg.h_a + model.coulomb_torque, seg.h_k)
     vf = NO_VELOCITY_TERMS
+    terms = model.velocity_terms
     if model.velocity_dependent:
         excess, v_s, delta, c_q = model.velocity_friction
         table = breakaway_table(table, excess)
@@ -305,7 +309,7 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000, located_rtol=LO
               0.02 * 2.0 * math.pi / omega)
     forcing = (model.excitation.times, model.excitation.torques)
     status, out, events, n_ev = solve(rig, table, forcing, (float(x0), float(v0), float(t_end)),
-                                      np.ascontiguousarray(samples, dtype=float), int(max_events), vf)
+                                      np.ascontiguousarray(samples, dtype=float), int(max_events), vf, terms)
     if status == 1:
         raise SimulationError(f"more than {max_events} events before t = {t_end} s; "
                               "the motion chatters (check friction at preload angles)")

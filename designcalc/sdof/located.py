@@ -7,7 +7,8 @@ With Stribeck friction or quadratic drag (:class:`designcalc.sdof.model.SdofStep
 
 (Krak 2016, Eq. 15 on segment j of the damper's segment table with Saleh 2015's stage damping
 c_s K_j (Eq. 11), plus the velocity torque V of :func:`designcalc.sdof.events.velocity_torque`:
-the Stribeck excess s (T_s − T_c) exp(−(|x'|/v_s)^δ) and the drag c_q x'|x'|), has no closed form.
+the Stribeck excess s (T_s − T_c) exp(−(|x'|/v_s)^δ) and the drag c_q x'|x'|, and the extra velocity
+terms of :mod:`designcalc.elements.extra_torque`, which vanish at x' = 0), has no closed form.
 :func:`slip_segment` integrates one slip segment of (S') with the Dormand–Prince 5(4) pair
 (Dormand & Prince 1980; the coefficients of Hairer, Nørsett & Wanner, *Solving ODEs I*, Table II.5.2)
 under error-per-step control, and locates the events of the segment on the quintic Hermite
@@ -60,13 +61,47 @@ E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253
 
 
 @njit
-def acceleration(x, v, tt, s, j, T0, F1, t0, rig, table, vf):
+def term_torque(x, v, s, j, edges, tk_a, tk_k, terms):
+    """Σ c φ(θ, θ̇) [N·m] of the extra velocity terms (rows code, c, p1, p2 of
+    :func:`designcalc.elements.extra_torque.velocity_array`) at angle x [rad], speed v [rad/s] in slip
+    direction s on segment j; each vanishes at v = 0. A stage term counts on the segments whose
+    middle lies in its stage [p1, p2) (stage edges are segment edges)."""
+    r = 0.0
+    for i in range(terms.shape[0]):
+        code = terms[i, 0]
+        c = terms[i, 1]
+        if code == 1.0:
+            r += c * v * v * v
+        elif code == 2.0:
+            r += c * v * abs(tk_a[j] + tk_k[j] * x)
+        elif code == 3.0:
+            r += c * v * abs(x)
+        elif code == 4.0:
+            n = edges.shape[0]
+            if j == 0:
+                mid = edges[0] - 1.0
+            elif j == n:
+                mid = edges[n - 1] + 1.0
+            else:
+                mid = 0.5 * (edges[j - 1] + edges[j])
+            if terms[i, 2] <= mid < terms[i, 3]:
+                r += c * v
+        else:
+            r += c * s * (1.0 - math.exp(-abs(v) / terms[i, 2]))
+    return r
+
+
+@njit
+def acceleration(x, v, tt, s, j, T0, F1, t0, rig, table, vf, terms):
     """x'' [rad/s²] of the slip equation (S') at angle x [rad], speed v [rad/s], time tt [s] in slip
-    direction s on segment j, with the forcing T0 + F1 (tt − t0) [N·m] (linear up to the next knot)."""
+    direction s on segment j, with the forcing T0 + F1 (tt − t0) [N·m] (linear up to the next knot)
+    and the extra velocity terms ``terms`` (:func:`term_torque`)."""
     J, C, c_s = rig[0], rig[1], rig[2]
     edges, tk_a, tk_k, h_a, h_k = table
     excess, v_s, delta, c_q = vf[0], vf[1], vf[2], vf[3]
     friction = s * (h_a[j] - excess + h_k[j] * x) + velocity_torque(v, s, excess, v_s, delta, c_q)
+    if terms.shape[0] > 0:
+        friction += term_torque(x, v, s, j, edges, tk_a, tk_k, terms)
     return (T0 + F1 * (tt - t0) - (C + c_s * tk_k[j]) * v - tk_a[j] - tk_k[j] * x - friction) / J
 
 
@@ -126,13 +161,14 @@ def _crossing(x0, v0, a0, x1, v1, a1, h, d, target, s, lo, hi):
 
 
 @njit
-def slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, vf, work):
+def slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, vf, terms, work):
     """Integrate one slip segment of (S') from (t [s], x [rad], v [rad/s]) in slip direction s on
     segment j to its next event, sampling it on the way (``out[k:]``: θ, θ̇, θ̈, s).
 
     ``rig`` = (J [kg·m²], C [N·m·s/rad], c_s [s], k_zero, snap); ``table`` = the segment table at
     zero speed; ``forcing`` = (knot times [s], torques [N·m]); ``vf`` = (T_s − T_c [N·m], v_s [rad/s],
-    δ, c_q [N·m·s²/rad²], rtol, atol of θ [rad], atol of θ̇ [rad/s], first step [s]); ``work``
+    δ, c_q [N·m·s²/rad²], rtol, atol of θ [rad], atol of θ̇ [rad/s], first step [s]); ``terms`` =
+    the extra velocity terms (:func:`term_torque`; shape (0, 4) without any); ``work``
     carries the step size [s] and the steps taken so far from one segment to the next.
 
     Returns (kind, t1, x1, v1, edge, k) as the closed-form segment does: kind EV_STAGE (the edge
@@ -158,7 +194,7 @@ def slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, vf,
     h = work[0]
     if not h > 0.0:
         h = vf[7]
-    a = acceleration(x, v, t, s, j, T0, F1, t_seg, rig, table, vf)
+    a = acceleration(x, v, t, s, j, T0, F1, t_seg, rig, table, vf, terms)
     while True:
         if t >= t_lim:
             return 0, t_lim, x, v, edge, k
@@ -173,23 +209,23 @@ def slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, vf,
         # one Dormand–Prince step of y = (x, x'), y' = (x', x'')
         k1x, k1v = v, a
         x2, v2 = x + h * A21 * k1x, v + h * A21 * k1v
-        k2x, k2v = v2, acceleration(x2, v2, t + C2 * h, s, j, T0, F1, t_seg, rig, table, vf)
+        k2x, k2v = v2, acceleration(x2, v2, t + C2 * h, s, j, T0, F1, t_seg, rig, table, vf, terms)
         x3 = x + h * (A31 * k1x + A32 * k2x)
         v3 = v + h * (A31 * k1v + A32 * k2v)
-        k3x, k3v = v3, acceleration(x3, v3, t + C3 * h, s, j, T0, F1, t_seg, rig, table, vf)
+        k3x, k3v = v3, acceleration(x3, v3, t + C3 * h, s, j, T0, F1, t_seg, rig, table, vf, terms)
         x4 = x + h * (A41 * k1x + A42 * k2x + A43 * k3x)
         v4 = v + h * (A41 * k1v + A42 * k2v + A43 * k3v)
-        k4x, k4v = v4, acceleration(x4, v4, t + C4 * h, s, j, T0, F1, t_seg, rig, table, vf)
+        k4x, k4v = v4, acceleration(x4, v4, t + C4 * h, s, j, T0, F1, t_seg, rig, table, vf, terms)
         x5 = x + h * (A51 * k1x + A52 * k2x + A53 * k3x + A54 * k4x)
         v5 = v + h * (A51 * k1v + A52 * k2v + A53 * k3v + A54 * k4v)
-        k5x, k5v = v5, acceleration(x5, v5, t + C5 * h, s, j, T0, F1, t_seg, rig, table, vf)
+        k5x, k5v = v5, acceleration(x5, v5, t + C5 * h, s, j, T0, F1, t_seg, rig, table, vf, terms)
         x6 = x + h * (A61 * k1x + A62 * k2x + A63 * k3x + A64 * k4x + A65 * k5x)
         v6 = v + h * (A61 * k1v + A62 * k2v + A63 * k3v + A64 * k4v + A65 * k5v)
-        k6x, k6v = v6, acceleration(x6, v6, t + h, s, j, T0, F1, t_seg, rig, table, vf)
+        k6x, k6v = v6, acceleration(x6, v6, t + h, s, j, T0, F1, t_seg, rig, table, vf, terms)
         xn = x + h * (B1 * k1x + B3 * k3x + B4 * k4x + B5 * k5x + B6 * k6x)
         vn = v + h * (B1 * k1v + B3 * k3v + B4 * k4v + B5 * k5v + B6 * k6v)
         tn = t_lim if last else t + h
-        an = acceleration(xn, vn, tn, s, j, T0, F1, t_seg, rig, table, vf)
+        an = acceleration(xn, vn, tn, s, j, T0, F1, t_seg, rig, table, vf, terms)
         ex = h * (E1 * k1x + E3 * k3x + E4 * k4x + E5 * k5x + E6 * k6x + E7 * vn)
         ev = h * (E1 * k1v + E3 * k3v + E4 * k4v + E5 * k5v + E6 * k6v + E7 * an)
         sx = atol_x + rtol * max(abs(x), abs(xn))
@@ -230,7 +266,7 @@ def slip_segment(t, x, v, s, j, k, out, samples, rig, table, forcing, t_end, vf,
             xs, vs = hermite(x, v, a, xn, vn, an, h, u)
             out[k, 0] = xs
             out[k, 1] = vs
-            out[k, 2] = acceleration(xs, vs, samples[k], s, j, T0, F1, t_seg, rig, table, vf)
+            out[k, 2] = acceleration(xs, vs, samples[k], s, j, T0, F1, t_seg, rig, table, vf, terms)
             out[k, 3] = s
             k += 1
         if kind != 0:

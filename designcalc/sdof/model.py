@@ -14,11 +14,14 @@ solved exactly by :mod:`designcalc.sdof.exact`):
   F(θ̇) = sgn(θ̇)·[T_c + (T_s − T_c)·exp(−(|θ̇|/v_s)^δ)] in slip, with the breakaway torque T_s ≥ T_c
   at rest (the stick band is [T_K − H − T_s, T_K + H + T_s]): ``static_friction_torque`` T_s,
   ``stribeck_velocity`` v_s, ``stribeck_exponent`` δ (2 by default);
-* quadratic drag c_q θ̇|θ̇| to ground: ``quadratic_drag`` c_q.
+* quadratic drag c_q θ̇|θ̇| to ground: ``quadratic_drag`` c_q;
+* extra velocity terms Σ c_i φ_i(θ, θ̇), each vanishing at θ̇ = 0 (``extra_torque``: the velocity
+  terms of :mod:`designcalc.elements.extra_torque`; its friction terms are folded into the damper's
+  H curve by :meth:`SdofStepModel.with_extra_torque`).
 
 With them, J θ̈ = T − C θ̇ − T_K − s(H + T_c) − c_s K_D θ̇ − s(T_s − T_c)exp(−(|θ̇|/v_s)^δ) − c_q θ̇|θ̇|
-in slip (s = sgn θ̇), which has no closed form: :func:`designcalc.sdof.exact.run` forwards such a
-model to the event-located DOP853 path (:func:`designcalc.sdof.reference.run_event_located`), whose
+in slip (s = sgn θ̇), which has no closed form: :func:`designcalc.sdof.exact.run` integrates the slip
+segments of such a model numerically (:mod:`designcalc.sdof.located`) in its own event loop, whose
 decisions at rest take the breakaway level (:mod:`designcalc.sdof.events`).
 
 Initial state: unless given, the rig rests in static equilibrium under T_o reached by quasi-static
@@ -36,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..elements.damper import ClutchDamper
+from ..elements.extra_torque import ExtraTerm, check_term, fold_friction, velocity_array
 from ..errors import InputError
 from ..elements.excitation import TorqueTable
 
@@ -68,6 +72,9 @@ class SdofStepModel:
         δ in exp(−(|θ̇|/v_s)^δ), 0.5 ≤ δ ≤ 10 (default 2).
     quadratic_drag : float
         c_q [N·m·s²/rad²] ≥ 0 of the drag torque c_q θ̇|θ̇|.
+    extra_torque : tuple of ExtraTerm
+        Extra velocity terms (:mod:`designcalc.elements.extra_torque`, kind ``"velocity"``); add
+        terms with :meth:`with_extra_torque`, which folds the friction terms into the damper.
     """
 
     inertia: float
@@ -81,6 +88,7 @@ class SdofStepModel:
     stribeck_velocity: float | None = None
     stribeck_exponent: float = 2.0
     quadratic_drag: float = 0.0
+    extra_torque: tuple[ExtraTerm, ...] = ()
 
     def __post_init__(self):
         for name, value, ok, allowed in (
@@ -95,6 +103,11 @@ class SdofStepModel:
             raise InputError("initial.theta", self.initial_angle, "must be finite")
         check_velocity_terms(self.inertia, self.coulomb_torque, self.static_friction_torque,
                              self.stribeck_velocity, self.stribeck_exponent, self.quadratic_drag)
+        for n, term in enumerate(self.extra_torque):
+            check_term(term, f"extra_torque[{n}]", self.damper)
+            if term.kind != "velocity":
+                raise InputError(f"extra_torque[{n}].term", term.term,
+                                 "a friction term is folded into the damper (SdofStepModel.with_extra_torque)")
         check_time_scales(self.inertia, self.damper, self.damping, self.initial_angle,
                           self.excitation.initial_torque, self.breakaway_torque)
         check_twist(self.damper, self.excitation, self.breakaway_torque, self.initial_angle)
@@ -106,8 +119,30 @@ class SdofStepModel:
 
     @property
     def velocity_dependent(self) -> bool:
-        """True when the model has a Stribeck term or quadratic drag (no closed-form solution)."""
-        return self.static_friction_torque is not None or self.quadratic_drag != 0.0
+        """True when the model has a Stribeck term, quadratic drag or extra velocity terms (no
+        closed-form solution)."""
+        return self.static_friction_torque is not None or self.quadratic_drag != 0.0 or bool(self.extra_torque)
+
+    @property
+    def velocity_terms(self):
+        """The extra velocity terms as the located segments read them
+        (:func:`designcalc.elements.extra_torque.velocity_array`, shape (n, 4))."""
+        return velocity_array(self.damper, self.extra_torque)
+
+    def with_extra_torque(self, terms) -> "SdofStepModel":
+        """The model with the extra torque ``terms`` (:class:`~designcalc.elements.extra_torque.ExtraTerm`)
+        added: friction terms folded into the damper's H curve, velocity terms appended to
+        :attr:`extra_torque`; terms with coefficient 0 change nothing."""
+        import dataclasses
+
+        terms = tuple(terms)
+        for n, term in enumerate(terms):
+            check_term(term, f"extra_torque[{n}]", self.damper)
+        velocity = tuple(t for t in terms if t.kind == "velocity" and t.coefficient != 0.0)
+        damper = fold_friction(self.damper, terms)
+        if damper is self.damper and not velocity:
+            return self
+        return dataclasses.replace(self, damper=damper, extra_torque=self.extra_torque + velocity)
 
     @property
     def velocity_friction(self) -> tuple[float, float, float, float]:

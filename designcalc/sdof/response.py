@@ -109,6 +109,10 @@ def run_step_response(model: SdofStepModel, duration: float, sample_period: floa
     """
     if method not in METHODS:
         raise InputError("method", method, f"must be one of {METHODS}")
+    if model.extra_torque and method != "exact":
+        raise InputError("simulation.solver", method,
+                         "a case with extra velocity terms ([[extra_torque]]: " + ", ".join(t.label for t in model.extra_torque)
+                         + ") is solved by the exact solver's located segments only: use solver = 'exact'")
     t = sample_times(duration, sample_period)
     if method == "exact":
         out, raw_events = exact.run(model, t, duration)  # forwards a velocity-dependent model

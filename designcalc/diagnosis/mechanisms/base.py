@@ -34,6 +34,10 @@ START_ANGLE = "start_angle"
 NUISANCES = (INITIAL_ANGLE, TRIGGER_DELAY, TORQUE_LEVELS, TORQUE_GAIN, START_ANGLE)
 
 
+#: case patch keys whose list values several parts extend rather than replace
+APPENDED = ("extra_torque",)
+
+
 @dataclass(frozen=True)
 class ParameterSpec:
     """One fitted parameter: name (JSON key), unit, bounds, the value that reproduces the
@@ -83,6 +87,7 @@ class Candidate:
     n_variants: int = 1
     members: tuple = ()
     run: int | None = None  # a nuisance of one run only (its plateau levels); None: every run
+    term: object = None  # a discovered term's ExtraTerm at coefficient 0 (designcalc.diagnosis.terms)
 
     def build_for(self, model, values, run: int):
         """The model of run ``run``: every part that applies to that run (all runs, or this one)
@@ -99,8 +104,14 @@ class Candidate:
 
     @property
     def causes(self) -> tuple[str, ...]:
-        """The mechanisms of the candidate (nuisance parts of the test excluded)."""
-        return tuple(p.cause for p in self.parts if p.cause not in NUISANCES)
+        """The mechanisms of the candidate (nuisance parts of the test and discovered terms
+        excluded: those are not causes)."""
+        return tuple(p.cause for p in self.parts if p.cause not in NUISANCES and p.term is None)
+
+    @property
+    def terms(self) -> tuple["Candidate", ...]:
+        """The discovered-term parts of the candidate (:mod:`designcalc.diagnosis.terms`)."""
+        return tuple(p for p in self.parts if p.term is not None)
 
     @property
     def label(self) -> str:
@@ -146,7 +157,11 @@ def combine(*candidates: Candidate) -> Candidate:
     def patch(v):
         out: dict = {}
         for part, pv in probe.split(v):
-            out.update(part.case_patch(pv))
+            for key, value in part.case_patch(pv).items():
+                if key in APPENDED and key in out:  # several discovered terms: one list of tables
+                    out[key] = out[key] + value
+                else:
+                    out[key] = value
         return out
 
     return Candidate(last.cause, tuple(x for p in parts for x in p.parameters), build, patch,

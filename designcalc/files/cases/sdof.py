@@ -23,14 +23,13 @@ from .common import Angle, AngularVelocity, CaseInfo, Damping, Dimensionless, In
 from .rigtable import RigTable, rig_problem
 
 
-def _parse_quadratic_drag(value) -> float:
-    """A quadratic drag coefficient c_q [N·m·s²/rad²]: a bare number (SI) or a string whose unit
-    is a torque times s²/angle². pint treats the radian as dimensionless, so the power of the
-    angle is checked here as :func:`designcalc.files.units.parse_quantity` does for its kinds
-    (``"0.002 N*m*s^2"`` and ``"0.002 N*m*s^2/rad"`` are refused)."""
+def _with_unit(value, unit: str, allowed: str) -> float:
+    """A coefficient [SI of ``unit``]: a bare number (SI) or a string whose unit has the dimension
+    of ``unit`` and its power of the angle (pint treats the radian as dimensionless, so the power
+    is checked here as :func:`designcalc.files.units.parse_quantity` does for its kinds); a
+    ValueError saying ``allowed`` otherwise."""
     from ..units import MAX_MAGNITUDE, Q_, _angle_power, _parse_string
 
-    allowed = "a quadratic drag coefficient: a number in N·m·s²/rad² or e.g. '0.002 N*m*s^2/rad^2'"
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise ValueError(f"expected {allowed}")
     if isinstance(value, str):
@@ -41,14 +40,22 @@ def _parse_quadratic_drag(value) -> float:
         if not hasattr(q, "units"):
             number = float(q)
         else:
-            if q.dimensionality != Q_(1.0, "N*m*s^2").dimensionality or _angle_power(q) != -2:
+            ref = Q_(1.0, unit)
+            if q.dimensionality != ref.dimensionality or _angle_power(q) != _angle_power(ref):
                 raise ValueError(f"wrong unit ({q.units:~}); expected {allowed}")
-            number = float(q.to("N*m*s^2/rad^2").magnitude)
+            number = float(q.to(unit).magnitude)
     else:
         number = float(value)
     if not math.isfinite(number) or abs(number) > MAX_MAGNITUDE:
         raise ValueError(f"must be finite and within ±{MAX_MAGNITUDE:g}; expected {allowed}")
     return number
+
+
+def _parse_quadratic_drag(value) -> float:
+    """A quadratic drag coefficient c_q [N·m·s²/rad²] (``"0.002 N*m*s^2"`` and
+    ``"0.002 N*m*s^2/rad"`` are refused: :func:`_with_unit`)."""
+    return _with_unit(value, "N*m*s^2/rad^2",
+                      "a quadratic drag coefficient: a number in N·m·s²/rad² or e.g. '0.002 N*m*s^2/rad^2'")
 
 
 #: a quadratic drag coefficient [N·m·s²/rad²] (a bare number or a string with a unit)
@@ -147,6 +154,54 @@ class FrictionTable(Table):
         return self.coulomb_torque if self.static_friction_torque is None else self.static_friction_torque
 
 
+class ExtraTorqueTable(Table):
+    """One ``[[extra_torque]]`` table: a term of :mod:`designcalc.elements.extra_torque`; the
+    coefficient a bare SI number or a string with the term's unit (:data:`COEFFICIENT_UNITS`)."""
+
+    term: str
+    coefficient: float
+    stage: Optional[str] = None
+    velocity: Optional[AngularVelocity] = None
+
+    @field_validator("term")
+    @classmethod
+    def _term(cls, v):
+        if v not in COEFFICIENT_UNITS:
+            raise ValueError(f"must be one of {', '.join(COEFFICIENT_UNITS)}")
+        return v
+
+    @field_validator("coefficient", mode="before")
+    @classmethod
+    def _coefficient(cls, v, info):
+        term = info.data.get("term")
+        if term is None:  # the term was refused: its own error names it
+            raise ValueError("needs a valid term")
+        return _coefficient(v, term)
+
+
+#: the pint unit of each extra torque term's coefficient (SI; the angle power is checked)
+COEFFICIENT_UNITS = {"load_friction": "", "angle_friction": "N*m/rad", "stage_friction": "N*m",
+                     "cubic_damping": "N*m*s^3/rad^3", "load_damping": "s/rad", "angle_damping": "N*m*s/rad^2",
+                     "stage_viscous": "N*m*s/rad", "friction_rise": "N*m"}
+
+
+def _coefficient(value, term: str) -> float:
+    """An extra torque term's coefficient [SI]: a bare number or a string with the term's unit
+    (:func:`_with_unit`)."""
+    unit = COEFFICIENT_UNITS[term]
+    return _with_unit(value, unit, f"a number in {unit or 'SI (dimensionless)'} or a string with that unit")
+
+
+def extra_terms(doc) -> tuple:
+    """The :class:`~designcalc.elements.extra_torque.ExtraTerm` of the document's ``[[extra_torque]]``
+    tables (coefficients in SI), checked: one line naming ``extra_torque[i].<key>`` otherwise."""
+    from ...elements.extra_torque import TERMS, ExtraTerm
+
+    assert set(TERMS) == set(COEFFICIENT_UNITS)
+    return tuple(ExtraTerm(row.term, float(row.coefficient), stage=row.stage, velocity=row.velocity)
+                 for row in doc.extra_torque)
+
+
 class RampExcitation(Table):
     type: Literal["ramp"]
     initial_torque: Torque
@@ -175,6 +230,8 @@ class SdofStepDocument(Table):
     excitation: RampExcitation
     simulation: SimulationTable
     friction: FrictionTable = FrictionTable()
+    # optional: extra torque terms (designcalc.elements.extra_torque), e.g. from a diagnosis
+    extra_torque: list[ExtraTorqueTable] = []
     initial: InitialTable = InitialTable()
     # optional: the sizing inputs of the rig this case runs on (designcalc size; docs/sizing.md)
     rig: Optional[RigTable] = None
@@ -281,11 +338,13 @@ def build(doc: SdofStepDocument) -> SdofStepModel:
         if C > 0 and doc.inertia.J / C < MIN_PERIOD:
             raise InputError("damping.zeta", zeta, f"gives C = {C:.3g} N·m·s/rad and a viscous time constant "
                              f"J/C = {doc.inertia.J / C:.3g} s, below {MIN_PERIOD:g} s")
-    return SdofStepModel(inertia=doc.inertia.J, damping=C, damper=damper, excitation=excitation,
-                         coulomb_torque=fr.coulomb_torque, initial_angle=doc.initial.theta,
-                         initial_velocity=doc.initial.omega, static_friction_torque=fr.static_friction_torque,
-                         stribeck_velocity=fr.stribeck_velocity, stribeck_exponent=fr.stribeck_exponent,
-                         quadratic_drag=fr.quadratic_drag)
+    model = SdofStepModel(inertia=doc.inertia.J, damping=C, damper=damper, excitation=excitation,
+                          coulomb_torque=fr.coulomb_torque, initial_angle=doc.initial.theta,
+                          initial_velocity=doc.initial.omega, static_friction_torque=fr.static_friction_torque,
+                          stribeck_velocity=fr.stribeck_velocity, stribeck_exponent=fr.stribeck_exponent,
+                          quadratic_drag=fr.quadratic_drag)
+    terms = extra_terms(doc)
+    return model.with_extra_torque(terms) if terms else model
 
 
 def step_rig_problem(doc: SdofStepDocument, damper: ClutchDamper | None = None):

@@ -145,10 +145,13 @@ def diagnosis_section(d, case):
     pyplot()  # the report's matplotlib style (Agg, text as paths)
     runs = ", ".join(Path(f).name for f in d.files)
     noise = doc["noise"]
+    extension = doc.get("extension", [])
+    found = ", ".join(e["term"] + (f"[{e['stage']}]" if "stage" in e else "") for e in extension)
     verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): "
                f"cause{'s' if len(doc['causes']) > 1 else ''} = {' + '.join(doc['causes'])}, "
                f"verdict: {doc['verdict']}"
-               + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" else "")
+               + (f" (data-driven extra torque: {found})" if found else "")
+               + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" or extension else "")
                + f"; noise level {fmt_number(noise['level'], 3)} {noise['unit']} on the fit signal {noise['signal']}.")
     blocks = [Paragraph(verdict, emphasis=True), Paragraph("Findings (what the baseline model gets wrong):")]
     blocks += _paragraphs(doc["discrepancies"])
@@ -176,7 +179,19 @@ def diagnosis_section(d, case):
         if doc["remaining_discrepancies"]:
             blocks.append(Paragraph("Remaining discrepancies of the extended model:"))
             blocks += _paragraphs(doc["remaining_discrepancies"])
-    else:
+    if extension:
+        blocks.append(Paragraph("Discovered terms (data-driven: terms outside the physical vocabulary, fitted "
+                                "because the named mechanisms left structure; not a named cause). The extended "
+                                "case carries them as [[extra_torque]] tables:"))
+        rows = [[e["term"] + (f" ({e['stage']})" if "stage" in e else ""), e["expression"], e["value"], e["stderr"],
+                 e["unit"], e["description"]] for e in extension]
+        blocks.append(Table(columns=[Column("Term"), Column("Torque per unit coefficient"), Column("Coefficient (SI)"),
+                                     Column("Standard error"), Column("Unit"), Column("What it is")], rows=rows,
+                            caption="Discovered extra torque terms c·φ(θ, θ̇) of the extended model (all data)"))
+        if doc["cause"] == "none" and doc["remaining_discrepancies"]:
+            blocks.append(Paragraph("Remaining discrepancies of the extended model:"))
+            blocks += _paragraphs(doc["remaining_discrepancies"])
+    if doc["cause"] == "none" and not extension:
         blocks.append(Paragraph("No candidate mechanism beats the baseline by more than the noise explains: "
                                 "no extended model is proposed."))
     blocks.append(equation(r"\mathrm{BIC} = \chi^{2} + k\ln n + 2\ln m,\quad \chi^{2} = \sum_i (r_i/\sigma)^{2}",

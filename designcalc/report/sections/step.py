@@ -134,6 +134,18 @@ def model_equations(case) -> list:
     return out
 
 
+def _extra_torque_rows(case) -> list:
+    """Parameter-table rows of the case's ``[[extra_torque]]`` terms (data-driven terms, e.g. from a
+    diagnosis): the term, its basis function and coefficient with its unit."""
+    from ...files.cases.sdof import extra_terms
+
+    rows = []
+    for t in extra_terms(case.validated):
+        unit = "" if t.unit == "-" else f" {t.unit}"
+        rows.append([f"extra torque {t.label} (data-driven)", f"c·{t.expression}", f"{t.coefficient:.4g}{unit}"])
+    return rows
+
+
 def model_section(ctx) -> Section | None:
     """The model section of an ``sdof-step`` case."""
     case = ctx.case
@@ -160,7 +172,8 @@ def model_section(ctx) -> Section | None:
               ["initial velocity", "ω_o", Value(omega0, "angular_velocity")],
               ["simulated duration", "", Value(sim.duration, "time")],
               ["sample period", "τ_s", Value(sim.sample_period, "time")],
-              ["solver", "", solver]],
+              ["solver", "", solver],
+              *_extra_torque_rows(case)],
         caption="The model as simulated (after unit conversion, scale factors and the damping ratio).")
     intro = Paragraph(
         "Single inertia J coupled to ground through the clutch damper and excited by a step-like "
