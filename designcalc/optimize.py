@@ -45,6 +45,77 @@ def to_unit(value: float, lower: float, upper: float, log: bool = False) -> floa
 
 
 @dataclass(frozen=True)
+class Parameter:
+    """One bounded parameter, the type shared by the diagnosis (a candidate mechanism's fitted
+    parameters and the test's nuisances: :mod:`designcalc.diagnosis.mechanisms`), the fit (a
+    ``[[free]]`` table of a target file: :mod:`designcalc.files.targets`) and the diagnosis from
+    published metrics.
+
+    Attributes
+    ----------
+    name : str
+        JSON key (a mechanism's parameter) or the parameter path's text (a fit's free parameter).
+    unit : str
+        SI unit of the value (``"N·m"``, ``"-"``).
+    lower, upper : float
+        Bounds in SI, ``lower <= upper`` (``0 < lower`` with ``log``).
+    value : float or None
+        The nominal value [SI]: the one that reproduces the baseline (a mechanism) or the case's
+        own value (a fit; None when the case leaves it at its default).
+    grid : tuple of float
+        Start values of a local search (the diagnosis' multi-start grid); () when none.
+    log : bool
+        The search works on log(value).
+    prior_sd : float or None
+        A Gaussian prior N(value, prior_sd²) [SI] (a nuisance known to a precision).
+    ties : tuple
+        Other places moved by the same change (a fit's ``also`` paths, :class:`designcalc.files.paths.ParameterPath`).
+    path : ParameterPath or None
+        Where the value lives in the case (a fit's free parameter); None for a mechanism's own.
+    """
+
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    value: float | None
+    grid: tuple[float, ...] = ()
+    log: bool = False
+    prior_sd: float | None = None
+    ties: tuple = ()
+    path: object = None
+
+    @classmethod
+    def of_path(cls, path, lower: float, upper: float, log: bool = False, ties=()) -> "Parameter":
+        """The free parameter at a case's parameter path (its text, unit and the case's value)."""
+        return cls(path.text, path.unit, float(lower), float(upper), path.value, log=bool(log),
+                   ties=tuple(ties), path=path)
+
+    @property
+    def nominal(self) -> float:
+        """The nominal value [SI] (the diagnosis' name for :attr:`value`)."""
+        return self.value
+
+    @property
+    def text(self) -> str:
+        """The parameter path's text (a fit's free parameter), else the name."""
+        return self.path.text if self.path is not None else self.name
+
+    @property
+    def also(self) -> tuple:
+        """The tied paths (the target file's ``also``): :attr:`ties`."""
+        return self.ties
+
+    def at(self, u: float) -> float:
+        """The SI value at unit-cube coordinate ``u`` ∈ [0, 1] (:func:`from_unit`)."""
+        return from_unit(u, self.lower, self.upper, self.log)
+
+    def coordinate(self, value: float) -> float:
+        """The unit-cube coordinate of an SI value, clipped into the bounds (:func:`to_unit`)."""
+        return to_unit(value, self.lower, self.upper, self.log)
+
+
+@dataclass(frozen=True)
 class SearchResult:
     """The optimum of :func:`global_search`.
 

@@ -140,3 +140,20 @@ def test_both_model_kinds_implement_the_protocol():
     for cls in (ChainRig, SdofRig):
         missing = [name for name in protocol if not hasattr(cls, name) and name not in cls.__dataclass_fields__]
         assert not missing, (cls.__name__, missing)
+
+
+def test_one_parameter_type_for_the_diagnosis_and_the_fit():
+    """A mechanism's fitted parameter and a fit's [[free]] parameter are the same type
+    (designcalc.optimize.Parameter): bounds, log scale, unit-cube mapping."""
+    from designcalc import optimize
+    from designcalc.files import targets
+    from designcalc.files.paths import resolve
+
+    assert mech.ParameterSpec is optimize.Parameter and targets.Free is optimize.Parameter
+    case = parse_case(synth.case_text(synth.rig_parameters()))
+    free = optimize.Parameter.of_path(resolve(case, "damper.hysteresis_scale", "test"), 0.5, 2.0, log=True)
+    assert free.text == "damper.hysteresis_scale" and free.value == free.nominal == 1.0 and free.also == ()
+    for p in (free, optimize.Parameter("c", "N·m", 0.0, 4.0, 1.0)):
+        for u in (0.0, 0.3, 1.0):
+            assert p.coordinate(p.at(u)) == pytest.approx(u, abs=1e-12)
+    assert free.at(0.5) == pytest.approx(1.0)  # the geometric middle of [0.5, 2]

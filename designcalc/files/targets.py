@@ -46,8 +46,8 @@ from typing import Any
 
 from ..diagnosis.published import ACCELERATIONS
 from ..errors import InputError
-from ..optimize import from_unit, to_unit
-from .paths import ParameterPath, resolve
+from ..optimize import Parameter
+from .paths import resolve
 from .units import MAX_MAGNITUDE, parse_quantity
 
 FREE_KEYS = ("path", "lower", "upper", "scale", "also")
@@ -62,45 +62,11 @@ MAX_FREE = 30
 MAX_TARGETS = 200
 
 
-@dataclass(frozen=True)
-class Free:
-    """A free parameter: its path, bounds [SI] and scale.
-
-    Attributes
-    ----------
-    path : ParameterPath
-        Where the value lives in the case (:func:`designcalc.files.paths.resolve`).
-    lower, upper : float
-        Bounds in SI, ``lower < upper``.
-    log : bool
-        The search works on log(value) (then ``lower > 0``).
-    also : tuple of ParameterPath
-        Paths moved by the same change as ``path`` [SI] (ties: both breakpoints of a preload
-        edge, the two ends of a stage of constant hysteresis, a stage's end torque that keeps its
-        slope when its start torque moves); they must have the kind of ``path``.
-    """
-
-    path: ParameterPath
-    lower: float
-    upper: float
-    log: bool = False
-    also: tuple = ()
-
-    @property
-    def text(self) -> str:
-        return self.path.text
-
-    @property
-    def unit(self) -> str:
-        return self.path.unit
-
-    def value(self, u: float) -> float:
-        """The SI value at unit-cube coordinate ``u`` ∈ [0, 1]."""
-        return from_unit(u, self.lower, self.upper, self.log)
-
-    def coordinate(self, value: float) -> float:
-        """The unit-cube coordinate of an SI value (clipped into the bounds)."""
-        return to_unit(value, self.lower, self.upper, self.log)
+#: a free parameter of the fit: the parameter type shared with the diagnosis
+#: (:class:`designcalc.optimize.Parameter`, built by :meth:`~designcalc.optimize.Parameter.of_path`:
+#: ``path`` where the value lives in the case, bounds [SI], ``log``, ``ties`` = the ``also`` paths
+#: moved by the same change, of the kind of ``path``)
+Free = Parameter
 
 
 @dataclass(frozen=True)
@@ -350,7 +316,7 @@ def _free(table: Any, i: int, case, source: str) -> Free:
             raise InputError(f"{where}.also[{k}]", text, "is not set in the case (a tie moves a value the case has)",
                              source)
         also.append(q)
-    return Free(p, lower, upper, scale == "log", tuple(also))
+    return Parameter.of_path(p, lower, upper, scale == "log", tuple(also))
 
 
 def _target(table: Any, i: int, source: str) -> Target:

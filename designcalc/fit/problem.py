@@ -81,7 +81,7 @@ class Evaluator:
 
     def values(self, u) -> np.ndarray:
         """SI values of unit-cube coordinates ``u``."""
-        return np.array([f.value(x) for f, x in zip(self.frees, u)])
+        return np.array([f.at(x) for f, x in zip(self.frees, u)])
 
     def residuals(self, values, which: tuple[int, ...] | None = None) -> np.ndarray:
         """Residuals [σ] of the targets (or of the targets ``which``) at ``values`` [SI];
@@ -139,7 +139,7 @@ class Achieved:
 def start_values(frees: tuple[Free, ...]) -> np.ndarray:
     """The case's own values of the free parameters [SI] (the middle of the bounds for a value the
     case leaves unset)."""
-    return np.array([f.path.value if f.path.value is not None else f.value(0.5) for f in frees])
+    return np.array([f.path.value if f.path.value is not None else f.at(0.5) for f in frees])
 
 
 __all__ = ["Evaluator", "Objective", "Residuals", "Achieved", "Outcome", "start_values", "MISSING", "LIMIT_WEIGHT"]

@@ -20,6 +20,7 @@ from typing import Callable
 
 import numpy as np
 
+from ...optimize import Parameter
 from ...sdof.model import SdofStepModel
 from ..sdofrig import as_rig
 
@@ -38,20 +39,10 @@ NUISANCES = (INITIAL_ANGLE, TRIGGER_DELAY, TORQUE_LEVELS, TORQUE_GAIN, START_ANG
 APPENDED = ("extra_torque",)
 
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One fitted parameter: name (JSON key), unit, bounds, the value that reproduces the
-    baseline, the grid of start values, and whether the fit works on log(value) (a stiffness
-    that may be wrong by a factor of ten; then 0 < lower)."""
-
-    name: str
-    unit: str
-    lower: float
-    upper: float
-    nominal: float
-    grid: tuple[float, ...]
-    log: bool = False
-    prior_sd: float | None = None  # a Gaussian prior N(nominal, prior_sd²) (a nuisance known to a precision)
+#: one fitted parameter of a candidate: the parameter type shared with the fit
+#: (:class:`designcalc.optimize.Parameter`; fields name, unit, lower, upper, nominal value, grid of
+#: start values, log scale, prior standard deviation), under the name the mechanisms use
+ParameterSpec = Parameter
 
 
 @dataclass(frozen=True)
