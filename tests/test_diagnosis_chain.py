@@ -158,7 +158,8 @@ def test_hidden_worn_spline_found_via_cli(tmp_path):
     contact stiffness and the free play, and writes an extended case that ``simulate`` runs."""
     text, frame, truth = synth.chain_scenario(7, "spline_compliance", 0.01)
     doc, out = synth.cli_diagnose(tmp_path, text, frame)
-    assert doc["cause"] == "spline_compliance" and doc["absent"] == {}
+    # every mechanism but the velocity-dependent ones (the chain solver has no such law) applies
+    assert doc["cause"] == "spline_compliance" and set(doc["absent"]) == {"quadratic_drag", "stribeck_friction"}
     assert doc["gain"] >= 0.5
     for name, value in truth.items():
         p = doc["parameters"][name]
