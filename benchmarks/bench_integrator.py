@@ -25,7 +25,6 @@ import argparse
 import json
 import os
 import platform
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -34,20 +33,13 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from _timing import timed  # noqa: E402
 from designcalc.files.cases import load_case  # noqa: E402
 from designcalc import _jit  # noqa: E402
 from designcalc.sdof import reference, exact as sdof_exact
 from designcalc.timegrid import sample_times  # noqa: E402
-
-
-def timed(fn, repeat):
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), result
 
 
 def main(argv=None) -> int:

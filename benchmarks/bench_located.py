@@ -32,7 +32,6 @@ import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
-import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -41,22 +40,15 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from _timing import timed  # noqa: E402
 from designcalc.files.cases import load_case  # noqa: E402
 from designcalc.sdof import exact, reference  # noqa: E402
 from designcalc.timegrid import sample_times  # noqa: E402
 
 TERMS = dict(coulomb_torque=2.0, static_friction_torque=5.0, stribeck_velocity=0.15, stribeck_exponent=1.0,
              quadratic_drag=0.5)
-
-
-def timed(fn, repeat):
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), result
 
 
 def main(argv=None) -> int:
