@@ -132,6 +132,31 @@ def test_every_verb_help_has_an_example(verb):
     assert not re.search(r"<(bool|path|int|float|str|list\[\w+\])>", result.output, re.I), result.output
 
 
+@pytest.mark.parametrize("verb", [" ".join(p) for p in _verbs()])
+def test_brackets_in_help_texts_are_printed_not_taken_for_markup(verb):
+    """'[deg]', '[rig]' in a help text are units and case tables: printed as written (issue 26: rich
+    markup ate them, "columns 'angle '")."""
+    import re
+
+    import typer.main
+
+    command = typer.main.get_command(app)
+    for name in verb.split():
+        command = command.commands[name]
+    texts = [p.help or "" for p in command.params] + [command.help or ""]
+    tokens = {t for text in texts for t in re.findall(r"\[[a-z][^\[\]\s]*\]", text)}
+    output = CliRunner().invoke(app, [*verb.split(), "--help"], terminal_width=400).output
+    for token in tokens:
+        assert token in output, (verb, token)
+    assert "\\[" not in output  # no escape left visible
+
+
+def test_damper_fit_help_names_the_loop_columns_with_units():
+    output = CliRunner().invoke(app, ["damper", "fit", "--help"], terminal_width=400).output
+    assert "'angle [deg]'" in output, output
+    assert "[rig]" in CliRunner().invoke(app, ["size", "--help"], terminal_width=400).output
+
+
 def test_examples_name_shipped_cases():
     import re
 

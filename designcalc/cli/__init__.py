@@ -41,6 +41,33 @@ def _value_display(self, ctx) -> str | None:
 typer.core.TyperOption.display_type_rich = _value_display
 typer.core.TyperArgument.display_type_rich = _value_display
 
+
+def _plain_help(format_help):
+    """``format_help`` of a typer command or group with its help texts read as plain text, not as
+    rich markup: ``[deg]`` or ``[rig]`` in a help text is a unit or a case table and is printed as
+    written (rich would take it for a style tag and drop it; issue 26). rich's help layout is kept;
+    ``typer.rich_utils`` is imported only when help is printed."""
+
+    def plain_format_help(self, ctx, formatter):
+        from rich.markup import escape
+        from typer import rich_utils
+
+        make = rich_utils._make_rich_text
+        if not getattr(make, "plain_help", False):
+            def make_plain(*, text: str, style: str = "", markup_mode):
+                return make(text=escape(text) if markup_mode == "rich" else text, style=style,
+                            markup_mode=markup_mode)
+
+            make_plain.plain_help = True
+            rich_utils._make_rich_text = make_plain
+        return format_help(self, ctx, formatter)
+
+    return plain_format_help
+
+
+typer.core.TyperCommand.format_help = _plain_help(typer.core.TyperCommand.format_help)
+typer.core.TyperGroup.format_help = _plain_help(typer.core.TyperGroup.format_help)
+
 app = typer.Typer(
     name="designcalc",
     help="Design calculator for the transient torsional dynamics of clutch dampers and drivelines.",

@@ -47,14 +47,14 @@ def _conflict_field(design) -> str:
 def size(
     case_file: Path = typer.Argument(..., metavar="CASE.toml",
                                      help="Case file (TOML) with model = \"rig-sizing\", or an sdof-step case "
-                                          "with a \\[rig] table."),
+                                          "with a [rig] table."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
     write_case: bool = typer.Option(False, "--write-case",
                                     help="Also write DIR/step_case.toml, the step-response case of the designed "
-                                         "rig (J = J_A + J_B, the same \\[damper], T_o and T_f of the design), "
+                                         "rig (J = J_A + J_B, the same [damper], T_o and T_f of the design), "
                                          "ready for simulate and report."),
 ) -> None:
-    """Size the step-response rig of a rig-sizing case, or of an sdof-step case with a \\[rig] table:
+    """Size the step-response rig of a rig-sizing case, or of an sdof-step case with a [rig] table:
     writes sizing.json and sizing_grid.csv (and step_case.toml with --write-case) to --out.
 
     Example: designcalc size cases/krak2016-rig.toml --out out/krak2016-rig --write-case
