@@ -16,6 +16,7 @@ from designcalc.cli import main
 from designcalc.elements.damper import ClutchDamper
 from designcalc.errors import InputError
 from designcalc.files.cases import case_from_document, load_case, parse_case
+from designcalc.files.cases.sdof import step_rig_problem
 from designcalc.sizing.design import design_rig
 from designcalc.sizing.stages import stage_points
 
@@ -108,9 +109,9 @@ def _period_check(step_text: str, tau_n: float, sizing: dict) -> None:
     case = parse_case(step_text)
     result = run(case)
     # tau_n of simulate: 2 pi sqrt(J/K) with K the slope of the stage holding theta_o; the design's
-    # from the same J (written as repr) and K = (T_KIII - T_KII)/(Theta_III - Theta_II): one slope
-    # computed two ways, equal to a few ulps
-    assert result.metrics["natural_period"] == pytest.approx(tau_n, rel=1e-12)
+    # from the same K and the unrounded J: J is written to 6 significant digits (relative error
+    # <= 5e-6), tau_n ~ sqrt(J) moves by half of it; checked with a factor 2 of margin
+    assert result.metrics["natural_period"] == pytest.approx(tau_n, rel=5e-6)
     op = sizing["operating_stage"]
     assert op["lower_angle"] <= result.metrics["theta_initial"] <= op["upper_angle"]
     # the response period: no viscous damping and no friction (a linear oscillator on the operating
@@ -145,9 +146,9 @@ def test_the_shipped_rig_writes_the_step_case_of_krak2016_single(tmp_path):
     for name in ("elastic_angles", "elastic_torques", "hysteresis_angles", "hysteresis_torques"):
         assert getattr(step.model.damper, name).tolist() == getattr(single.model.damper, name).tolist()
     assert step.model.inertia == pytest.approx(single.model.inertia, rel=1e-4)
-    # T_o and T_f are the design's nominal operating point and T_A
-    assert step.model.excitation.initial_torque == pytest.approx(sizing["operating_points"]["T_o"], rel=1e-11)
-    assert step.model.excitation.final_torque == pytest.approx(sizing["T_A"], rel=1e-11)
+    # T_o and T_f are the design's nominal operating point and T_A, written to 6 significant digits
+    assert step.model.excitation.initial_torque == pytest.approx(sizing["operating_points"]["T_o"], rel=5e-6)
+    assert step.model.excitation.final_torque == pytest.approx(sizing["T_A"], rel=5e-6)
 
 
 def test_a_damper_without_preload_sizes_and_writes_its_step_case(tmp_path, capsys):
@@ -178,7 +179,11 @@ def test_per_damper_curve_is_scaled_in_the_step_case(tmp_path):
     step = parse_case(step_case_text(case, design))
     assert step.model.damper.elastic_torques == pytest.approx(2 * case.model.damper.elastic_torques, rel=1e-15)
     assert step.model.damper.hysteresis_torques == pytest.approx(2 * case.model.damper.hysteresis_torques, rel=1e-15)
-    assert step.model.inertia == pytest.approx(design.J, rel=1e-15)
+    assert step.model.inertia == pytest.approx(design.J, rel=5e-6)  # written to 6 significant digits
+    # its [rig] sizes the same rig: the scaled curve is the total one
+    assert tomllib.loads(step_case_text(case, design))["rig"]["damper_curve"] == "total"
+    again = design_rig(step_rig_problem(step.validated))
+    assert (again.J_A, again.natural_period) == pytest.approx((design.J_A, design.natural_period), rel=1e-12)
 
 
 def test_a_step_case_rig_must_be_the_total_curve():
