@@ -2,11 +2,14 @@
 # Smoke test of a wheel install outside the source tree (called by .ci/run; runs on its own too).
 #
 # Builds designcalc's wheel from this checkout (pip wheel --no-deps, no new dependencies), checks
-# that it carries the package data (report templates, run-up formula regions) and nothing for
-# <prefix>/share, installs it with constraints.txt into a fresh venv in a temporary directory
-# outside the repository, and from a temporary working directory outside the repository runs that
-# venv's designcalc: report (report.html + report.pdf), simulate, and diagnose on a "measured"
-# record made from the simulation (excitation renamed to torque, seeded noise on omega).
+# that it carries the package data (every file of the top-level templates/ directory, as
+# designcalc/templates/: case templates of 'designcalc new' and report templates; run-up formula
+# regions; output unit tables) and nothing for <prefix>/share, installs it with constraints.txt into
+# a fresh venv in a temporary directory outside the repository, and from a temporary working
+# directory outside the repository runs that venv's designcalc: new (a case from every template,
+# each loaded back), report of the new sdof-step case (report.html + report.pdf), simulate, and
+# diagnose on a "measured" record made from the simulation (excitation renamed to torque, seeded
+# noise on omega).
 # Every temporary directory is removed on exit. PYTHON selects the interpreter (python3).
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -40,21 +43,26 @@ wheels=("$work"/dist/designcalc-*.whl)
 wheel="${wheels[0]}"
 step "built $(basename "$wheel")"
 
-# 2. The wheel's contents: every template and formula-regions file of the source tree is in it as
-# package data, and there is no data file for <prefix>/share/designcalc.
+# 2. The wheel's contents: every file of the top-level templates/ directory is in it as
+# designcalc/templates/..., every formula-regions and unit-table file as package data, and there is
+# no data file for <prefix>/share/designcalc.
 "$python" - "$wheel" "$repo" <<'PY'
 import glob, os, sys, zipfile
 wheel, repo = sys.argv[1], sys.argv[2]
 names = set(zipfile.ZipFile(wheel).namelist())
+templates = sorted(os.path.relpath(p, repo) for p in glob.glob(os.path.join(repo, "templates", "*", "*"))
+                   if os.path.isfile(p))
 expected = sorted(
-    os.path.relpath(p, repo)
-    for pattern in ("designcalc/report/templates/*.j2", "designcalc/report/templates/*.css",
-                    "designcalc/runup/formula_regions.json", "designcalc/files/output_units.json")
-    for p in glob.glob(os.path.join(repo, pattern))
+    [os.path.relpath(p, repo)
+     for pattern in ("designcalc/runup/formula_regions.json", "designcalc/files/output_units.json")
+     for p in glob.glob(os.path.join(repo, pattern))]
+    + ["designcalc/" + t for t in templates]  # templates/X/Y is installed as designcalc/templates/X/Y
 )
 problems = []
-if not any(e.endswith(".j2") for e in expected) or not any(e.endswith(".css") for e in expected):
-    problems.append("no designcalc/report/templates/*.j2 or *.css in the source tree")
+for kind, suffixes in (("cases", (".toml",)), ("report", (".j2", ".css"))):
+    for suffix in suffixes:
+        if not any(t.startswith(f"templates/{kind}/") and t.endswith(suffix) for t in templates):
+            problems.append(f"no templates/{kind}/*{suffix} in the source tree")
 for data in ("designcalc/runup/formula_regions.json", "designcalc/files/output_units.json"):
     if data not in expected:
         problems.append(f"no {data} in the source tree")
@@ -92,8 +100,15 @@ print(f"wheel-smoke: designcalc imported from {where}")
 PY
 dc="$work/venv/bin/designcalc"
 
-step "designcalc report cases/krak2016-single.toml"
-"$dc" report "$case_file" --out "$work/report"
+step "designcalc new KIND for every template kind (the templates of the installed wheel)"
+for kind in sdof-step chain runup-sdof rig-sizing; do
+  "$dc" new "$kind" --out "$work/new-$kind.toml" >/dev/null
+  "$venv_python" -c 'import sys; from designcalc.app import load_case; load_case(sys.argv[1])' \
+    "$work/new-$kind.toml" || fail "designcalc new $kind wrote a case that does not load"
+done
+
+step "designcalc report of the new sdof-step case (the report templates of the installed wheel)"
+"$dc" report "$work/new-sdof-step.toml" --out "$work/report"
 for f in report.html report.pdf; do
   [ -s "$work/report/$f" ] || fail "designcalc report wrote no $f"
 done
@@ -116,4 +131,4 @@ step "designcalc diagnose cases/krak2016-single.toml --measured <simulated recor
 for f in diagnosis.json diagnosis.html; do
   [ -s "$work/diag/$f" ] || fail "designcalc diagnose wrote no $f"
 done
-step "OK (wheel install outside the source tree: report, simulate, diagnose)"
+step "OK (wheel install outside the source tree: new, report, simulate, diagnose)"

@@ -1,6 +1,7 @@
 """``designcalc new KIND --out FILE``: write a commented template case of a model kind.
 
-The templates are package data (``designcalc/cli/templates/KIND.toml``): every key is commented
+The templates are the repository's ``templates/cases/KIND.toml``, carried by the wheel
+(:func:`designcalc.files.templates.template_dir`): every key is commented
 with its meaning and unit, and the values make a valid case that loads with
 :func:`designcalc.app.load_case` and runs with :func:`designcalc.app.run` in a few seconds. The
 case id is taken from FILE's name. FILE is written atomically and never overwritten without
@@ -23,11 +24,11 @@ KINDS = {"sdof-step": "simulate", "chain": "simulate", "runup-sdof": "runup", "r
 
 def template_text(kind: str) -> str:
     """The template case of a model kind (refused naming the allowed kinds)."""
-    from importlib.resources import files
+    from ..files.templates import template_dir
 
     if kind not in KINDS:
         raise InputError("KIND", kind, f"must be one of {', '.join(KINDS)}")
-    return (files(__package__) / "templates" / f"{kind}.toml").read_text(encoding="utf-8")
+    return (template_dir("cases") / f"{kind}.toml").read_text(encoding="utf-8")
 
 
 def case_id(path: Path) -> str | None:

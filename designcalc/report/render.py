@@ -1,8 +1,9 @@
 """The one jinja2 environment of every report and page: template location, number filters with
 units.
 
-Templates are package data in ``designcalc/report/templates`` (the same files in a source
-checkout, an editable and a wheel install; ``$DESIGNCALC_TEMPLATES`` overrides the directory).
+Templates live in the repository's top-level ``templates/report/`` and are carried by the wheel
+(:func:`designcalc.files.templates.template_dir` finds them in a source checkout, an editable and a
+wheel install alike; ``$DESIGNCALC_TEMPLATES`` overrides the directory).
 HTML and PDF are made from the same templates; ``diagnosis.html`` from ``diagnosis.html.j2``
 through the same environment and filters.
 
@@ -138,13 +139,12 @@ def heading(column) -> str:
     return f"{column.heading} [{unit}]" if unit else column.heading
 
 
-TEMPLATES = Path(__file__).resolve().parent / "templates"
-
-
 def template_dir() -> Path:
     """The directory holding the report templates (see the module docstring)."""
+    from ..files.templates import template_dir as installed
+
     env = os.environ.get("DESIGNCALC_TEMPLATES")
-    path = Path(env) if env else TEMPLATES
+    path = Path(env) if env else installed("report")
     if not (path / "report.html.j2").is_file():
         raise FileNotFoundError(f"report templates not found in {path}")
     return path
