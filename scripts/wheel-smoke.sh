@@ -6,10 +6,10 @@
 # designcalc/templates/: case templates of 'designcalc new' and report templates; run-up formula
 # regions; output unit tables) and nothing for <prefix>/share, installs it with constraints.txt into
 # a fresh venv in a temporary directory outside the repository, and from a temporary working
-# directory outside the repository runs that venv's designcalc: new (a case from every template,
-# each loaded back), report of the new sdof-step case (report.html + report.pdf), simulate, and
-# diagnose on a "measured" record made from the simulation (excitation renamed to torque, seeded
-# noise on omega).
+# directory outside the repository runs that venv's designcalc: new (a case from every template
+# and one with --curve breakpoints, each loaded back), report of the new sdof-step case
+# (report.html + report.pdf), simulate, and diagnose on a "measured" record made from the
+# simulation (excitation renamed to torque, seeded noise on omega).
 # Every temporary directory is removed on exit. PYTHON selects the interpreter (python3).
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -50,7 +50,7 @@ step "built $(basename "$wheel")"
 import glob, os, sys, zipfile
 wheel, repo = sys.argv[1], sys.argv[2]
 names = set(zipfile.ZipFile(wheel).namelist())
-templates = sorted(os.path.relpath(p, repo) for p in glob.glob(os.path.join(repo, "templates", "*", "*"))
+templates = sorted(os.path.relpath(p, repo) for p in glob.glob(os.path.join(repo, "templates", "**"), recursive=True)
                    if os.path.isfile(p))
 expected = sorted(
     [os.path.relpath(p, repo)
@@ -106,6 +106,9 @@ for kind in sdof-step chain runup-sdof rig-sizing; do
   "$venv_python" -c 'import sys; from designcalc.app import load_case; load_case(sys.argv[1])' \
     "$work/new-$kind.toml" || fail "designcalc new $kind wrote a case that does not load"
 done
+"$dc" new sdof-step --curve breakpoints --out "$work/new-breakpoints.toml" >/dev/null
+"$venv_python" -c 'import sys; from designcalc.app import load_case; load_case(sys.argv[1])' \
+  "$work/new-breakpoints.toml" || fail "designcalc new sdof-step --curve breakpoints wrote a case that does not load"
 
 step "designcalc report of the new sdof-step case (the report templates of the installed wheel)"
 "$dc" report "$work/new-sdof-step.toml" --out "$work/report"
