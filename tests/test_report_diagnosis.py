@@ -80,3 +80,90 @@ def test_chain_case_report_with_measured_names_the_worn_spline(tmp_path):
                      "spline_backlash", "Ranking of the candidate mechanisms"):
         assert expected in html, expected
     assert (out / "report.pdf").stat().st_size > 10_000
+
+
+# ---- report takes every record option of diagnose (issue 26, item 5)
+
+def _command(name):
+    import typer.main
+
+    from designcalc.cli import _register_verbs, app
+
+    _register_verbs()
+    return typer.main.get_command(app).commands[name]
+
+
+def test_report_takes_every_record_option_of_diagnose_from_one_definition():
+    from designcalc.cli.records import OPTIONS
+
+    diagnose, report = _command("diagnose"), _command("report")
+    own = {"case_file", "more", "measured", "measured_metrics", "seed", "out"}  # diagnose's own
+    records = {p.name for p in diagnose.params} - own
+    assert records == set(OPTIONS)  # every other option of diagnose is a record option
+    report_params = {p.name: p for p in report.params}
+    for p in diagnose.params:
+        if p.name in records:  # the same flags, defaults and help in both verbs
+            q = report_params[p.name]
+            assert (q.opts, q.secondary_opts, q.default, q.help) == (p.opts, p.secondary_opts, p.default, p.help)
+
+
+class _Stop(Exception):
+    pass
+
+
+def _diagnosis_arguments(monkeypatch, argv) -> dict:
+    """The keyword arguments with which a verb calls diagnose_case (the diagnosis itself is not run)."""
+    import designcalc.app.diagnose as app_diagnose
+
+    seen = {}
+
+    def fake(case, files, **kwargs):
+        seen.update(kwargs, files=[Path(f).name for f in files])
+        raise _Stop
+
+    monkeypatch.setattr(app_diagnose, "diagnose_case", fake)
+    monkeypatch.setenv("DESIGNCALC_DEBUG", "1")  # main re-raises instead of reporting an internal error
+    with pytest.raises(_Stop):
+        main(argv)
+    return seen
+
+
+def test_report_diagnoses_with_the_record_options_as_diagnose_does(tmp_path, monkeypatch):
+    text, frame, _ = synth.scenario(11, "none", 0.01, 0.8)
+    case = tmp_path / "rig.toml"
+    case.write_text(text, encoding="utf-8")
+    csv = tmp_path / "run1.csv"
+    # the rig's DAQ names the speed channel ArmVelocity: read through --channel omega=ArmVelocity
+    frame.rename(columns={"omega": "ArmVelocity"}).to_csv(csv, index=False)
+    records = ["--channel", "omega=ArmVelocity", "--signal", "omega", "--holdout", "window",
+               "--train-fraction", "0.5", "--starts", "1", "--no-per-record", "--jobs", "1"]
+    by_report = _diagnosis_arguments(monkeypatch, ["report", str(case), "--out", str(tmp_path / "r"),
+                                                   "--measured", str(csv), *records])
+    by_diagnose = _diagnosis_arguments(monkeypatch, ["diagnose", str(case), "--out", str(tmp_path / "d"),
+                                                     "--measured", str(csv), *records])
+    assert (by_report["signal"], by_report["holdout"], by_report["train_fraction"], by_report["starts"],
+            by_report["per_record"], by_report["jobs"]) == ("omega", "window", 0.5, 1, False, 1)
+    (run,) = by_report["runs"]
+    assert "omega" in run.measured  # the renamed channel was read as omega
+    same = [k for k in by_diagnose if k not in ("runs", "progress", "record_progress")]
+    assert {k: by_report[k] for k in same} == {k: by_diagnose[k] for k in same}
+    assert run.omega.tolist() == by_diagnose["runs"][0].omega.tolist()
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["--channel", "omega=ArmVelocity"], "--channel"),                  # a record option without records
+    (["--measured", "RUN", "--signal", "torque"], "--signal"),
+    (["--measured", "RUN", "--train-fraction", "0.95"], "--train-fraction"),
+    (["--measured", "RUN", "--vibrometer", "1 m"], "--vibrometer"),
+])
+def test_report_refuses_bad_record_options_in_one_line(tmp_path, capsys, argv, field):
+    text, frame, _ = synth.scenario(11, "none", 0.01, 0.8)
+    case = tmp_path / "rig.toml"
+    case.write_text(text, encoding="utf-8")
+    frame.to_csv(tmp_path / "run1.csv", index=False)
+    argv = [str(tmp_path / "run1.csv") if a == "RUN" else a for a in argv]
+    out = tmp_path / "out"
+    assert main(["report", str(case), "--out", str(out), *argv]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and f"'{field}'" in err[0], err
+    assert not out.exists()

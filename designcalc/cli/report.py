@@ -10,6 +10,7 @@ import typer
 
 from ..errors import InputError
 from . import ProgressBar, app
+from .records import RecordOptions, record_options
 
 
 def read_fit(fit_dir: Path) -> dict:
@@ -85,11 +86,14 @@ def read_regime_map(study_dir: Path, case, summary: dict, paths: str | None = No
 
 
 @app.command()
+@record_options
 def report(
     case_file: Path = typer.Argument(..., metavar="CASE.toml", help="Case file (TOML)."),
     out: Path = typer.Option(..., "--out", help="Output directory (created if missing)."),
     measured: Optional[List[Path]] = typer.Option(None, "--measured",
-                                                  help="Measured run (CSV) to diagnose; repeat for more runs."),
+                                                  help="Measured run (CSV, MDF .mf4, TDMS .tdms) to diagnose; repeat "
+                                                       "for more runs. The record options below are those of "
+                                                       "'designcalc diagnose'."),
     more: Optional[List[Path]] = typer.Argument(None, metavar="[FILE2.csv ...]",
                                                 help="Further measured runs (after --measured)."),
     fit_dir: Optional[Path] = typer.Option(None, "--fit", metavar="DIR",
@@ -107,10 +111,13 @@ def report(
     map_bins: Optional[int] = typer.Option(None, "--map-bins", metavar="N",
                                            help="Quantile bins per parameter of the regime map (default: about "
                                                 "6 runs a cell, 2 to 10)."),
+    records: RecordOptions = None,  # every record option of 'diagnose' (--signal ... --dask-scheduler): cli/records.py
 ) -> None:
     """Design report of a case: writes report.html (self-contained, offline) and report.pdf to --out.
 
-    With --measured the report includes the model-discrepancy diagnosis of the measured runs; with
+    With --measured the report includes the model-discrepancy diagnosis of the measured runs, made
+    as 'designcalc diagnose' makes it with the same record options (--channel, --vibrometer,
+    --signal, ...); with
     --fit DIR the fit to targets of 'designcalc fit' (fit.json); with --uncertainty DIR the tolerances
     and robustness of 'designcalc uncertainty' (summary.json).
 
@@ -124,11 +131,15 @@ def report(
     if more and not measured:
         raise InputError("FILE2.csv", str(more[0]), "measured files follow --measured")
     options = {}
+    records.check()
     if files:
-        from ..app.diagnose import diagnosis_model, read_runs
-
-        diagnosis_model(case)  # refuses a model the diagnosis does not support
-        options["measured"] = read_runs(case, files)  # bad data is refused before writing
+        runs, diagnosis = records.read(case, files)  # bad data is refused before writing
+        options["measured"] = runs
+        options["diagnosis"] = {k: v for k, v in diagnosis.items() if k != "runs"}
+    elif records.given():
+        flag, value = records.given()[0]
+        raise InputError(flag, value, "is a record option of the diagnosis: it needs measured records "
+                                      "(--measured FILE)")
     if fit_dir is not None:
         options["fit"] = read_fit(fit_dir)
     if uncertainty_dir is not None:

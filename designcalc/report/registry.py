@@ -30,6 +30,9 @@ class ReportContext:
     options : dict
         Report options from the command line: ``measured``, the measured runs for the diagnosis
         section (:class:`designcalc.signals.measurement.Measurement` objects already read);
+        ``diagnosis``, the keyword arguments of :func:`designcalc.app.diagnose.diagnose_case` from
+        the record options (``--signal``, ``--vibrometer``, ``--inertia``, ``--per-record``, ...,
+        as ``designcalc diagnose`` takes them; default: its defaults);
         ``fit``, the ``fit.json`` document of ``designcalc fit`` for the fit section;
         ``measured_metrics``, measured-metrics files for the diagnosis from published metrics
         (``measured_metrics_specs``: the files already read); ``uncertainty``, the ``summary.json``
@@ -66,7 +69,8 @@ class ReportContext:
         from ..app.diagnose import diagnose_case
 
         runs = list(self.options["measured"])
-        return self.cached("diagnosis", lambda: diagnose_case(self.case, [r.source for r in runs], runs=runs))
+        given = self.options.get("diagnosis", {})
+        return self.cached("diagnosis", lambda: diagnose_case(self.case, [r.source for r in runs], runs=runs, **given))
 
 
 #: (key, section function) in report order

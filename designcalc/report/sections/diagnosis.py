@@ -198,6 +198,11 @@ def diagnosis_section(d, case):
                            "evidence score of a candidate (k parameters, n training samples, m variants, "
                            "residuals normalised by the noise level sigma estimated from the data)",
                            "Kass & Raftery 1995", "SEED"))
+    if doc.get("per_record"):  # report --measured A B ... with --per-record (the default, as in diagnose)
+        from ...app.diagnose import record_line
+
+        blocks.append(Paragraph("Each record diagnosed alone, compared with the joint diagnosis:"))
+        blocks += _paragraphs(record_line(entry) for entry in doc["per_record"])
     for w in doc["warnings"]:
         blocks.append(Paragraph("Warning: " + w, emphasis=True))
     refs = list(REFERENCES)
