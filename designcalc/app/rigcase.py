@@ -117,7 +117,8 @@ def step_case_document(case, design) -> tuple[dict, str]:
         f"inertia.J = J_A + J_B = {number(design.J_A)} + {quantity(design.J_B, 'kg*m^2')} "
         "(Krak 2016, Section 3, Eqs. 3-4).",
         scale,
-        f"The natural period on the operating stage, {st.operating_stage_name}, K_III+ = {quantity(st.K_III, 'N*m/rad')}:",
+        f"The natural period on the operating stage, {st.operating_stage_name}, "
+        f"K_III+ = {quantity(st.K_III, 'N*m/rad')}:",
         f"tau_n = 2 pi sqrt(J/K_III+) = {quantity(tau_n * 1e3, 'ms')} (Krak 2016, Section 2, objective 2).",
         "excitation.initial_torque: the design's nominal operating point, the middle of the operating stage",
         f"theta_o = (Theta_II+ + Theta_III+)/2 = {_deg(design.theta_o)} on the loading branch, "
@@ -129,8 +130,8 @@ def step_case_document(case, design) -> tuple[dict, str]:
         "'designcalc report' of this file shows the rig sizing and the step response in one report.",
         ("[damping], [simulation], [friction] and the ramp time are those of the sizing case." if step else
          f"[damping]: zeta = {DAMPING_RATIO} (Krak 2016, Section 6); [simulation]: {PERIODS_PER_RECORD} natural periods\n"
-         f"sampled {SAMPLES_PER_PERIOD} times per period (Krak 2016, Sections 4 and 6); ramp {quantity(ramp * 1e3, 'ms')} "
-         "(Krak 2016, Fig. 2c)."),
+         f"sampled {SAMPLES_PER_PERIOD} times per period (Krak 2016, Sections 4 and 6); "
+         f"ramp {quantity(ramp * 1e3, 'ms')} (Krak 2016, Fig. 2c)."),
         f"Values are SI, written with their units and rounded to {SIGNIFICANT_DIGITS} significant digits.",
     ])
     return doc, header
