@@ -11,8 +11,8 @@ compiled by ``numba.njit(cache=True, nogil=True)``, with identical arithmetic (t
 * When a kernel has spent :data:`WARM_SECONDS` in Python (:data:`WARM_SECONDS_LOADED` once numba
   is imported), numba is imported and the kernel is promoted if its compiled code is in numba's
   on-disk cache (loading is cheap). With a cold cache
-  it stays Python until :data:`COLD_SECONDS`, then it is compiled (a one-line notice on a
-  terminal, :func:`notice`) and runs compiled for the rest of the process, and for every later
+  it stays Python until :data:`COLD_SECONDS`, then it is compiled (a one-line notice on
+  stderr, :func:`notice`) and runs compiled for the rest of the process, and for every later
   process from the cache. Sweeps, fits and diagnoses, which call a kernel thousands of times,
   promote within their first points.
 * ``@njit(parallel=True)`` kernels, and those given ``eager=True``, do all their work in one call
@@ -87,11 +87,12 @@ def _load_numba():
 
 
 def notice(stream=None) -> None:
-    """Say once per process, on a terminal only, that kernels are being compiled (a cold cache
-    after an install or an update: 15-30 s that would otherwise look like a hang)."""
+    """Say once per process, in one line on stderr (on a terminal or not: a log file of a long run
+    shows it too), that kernels are being compiled (a cold cache after an install or an update:
+    15-30 s that would otherwise look like a hang)."""
     global _noticed
     stream = sys.stderr if stream is None else stream
-    if _noticed or not getattr(stream, "isatty", lambda: False)():
+    if _noticed:
         return
     _noticed = True
     print("designcalc: compiling the numerical kernels for this installation (once, 15-30 s) ...",

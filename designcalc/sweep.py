@@ -44,6 +44,7 @@ from typing import Any, Iterable, Iterator
 
 from .app import case_from_document, has_batch, sweep_rows
 from .app.analyses import DEFAULT_ANALYSIS, sweep_units
+from .app.progress import Progress as _Progress
 from .errors import InputError
 from .files.fields import si_unit, walk_fields
 from .files.output_units import ascii_unit, with_units
@@ -58,6 +59,9 @@ OUTPUTS = ("sweep.xlsx", "sweep.csv", MANIFEST, POINTS, "sweep.lock")
 #: (``--max-points``); MAX_POINTS is the hard limit (a spreadsheet holds 1,048,576 rows)
 DEFAULT_MAX_POINTS = 100_000
 MAX_POINTS = 1_000_000
+#: the main metric of each model kind, whose range over the points the command line prints
+#: (``NAME.*``: the first column of that map, e.g. the first coupling's largest torque)
+MAIN_METRIC = {"sdof-step": "t_ss_ni_s", "chain": "torque_max.*", "runup-sdof": "Emax", "rig-sizing": "natural_period"}
 
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
@@ -473,47 +477,30 @@ def load_points(out_dir: str | Path):
 
 # ------------------------------------------------------------------------------ progress
 class Progress:
-    """A tqdm bar on a terminal; otherwise a line at start, about every 25 % and at the end."""
+    """The progress of the points (:class:`designcalc.app.progress.Progress`): a tqdm bar on a
+    terminal; otherwise a plain line at the start, every few seconds and at the end, with the
+    number of failed points."""
 
     def __init__(self, total: int, initial: int, stream=None, interactive: bool | None = None,
                  label: str = "sweep", unit: str = "point"):
-        self.stream = stream if stream is not None else sys.stderr
-        self.label, self.unit = label, unit
         self.total, self.done, self.failed = total, initial, 0
-        self.t0 = time.monotonic()
-        if interactive is None:
-            interactive = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.bar = None
-        if interactive:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=initial, unit=unit, file=self.stream, dynamic_ncols=True)
+        self.display = _Progress(label, unit, stream, interactive, detail=lambda: f"{self.failed} failed")
+        if self.display.interactive:
+            self.display(initial, total, f"failed={self.failed}")
         else:
-            self._next = 0
-            self._log()
-
-    def _log(self) -> None:
-        pct = 100.0 * self.done / self.total if self.total else 100.0
-        self.stream.write(f"{self.label}: {self.done}/{self.total} {self.unit}s ({pct:.0f} %), {self.failed} failed, "
-                          f"{time.monotonic() - self.t0:.0f} s\n")
-        self.stream.flush()
-        self._next = min(self.total, self.done + max(1, math.ceil(self.total / 4)))
+            self.display(initial, total)
+            self.display.line()
 
     def update(self, row: dict) -> None:
         self.done += 1
         if row.get("status") != "ok":
             self.failed += 1
-        if self.bar is not None:
-            self.bar.update(1)
-            self.bar.set_postfix(failed=self.failed, refresh=False)
-        elif self.done >= self._next and self.done < self.total:
-            self._log()
+        self.display(self.done, self.total, f"failed={self.failed}")
 
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-        else:
-            self._log()
+        if not self.display.interactive:
+            self.display.line()
+        self.display.close()
 
 
 # ------------------------------------------------------------------------------ executors
@@ -683,6 +670,9 @@ class SweepSummary:
     n_failed: int
     xlsx: Path
     csv: Path
+    #: the main metric of the model over the points that have it (:data:`MAIN_METRIC`):
+    #: ``(column, lowest, highest, unit, points with a value)``, None when no point has it
+    main_range: tuple | None = None
 
 
 def run_and_store(base_doc: dict, todo, model: str, jobs, dask_scheduler, total: int, n_from_disk: int,
@@ -793,10 +783,10 @@ def _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progre
     jobs = jobs or (None if dask_scheduler else os.cpu_count() or 1)
     computed = run_and_store(base_doc, todo, case.info.model, jobs, dask_scheduler, n, n_from_disk, ppath,
                              Progress(n, n_from_disk, stream, progress))
-    xlsx, csv_path, failed = write_outputs(case, varies, out_dir, manifest,
+    xlsx, csv_path, failed, main_range = write_outputs(case, varies, out_dir, manifest,
                                            executor=_executor_text(jobs, dask_scheduler, n_from_disk >= n),
                                            n_from_disk=n_from_disk, command=command)
-    return SweepSummary(n, n_from_disk, computed, failed, xlsx, csv_path)
+    return SweepSummary(n, n_from_disk, computed, failed, xlsx, csv_path, main_range)
 
 
 def _executor_text(jobs, dask_scheduler, nothing_to_do) -> str:
@@ -871,14 +861,29 @@ def _cell(value):
     return value
 
 
+def main_column(model: str, columns: list[str]) -> str | None:
+    """The column of the model's main metric (:data:`MAIN_METRIC`; a pattern ``NAME.*`` takes the
+    first such column), None when the sweep has none."""
+    pattern = MAIN_METRIC.get(model)
+    if pattern is None:
+        return None
+    if pattern.endswith(".*"):
+        return next((c for c in columns if c.startswith(pattern[:-1])), None)
+    return pattern if pattern in columns else None
+
+
 def write_outputs(case, varies, out_dir: Path, manifest: dict, executor: str,
-                  n_from_disk: int, command: str | None = None) -> tuple[Path, Path, int]:
-    """Write ``sweep.csv`` and ``sweep.xlsx`` atomically, streaming rows from the JSONL file."""
+                  n_from_disk: int, command: str | None = None) -> tuple[Path, Path, int, tuple | None]:
+    """Write ``sweep.csv`` and ``sweep.xlsx`` atomically, streaming rows from the JSONL file;
+    returns their paths, the number of failed points and the range of the main metric
+    (:attr:`SweepSummary.main_range`)."""
     from openpyxl import Workbook
 
     ppath = out_dir / POINTS
     names, offsets = _index_points(ppath) if ppath.exists() else ([], [])
     columns = ordered_columns(names, [v.path for v in varies])
+    main = main_column(case.info.model, columns)
+    seen: list[float] = []
     head = headers(columns, manifest["units"]["inputs"], manifest["units"]["metrics"])
     failed = 0
     xlsx_target, csv_target = out_dir / "sweep.xlsx", out_dir / "sweep.csv"
@@ -899,6 +904,8 @@ def write_outputs(case, varies, out_dir: Path, manifest: dict, executor: str,
             for row in _iter_rows(ppath, offsets):
                 if row.get("status") != "ok":
                     failed += 1
+                if main is not None and isinstance(row.get(main), (int, float)) and math.isfinite(row[main]):
+                    seen.append(float(row[main]))
                 values = [_cell(row.get(c)) for c in columns]
                 ws.append(values)
                 cells = ["" if v is None else (repr(v) if isinstance(v, float) else v) for v in values]
@@ -926,7 +933,9 @@ def write_outputs(case, varies, out_dir: Path, manifest: dict, executor: str,
         for tmp in (tmp_csv, tmp_xlsx):
             if tmp.exists():
                 tmp.unlink()
-    return xlsx_target, csv_target, failed
+    main_range = None if not seen else (main, min(seen), max(seen), column_unit(main, manifest["units"]["metrics"]),
+                                        len(seen))
+    return xlsx_target, csv_target, failed, main_range
 
 
 #: the atomic-file helpers by public names (other verbs that write big outputs row by row)

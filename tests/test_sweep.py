@@ -203,8 +203,9 @@ def test_progress_log_is_a_few_lines():
         bar.update({"status": "ok"})
     bar.close()
     lines = stream.getvalue().splitlines()
-    assert 3 <= len(lines) <= 6
-    assert lines[-1].startswith("sweep: 200/200 points (100 %)")
+    assert 2 <= len(lines) <= 6  # the start, the end and at most one line every few seconds
+    assert lines[0].startswith("designcalc: sweep: 0/200 points (0 %), 0 failed")
+    assert lines[-1].startswith("designcalc: sweep: 200/200 points (100 %), 0 failed")
 
 
 def test_cli_sweep_and_bad_input(short_case, tmp_path, capsys):

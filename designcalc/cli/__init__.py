@@ -14,6 +14,7 @@ import sys
 
 import typer
 
+from ..app.progress import Progress
 from ..errors import DesignCalcError
 
 def _value_display(self, ctx) -> str | None:
@@ -71,37 +72,13 @@ def fail(message: str) -> None:
     raise SystemExit(2)
 
 
-class ProgressBar:
-    """A tqdm bar on stderr for long work, on a terminal only (silent in CI, in tests and when
-    piped). Call it as ``bar(done, total, label)``: the bar appears at the first call, its total
-    follows ``total`` (work whose extent is known stage by stage), ``label`` is shown after it.
-    ``close()`` removes it."""
+class ProgressBar(Progress):
+    """The progress of a verb's long work on stderr (:class:`designcalc.app.progress.Progress`): a
+    tqdm bar on a terminal; off a terminal a plain line every few seconds (``designcalc: diagnose:
+    3/12 fits (25 %), 41 s``). Call it as ``bar(done, total, label)``; ``close()`` ends it."""
 
     def __init__(self, what: str, unit: str, stream=None):
-        self.what, self.unit = what, unit
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._bar = None
-
-    def __call__(self, done: int, total: int, label: str | None = None) -> None:
-        if not self.enabled:
-            return
-        if self._bar is None:
-            from tqdm import tqdm
-
-            self._bar = tqdm(total=total, desc=self.what, unit=self.unit, file=self.stream,
-                             dynamic_ncols=True, leave=False)
-        if self._bar.total != total:
-            self._bar.total = total
-        self._bar.update(done - self._bar.n)
-        if label:
-            self._bar.set_postfix_str(label, refresh=False)
-        self._bar.refresh()
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
+        super().__init__(what, unit, stream)
 
 
 def _one_line(text: str) -> str:

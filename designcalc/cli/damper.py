@@ -16,7 +16,7 @@ from pathlib import Path
 import typer
 
 from ..errors import InputError
-from . import app
+from . import app, headline
 
 FIT_OUTPUTS = ("damper.toml", "damper_fit.json", "damper_fit.svg")
 PLOT_OUTPUTS = ("damper.svg",)
@@ -70,6 +70,7 @@ def fit(
     clear = "" if f.clearance is None else ", clearance found"
     typer.echo(f"{loop_file.name}: {f.n_stages} stages ({'BIC' if f.requested is None else 'requested'}){clear}, "
                f"residual RMS {f.residual_rms:.3g} N*m -> {out_dir}")
+    headline.echo(headline.damper_fit(result))
 
 
 @damper_app.command("plot")
@@ -91,3 +92,4 @@ def plot(
     out_dir = prepare_output_dir(out, [case_file], PLOT_OUTPUTS)
     atomic_write_bytes(out_dir / "damper.svg", svg)
     typer.echo(f"{case.id}: {len(dampers)} clutch damper{'s' if len(dampers) > 1 else ''} -> {out_dir / 'damper.svg'}")
+    headline.echo(headline.damper_plot(dampers))

@@ -17,7 +17,7 @@ from typing import List, Optional
 import typer
 
 from ..errors import InputError
-from . import ProgressBar, app
+from . import ProgressBar, app, headline
 
 OUTPUTS = ("diagnosis.json", "diagnosis.html", "extended_case.toml")
 
@@ -131,6 +131,7 @@ def diagnose(
                + f", gain = {doc['gain']:.2f}, noise = {doc['noise']['level']:.3g} {doc['noise']['unit']} -> {out_dir}")
     for entry in doc.get("per_record", []):
         typer.echo(f"  {record_line(entry)}")
+    headline.echo(headline.diagnose(doc))
 
 
 def _diagnose_metrics(case_file: Path, metrics_file: Path, out: Path, seed: int) -> None:
@@ -161,3 +162,4 @@ def _diagnose_metrics(case_file: Path, metrics_file: Path, out: Path, seed: int)
     doc = d.document
     typer.echo(f"{case.id}: causes = {' + '.join(doc['causes']) or 'none'}, gain = {doc['gain']:.2f} on the "
                f"held-out metrics, verdict = {doc['verdict']} -> {out_dir}")
+    headline.echo(headline.diagnose_metrics(doc))

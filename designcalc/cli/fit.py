@@ -17,7 +17,7 @@ from pathlib import Path
 import typer
 
 from ..errors import InputError
-from . import ProgressBar, app
+from . import ProgressBar, app, headline
 
 
 @app.command()
@@ -50,7 +50,7 @@ def fit(
     bar = ProgressBar("fit", "generation")
     try:
         result = fit_file(case, targets, seed=seed, jobs=jobs, dask_scheduler=dask_scheduler, spec=spec,
-                          progress=lambda k, best: bar(k, spec.generations, f"objective={best:.3g}"))
+                          progress=lambda k, best: bar(k, spec.generations, f"objective {best:.3g}"))
     finally:
         bar.close()
     fit_json = json_text(result.document, "fit")
@@ -60,6 +60,7 @@ def fit(
     n_met = sum(t["met"] for t in doc["targets"].values())
     typer.echo(f"{case.id}: status = {doc['status']}, {n_met} of {len(doc['targets'])} targets met, "
                f"chi2 = {doc['chi2']:.3g}, {doc['convergence']['evaluations']} evaluations -> {out_dir}")
+    headline.echo(headline.fit(doc))
     if doc["status"] == "infeasible":  # like 'size': the outputs are written, the limits are refused
         t = next(t for t in result.result.spec.targets if t.is_limit and not doc["targets"][t.name]["met"])
         key = "max" if t.maximum is not None else "min"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from . import app
+from . import app, headline
 
 OUTPUTS = ("modal.json",)
 
@@ -26,5 +26,5 @@ def modal(
     out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
     result = run(case, "modal")
     write_json(out_dir / "modal.json", result.metrics, result.OUTPUT)
-    summary = result.summary().split("\n", 1)
-    typer.echo(f"{case.id}: {summary[0]} -> {out_dir / 'modal.json'}" + ("\n" + summary[1] if len(summary) > 1 else ""))
+    typer.echo(f"{case.id}: {result.summary().splitlines()[0]} -> {out_dir / 'modal.json'}")
+    headline.echo(headline.modal(result))

@@ -9,7 +9,7 @@ from typing import List, Optional
 import typer
 
 from ..errors import InputError
-from . import ProgressBar, app
+from . import ProgressBar, app, headline
 
 
 def read_fit(fit_dir: Path) -> dict:
@@ -117,7 +117,7 @@ def report(
     Example: designcalc report cases/krak2016-single.toml --out out/report-krak2016-single"""
     from ..app import load_case
     from ..files.outputs import prepare_output_dir
-    from ..report import REPORT_FILES, write_report
+    from ..report import REPORT_FILES, ReportContext, write_report
 
     case = load_case(case_file)
     files = list(measured or []) + list(more or [])
@@ -145,8 +145,10 @@ def report(
         options["measured_metrics"] = list(measured_metrics)
     out_dir = prepare_output_dir(out, [case_file, *files, *(measured_metrics or [])], REPORT_FILES)
     bar = ProgressBar("report", "step")
+    context = ReportContext(case, options=dict(options))
     try:
-        html, pdf = write_report(case, out_dir, options, progress=bar)
+        html, pdf = write_report(case, out_dir, options, progress=bar, context=context)
     finally:
         bar.close()
     typer.echo(f"{case.id}: {html} ({html.stat().st_size // 1024} KiB), {pdf} ({pdf.stat().st_size // 1024} KiB)")
+    headline.echo(headline.report(case, context.results()))

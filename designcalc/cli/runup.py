@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from . import app
+from . import ProgressBar, app, headline
 
 OUTPUTS = ("runup.json", "timeseries.csv")
 
@@ -44,9 +44,11 @@ def runup(
     if (refused := ANALYSES["runup"].refusal(case)) is not None:
         raise refused  # before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
-    result = run(case, "runup", method=method)
+    with ProgressBar("runup", "run"):  # a first run-up compiles its kernels: a line every few seconds
+        result = run(case, "runup", method=method)
     write_texts(out_dir, {"timeseries.csv": csv_text(result.to_dataframe(), result.CSV_OUTPUTS["timeseries"]),
                           "runup.json": json_text(result.metrics, result.OUTPUT)})
     for w in result.warnings:
         typer.echo(f"warning: {w}", err=True)
     typer.echo(f"{case.id}: {result.summary()} -> {out_dir}")
+    headline.echo(headline.runup(result))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import typer
 
-from . import app
+from . import ProgressBar, app, headline
 
 OUTPUTS = ("timeseries.csv", "metrics.json", "events.csv")
 
@@ -42,7 +42,8 @@ def simulate(
     case = load_case(case_file)
     check_method(case, method)  # refused before the output directory is touched
     out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
-    result = run(case, "simulate", method=method)
+    with ProgressBar("simulate", "run"):  # a line every few seconds off a terminal
+        result = run(case, "simulate", method=method)
     write_texts(out_dir, {
         "timeseries.csv": csv_text(result.to_dataframe(), result.CSV_OUTPUTS["timeseries"]),
         "events.csv": csv_text(result.events_dataframe(), result.CSV_OUTPUTS["events"]),
@@ -51,3 +52,4 @@ def simulate(
         typer.echo("note: --method exact on a chain is the matrix-exponential fast path: no energy balance "
                    "(energy_* metrics are null); --method reference keeps it", err=True)
     typer.echo(f"{case.id}: {result.summary()} -> {out_dir}")
+    headline.echo(headline.simulate(result))

@@ -17,7 +17,7 @@ from pathlib import Path
 import typer
 
 from ..errors import InputError
-from . import app
+from . import ProgressBar, app, headline
 
 OUTPUTS = ("sizing.json", "sizing_grid.csv")
 STEP_CASE = "step_case.toml"
@@ -69,7 +69,8 @@ def size(
         raise InputError("case.model", case.info.model, "'size' needs a case with model = \"rig-sizing\", or an "
                          "\"sdof-step\" case with a [rig] table")
     out_dir = prepare_output_dir(out, [case_file], OUTPUTS + (STEP_CASE,))
-    result = run(case, "size")
+    with ProgressBar("size", "run"):
+        result = run(case, "size")
     design = result.output
     text = None
     if write_case and design.feasible:  # validated before anything is written
@@ -84,6 +85,7 @@ def size(
     if text is None:  # a step case of an earlier run would not be this design's
         remove_stale(out_dir / STEP_CASE)
     if not design.feasible:
+        headline.echo(headline.size(result.metrics))  # the checks that fail, before the refusal
         field = _conflict_field(design)
         raise InputError(field, lookup(case.document, parse_loc(field)),
                          f"the rig requirements cannot all be met: {design.infeasibility['message']} "
@@ -92,3 +94,4 @@ def size(
     typer.echo(f"{case.id}: {result.summary()} -> {out_dir}")
     if text is not None:
         typer.echo(f"step case of the designed rig: {out_dir / STEP_CASE} (designcalc simulate or report)")
+    headline.echo(headline.size(result.metrics))

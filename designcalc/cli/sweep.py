@@ -11,7 +11,7 @@ import typer
 from ..app import load_case
 from ..errors import InputError
 from ..files.outputs import prepare_output_dir
-from . import app
+from . import app, headline
 
 
 @app.command()
@@ -48,3 +48,4 @@ def sweep(
         raise SystemExit(130) from None
     typer.echo(f"{case.id}: {summary.n_points} points ({summary.n_from_disk} from disk, "
                f"{summary.n_computed} computed, {summary.n_failed} failed) -> {summary.xlsx}, {summary.csv}")
+    headline.echo(headline.sweep(summary))

@@ -12,7 +12,7 @@ import typer
 from ..app import load_case
 from ..errors import InputError
 from ..files.outputs import prepare_output_dir
-from . import app
+from . import app, headline
 
 
 @app.command()
@@ -76,3 +76,6 @@ def uncertainty(
                        f"{100 * tr.mass:.3g} % of the normal's mass")
     typer.echo(f"{case.id}: {s.n_rows} runs ({s.n_from_disk} from disk, {s.n_computed} computed, "
                f"{s.n_failed} failed) -> {s.csv}, {s.parquet}, {s.summary}")
+    import json
+
+    headline.echo(headline.uncertainty(json.loads(s.summary.read_text(encoding="utf-8"))))

@@ -47,6 +47,12 @@ ROBUSTNESS_STEP = 0.05
 #: relative finite-difference step of the Jacobian
 JACOBIAN_STEP = 0.01
 
+#: each ``status`` in words (the fit section of the report and the command line's headline)
+STATUS_TEXT = {"met": "every target is met",
+               "not_met": "every limit is met, but some value targets are outside their tolerance",
+               "infeasible": "some limits are NOT met: the limits cannot all be met within the bounds of the free "
+                             "parameters"}
+
 
 @dataclass(frozen=True)
 class Conflict:

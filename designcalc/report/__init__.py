@@ -25,11 +25,13 @@ from .sections.inputs import inputs_section, title_block
 REPORT_FILES = ("report.html", "report.pdf")
 
 
-def report_document(case, options: dict | None = None, progress=None) -> dict:
+def report_document(case, options: dict | None = None, progress=None, context: ReportContext | None = None) -> dict:
     """Everything the template needs, computed (the templates only format). ``options`` are the
     report options (``measured``: measured runs for the diagnosis section); ``progress(done,
-    total, label)`` is called as each section is built."""
-    ctx = ReportContext(case, options=dict(options or {}))
+    total, label)`` is called as each section is built; ``context``, a :class:`ReportContext` of
+    the case, keeps the results the sections computed for the caller (the command line's
+    headline: :meth:`ReportContext.results`)."""
+    ctx = context if context is not None else ReportContext(case, options=dict(options or {}))
     sections = [inputs_section(case)] + build_sections(ctx, progress)
     refs = []
     for s in sections:
@@ -37,9 +39,10 @@ def report_document(case, options: dict | None = None, progress=None) -> dict:
     return {"title": title_block(case), "sections": sections, "references": resolve(refs)}
 
 
-def render_html(case, options: dict | None = None, progress=None) -> str:
-    """The report of ``case`` as one self-contained HTML document (str)."""
-    return environment().get_template("report.html.j2").render(**report_document(case, options, progress))
+def render_html(case, options: dict | None = None, progress=None, context: ReportContext | None = None) -> str:
+    """The report of ``case`` as one self-contained HTML document (str); ``context`` as for
+    :func:`report_document`."""
+    return environment().get_template("report.html.j2").render(**report_document(case, options, progress, context))
 
 
 def html_to_pdf(html: str) -> bytes:
@@ -78,9 +81,11 @@ def metrics_diagnosis_page(diagnosis) -> str:
         title=title_block(diagnosis.case), sections=[section], references=resolve(section.references))
 
 
-def write_report(case, out_dir: str | Path, options: dict | None = None, progress=None) -> tuple[Path, Path]:
+def write_report(case, out_dir: str | Path, options: dict | None = None, progress=None,
+                 context: ReportContext | None = None) -> tuple[Path, Path]:
     """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically);
-    ``progress(done, total, label)`` as each section is built and before the PDF layout."""
+    ``progress(done, total, label)`` as each section is built and before the PDF layout;
+    ``context`` as for :func:`report_document`."""
     from ..files.outputs import atomic_write_bytes, atomic_write_text
 
     out_dir = Path(out_dir)
@@ -90,7 +95,7 @@ def write_report(case, out_dir: str | Path, options: dict | None = None, progres
         if progress is not None:
             progress(done, steps, label)
 
-    html = render_html(case, options, step)
+    html = render_html(case, options, step, context)
     step(len(SECTIONS), steps, "PDF layout")
     pdf = html_to_pdf(html)
     step(steps, steps, "done")

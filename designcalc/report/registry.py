@@ -60,6 +60,11 @@ class ReportContext:
 
         return self.cached(f"result:{analysis}", lambda: run(self.case, analysis))
 
+    def results(self) -> dict:
+        """``{analysis: Result}`` of the analyses the sections computed so far."""
+        return {key.split(":", 1)[1]: value for key, value in self.cache.items()
+                if key.startswith("result:") and key != "result:None"}
+
     def diagnosis(self):
         """The diagnosis of the case against the measured runs of the ``measured`` option
         (:func:`designcalc.app.diagnose.diagnose_case`), computed once per report."""

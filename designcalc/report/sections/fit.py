@@ -5,6 +5,7 @@ document of ``designcalc fit`` (:mod:`designcalc.fit.solve`); the template only 
 
 from __future__ import annotations
 
+from ...fit.solve import STATUS_TEXT
 from ..blocks import Column, Paragraph, Section, Table
 from ..figures import figure_block, pyplot
 
@@ -31,10 +32,7 @@ def fit_section(doc: dict) -> Section:
     """The section from a ``fit.json`` document."""
     targets, params = doc["targets"], doc["parameters"]
     n_met = sum(t["met"] for t in targets.values())
-    status = {"met": "every target is met",
-              "not_met": "every limit is met, but some value targets are outside their tolerance",
-              "infeasible": "some limits are NOT met: the limits cannot all be met within the bounds of the free "
-                            "parameters"}[doc["status"]]
+    status = STATUS_TEXT[doc["status"]]
     blocks: list = [Paragraph(
         f"The fit of {len(params)} free parameter(s) to {len(targets)} target(s) ({doc['targets_file']}): "
         f"{status} ({n_met} of {len(targets)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
