@@ -79,26 +79,20 @@ def test_output_never_overwrites_the_input(tmp_path):
     assert case.read_bytes() == before
 
 
-def test_compile_notice_once_and_only_on_a_terminal(monkeypatch):
+def test_compile_notice_once_also_off_a_terminal(monkeypatch):
     import io
 
     from designcalc import _jit
 
-    class Terminal(io.StringIO):
-        def isatty(self):
-            return True
-
     monkeypatch.setattr(_jit, "_noticed", False)
-    quiet = io.StringIO()
-    _jit.notice(quiet)  # not a terminal (CI, pipes, tests): silent
-    assert quiet.getvalue() == ""
-    term = Terminal()
-    _jit.notice(term)
-    _jit.notice(term)  # once per process
-    assert term.getvalue().count("\n") == 1 and "compiling the numerical kernels" in term.getvalue()
+    piped = io.StringIO()
+    _jit.notice(piped)  # not a terminal (CI, a log file): one line all the same
+    _jit.notice(piped)  # once per process
+    assert piped.getvalue().count("\n") == 1 and "compiling the numerical kernels" in piped.getvalue()
+    assert "\r" not in piped.getvalue() and "\x1b" not in piped.getvalue()
 
 
-def test_progress_bar_only_on_a_terminal():
+def test_progress_bar_plain_lines_off_a_terminal(monkeypatch):
     import io
 
     from designcalc.cli import ProgressBar
@@ -107,11 +101,12 @@ def test_progress_bar_only_on_a_terminal():
         def isatty(self):
             return True
 
+    monkeypatch.setenv("DESIGNCALC_PROGRESS_SECONDS", "0")  # a line at every update
     piped = io.StringIO()
     bar = ProgressBar("report", "step", piped)
     bar(1, 3, "step")
     bar.close()
-    assert piped.getvalue() == ""  # CI, pipes, tests: silent
+    assert piped.getvalue() == "designcalc: report: 1/3 steps (33 %), 0 s\n"  # CI, pipes, log files
     term = Terminal()
     bar = ProgressBar("diagnose", "fit", term)
     for k in range(4):

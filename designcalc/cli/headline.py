@@ -296,7 +296,7 @@ def fit(document: dict) -> list[str]:
     for t in missed[:3]:
         residual = t.get("residual")
         lines.append(f"not met: {_target_label(t)} {quantity(t['achieved'], t.get('unit'))} against {_goal(t)}"
-                     + (f" ({abs(residual):.2g} σ off)" if residual is not None and math.isfinite(residual) else ""))
+                     + (f" ({number(abs(residual), 2)} σ off)" if residual is not None and math.isfinite(residual) else ""))
     if len(missed) > 3:
         lines.append(f"and {len(missed) - 3} more targets not met (fit.json)")
     for c in (document.get("conflicts") or [])[:1]:
@@ -370,9 +370,10 @@ def damper_fit(result) -> list[str]:
 
 def damper_plot(dampers) -> list[str]:
     """The headline of ``designcalc damper plot``: each damper's clearance and the range of its
-    stage stiffnesses (``dampers``: (label, ClutchDamper) pairs)."""
+    stage stiffnesses, its angle and torque range and its hysteresis (``dampers``: (label,
+    ClutchDamper) pairs)."""
     lines = []
-    for label, d in dampers[:6]:
+    for label, d in dampers[:3]:
         stages = [s for s in d.stages if s.number and not s.preload and math.isfinite(s.stiffness)]
         clear = d.clearance
         text = f"clutch {label}: {len(stages)} stages"
@@ -382,6 +383,10 @@ def damper_plot(dampers) -> list[str]:
         text += (f", clearance {quantity(clear[0], 'rad')} to {quantity(clear[1], 'rad')}" if clear
                  else ", no clearance")
         lines.append(text)
+        x, y, h = d.elastic_angles, d.elastic_torques, d.hysteresis_torques
+        lines.append(f"  elastic torque T_K {quantity(float(y[0]), 'N*m')} at {quantity(float(x[0]), 'rad')} to "
+                     f"{quantity(float(y[-1]), 'N*m')} at {quantity(float(x[-1]), 'rad')}; hysteresis H "
+                     f"{quantity(float(h.min()), 'N*m')} to {quantity(float(h.max()), 'N*m')}")
     return lines
 
 

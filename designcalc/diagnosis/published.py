@@ -55,6 +55,7 @@ from ..sdof.model import SdofStepModel
 from ..sdof.response import run_step_response
 from . import mechanisms as mech
 from .core import BIC_THRESHOLD, HOLDOUT_THRESHOLD
+from .residuals import EXPLAINED, PARTIALLY_EXPLAINED
 
 MAX_MECHANISMS = 2
 #: residual [σ] of a metric the model does not produce (regime never reached, too few periods)
@@ -368,6 +369,16 @@ def _rms(chi2: float, n: int) -> float | None:
     return math.sqrt(chi2 / n) if n else None
 
 
+def metrics_verdict(named: bool, missed: bool) -> str:
+    """The verdict of a diagnosis from published metrics: with a cause named (``named``),
+    ``"explained"`` when the final model meets every metric within 2σ, else ``"partially
+    explained"`` (the words of the record diagnosis, :data:`.residuals.PARTIALLY_EXPLAINED`);
+    without one, ``"baseline"`` when the case already meets them, else ``"unexplained"``."""
+    if not named:
+        return "unexplained" if missed else "baseline"
+    return PARTIALLY_EXPLAINED if missed else EXPLAINED
+
+
 def document(d: MetricDiagnosis) -> dict:
     """The ``diagnosis.json`` document of a metric diagnosis (keys of the record diagnosis where they
     mean the same: ``cause``, ``causes``, ``parameters``, ``gain``, ``verdict``, ``unexplained``,
@@ -391,10 +402,7 @@ def document(d: MetricDiagnosis) -> dict:
                                             + ("not produced" if re_ is None else
                                                f"{abs(re_):.1f} sigma {'above' if re_ > 0 else 'below'} the measurement "
                                                f"({e:.4g} vs {t.value:.4g} ± {t.sigma:.2g})"))})
-    if d.accepted is None:
-        verdict = "unexplained" if unexplained else "baseline"
-    else:
-        verdict = "partly explained" if unexplained else "explained"
+    verdict = metrics_verdict(d.accepted is not None, bool(unexplained))
     best: dict[str, CandidateFit] = {}
     for f in d.fits:
         if f.label not in best or f.bic < best[f.label].bic:

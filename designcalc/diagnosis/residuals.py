@@ -160,6 +160,9 @@ from .mechanisms import hints
 
 ALPHA = 1e-3  # family-wise significance level of every test (Bonferroni within a kind)
 RMS_EXPLAINED = 1.3  # [-] residual RMS / σ at or below which the level is "at the noise"
+#: the verdicts (``diagnosis.json`` ``verdict``: an interface contract other tools read,
+#: docs/outputs.md); the diagnosis from published metrics uses the same words
+EXPLAINED, PARTIALLY_EXPLAINED, NOT_EXPLAINED = "explained", "partially explained", "not explained"
 PARTIAL_SHARE = 0.5  # [-] share of the baseline's excess mean square to remove for "partially"
 PROMINENCE = 4.0  # [-] a spectral peak stands 6 dB above the higher of its two bases
 MAX_OSCILLATIONS = 3  # distinct spectral peaks reported as oscillations
@@ -1038,11 +1041,11 @@ def removed_share(extended: ResidualAnalysis, baseline: ResidualAnalysis) -> flo
 def verdict(extended: ResidualAnalysis, baseline: ResidualAnalysis | None = None) -> str:
     """``"explained"``, ``"partially explained"`` or ``"not explained"`` (rule in the module Notes)."""
     if _explained(extended):
-        return "explained"
+        return EXPLAINED
     share = removed_share(extended, baseline) if baseline is not None else None
     if share is not None and share > PARTIAL_SHARE:
-        return "partially explained"
-    return "not explained"
+        return PARTIALLY_EXPLAINED
+    return NOT_EXPLAINED
 
 
 def _short(f: dict) -> str:
