@@ -192,6 +192,29 @@ def test_diagnose_headline(tmp_path):
 
 
 @pytest.mark.slow
+def test_diagnose_metrics_headline(tmp_path):
+    """Published metrics of a rig 5 % livelier than the case (as tests/output_samples.py makes them)."""
+    _designcalc(tmp_path, "simulate", CASES / "krak2016-single.toml", "--out", tmp_path / "sim")
+    doc = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    lines = ['[measurement]\nacceleration = "forward-difference"\n']
+    for k in range(1, 4):
+        v = 1.05 * doc["p2p_alpha_norm"][k - 1]
+        lines.append(f'[[target]]\nmetric = "p2p_alpha_norm"\nindex = {k}\nvalue = {v!r}\nsigma = {0.02 * v!r}\n'
+                     f'held_out = {"true" if k == 3 else "false"}\n')
+    lines.append(f'[[target]]\nmetric = "t_ss_ni"\nvalue = {0.9 * doc["t_ss_ni"]!r}\nsigma = 0.2\nheld_out = true\n')
+    metrics = tmp_path / "metrics.toml"
+    metrics.write_text("\n".join(lines))
+    stdout, _ = _designcalc(tmp_path, "diagnose", CASES / "krak2016-single.toml", "--measured-metrics", metrics,
+                            "--out", tmp_path / "out")
+    head = _headline(stdout, tmp_path / "out" / "diagnosis.json")
+    out = json.loads((tmp_path / "out" / "diagnosis.json").read_text())
+    assert head[0].startswith("cause: ")
+    assert any(line.startswith(f"verdict: {out['verdict']}; gain on the held-out metrics: ") for line in head)
+    if out["unexplained"]:
+        assert head[-1].startswith("missed by more than 2 σ: ") and "period 1" in head[-1]
+
+
+@pytest.mark.slow
 def test_report_headline_is_the_case_headline(tmp_path):
     stdout, _ = _designcalc(tmp_path, "report", CASES / "krak2016-single.toml", "--out", tmp_path / "out")
     head = _headline(stdout)

@@ -344,7 +344,7 @@ def diagnose_metrics(document: dict) -> list[str]:
     if missed:
         rows = {t["name"]: t for t in document.get("targets") or []}
         names = [(_target_label(rows[u["target"]]) if u["target"] in rows else u["target"]) for u in missed]
-        lines.append(f"missed by more than 2 σ: {', '.join(names[:4])}" + (f" and {len(names) - 4} more" if len(names) > 4 else ""))
+        lines.append(f"missed by more than 2 σ: {'; '.join(names[:4])}" + (f"; and {len(names) - 4} more" if len(names) > 4 else ""))
     return lines
 
 
