@@ -488,8 +488,9 @@ class Progress:
         if self.display.interactive:
             self.display(initial, total, f"failed={self.failed}")
         else:
-            self.display(initial, total)
+            self.display.done, self.display.total = initial, total
             self.display.line()
+            self.display.start()
 
     def update(self, row: dict) -> None:
         self.done += 1
@@ -498,7 +499,7 @@ class Progress:
         self.display(self.done, self.total, f"failed={self.failed}")
 
     def close(self) -> None:
-        if not self.display.interactive:
+        if not self.display.interactive and self.display.written != (self.done, self.total):
             self.display.line()
         self.display.close()
 

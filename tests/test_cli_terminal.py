@@ -127,7 +127,7 @@ def test_sweep_headline(tmp_path):
     stdout, _ = _designcalc(tmp_path, "sweep", CASES / "krak2016-single.toml", "--vary", "inertia.J=2.5:3.5:2",
                             "--out", tmp_path / "out", "--jobs", "1")
     head = _headline(stdout, tmp_path / "out" / "sweep.manifest.json")
-    assert head[0] == "rows: 2 (2 computed without error, 0 failed)"
+    assert head[0] == "rows: 2 (2 without error, 0 failed)"
     assert re.fullmatch(r"end of the single-sided impacts t\(SS→NI\): [\d.]+ s to [\d.]+ s over 2 points", head[1])
 
 

@@ -69,6 +69,7 @@ class Progress:
             interactive = bool(getattr(self.stream, "isatty", lambda: False)())
         self.interactive = interactive
         self.done, self.total = None, None
+        self.written = None  # (done, total) of the last plain line
         self.t0 = time.monotonic()
         self.every = interval()
         self._next = self.t0 + 0.4 * self.every
@@ -114,6 +115,7 @@ class Progress:
         with self._lock:
             self.stream.write(self.text() + "\n")
             self.stream.flush()
+            self.written = (self.done, self.total)
             self._next = time.monotonic() + self.every
 
     def _heartbeat(self) -> None:

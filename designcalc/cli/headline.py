@@ -194,7 +194,7 @@ def modal(result) -> list[str]:
 # ------------------------------------------------------------------------------ sweep, uncertainty
 def sweep(summary) -> list[str]:
     """The headline of ``designcalc sweep``: the rows and the range of the model's main metric."""
-    lines = [f"rows: {summary.n_points} ({summary.n_points - summary.n_failed} computed without error, "
+    lines = [f"rows: {summary.n_points} ({summary.n_points - summary.n_failed} without error, "
              f"{summary.n_failed} failed)"]
     if summary.main_range is not None:
         name, low, high, unit, n = summary.main_range
@@ -213,18 +213,17 @@ def uncertainty(document: dict) -> list[str]:
         lines.append(f"probability of {metric_label(lim['metric'])} {lim['op']} {quantity(lim['value'], unit)}: "
                      f"{_percent(lim['probability'])} of {lim['n']} runs"
                      + (f" ({_percent(lim['p_null'])} without the metric)" if lim.get("p_null") else ""))
-    sens = document.get("sensitivity") or {}
-    indices = sens.get("indices") or {}
-    metrics = [lim["metric"] for lim in document.get("limits") or []] or \
-        [m for m in ("t_ss_ni", "Emax", "natural_period") if m in indices][:1] or list(indices)[:1]
-    seen = set()
-    for metric in metrics:
-        if metric in seen or metric not in indices:
-            continue
-        seen.add(metric)
-        best = _largest(indices[metric], sens.get("method"))
-        if best is not None:
-            lines.append(f"largest sensitivity of {metric_label(metric)}: {parameter_label(best[0])}, {best[1]}")
+    from ..uncertainty.sensitivity import ranked_tolerances, strength
+
+    limited = list(dict.fromkeys(lim["metric"] for lim in document.get("limits") or []))
+    main = [m for m in ("t_ss_ni", "Emax", "natural_period") if m in document.get("metrics", {})][:1]
+    for metric in limited or main:
+        ranked = ranked_tolerances(document, metric)
+        if ranked and strength(ranked[0][1]) >= 0:
+            path, e = ranked[0]
+            index = (f"Sobol' total index S_T = {e['ST']:.2f}" if "ST" in e
+                     else f"Spearman rank correlation ρ = {e['rho']:+.2f}")
+            lines.append(f"largest sensitivity of {metric_label(metric)}: {parameter_label(path)}, {index}")
     return (lines or ["no limits given (--limit) and no sensitivities"])[:6]
 
 
@@ -234,23 +233,6 @@ def _metric_unit(metric: str, model: str) -> str:
     from ..sweep import column_unit
 
     return column_unit(metric, sweep_units(model))
-
-
-def _largest(indices: dict, method: str | None):
-    """(parameter, text) of the largest index of one metric: Spearman |ρ| or Sobol' total S_T."""
-    best = None
-    for path, v in indices.items():
-        if not isinstance(v, dict):
-            continue
-        if "rho" in v and v["rho"] is not None and math.isfinite(v["rho"]):
-            score, text = abs(v["rho"]), f"Spearman rank correlation ρ = {v['rho']:+.2f}"
-        elif v.get("ST") is not None and math.isfinite(v["ST"]):
-            score, text = v["ST"], f"Sobol' total index S_T = {v['ST']:.2f}"
-        else:
-            continue
-        if best is None or score > best[0]:
-            best = (score, path, text)
-    return None if best is None else (best[1], best[2])
 
 
 # ------------------------------------------------------------------------------ fit

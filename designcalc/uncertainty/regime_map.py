@@ -238,17 +238,10 @@ def default_parameters(summary: dict, metric: str = "t_ss_ni") -> tuple[str, str
     total Sobol' index ST, or the largest \\|ρ\\| (the rank correlations, also the Saltelli design's
     ``rank_fallback``); the first two tolerances when the metric has no sensitivity; None with
     fewer than two tolerances."""
+    from .sensitivity import ranked_tolerances
+
     paths = [t["path"] for t in summary["tolerances"]]
     if len(paths) < 2:
         return None
-    sens = summary.get("sensitivity", {})
-    ind = sens.get("indices", {}).get(metric) or sens.get("rank_fallback", {}).get(metric)
-
-    def strength(p):
-        e = (ind or {}).get(p) or {}
-        if "ST" in e:
-            return e["ST"] if e["ST"] is not None else -1.0
-        return abs(e["rho"]) if e.get("rho") is not None else -1.0
-
-    ranked = sorted(paths, key=lambda p: -strength(p)) if ind else paths
+    ranked = [p for p, _ in ranked_tolerances(summary, metric)] or paths
     return ranked[0], ranked[1]

@@ -133,3 +133,24 @@ def rank_correlations(x: np.ndarray, y: np.ndarray, names: list[str], conf_level
         out[name] = {"rho": rho, "rho_low": min(rho, math.tanh(math.atanh(r) - half)),
                      "rho_high": max(rho, math.tanh(math.atanh(r) + half)), "p_value": float(p)}
     return out
+
+
+def strength(entry: dict | None) -> float:
+    """How strongly a metric depends on one tolerance, from its ``summary.json`` sensitivity entry:
+    the total Sobol' index ST, else \|ρ\| of the rank correlation; -1 when there is none."""
+    e = entry or {}
+    if "ST" in e:
+        return e["ST"] if e["ST"] is not None else -1.0
+    return abs(e["rho"]) if e.get("rho") is not None else -1.0
+
+
+def ranked_tolerances(summary: dict, metric: str) -> list[tuple[str, dict]]:
+    """(path, sensitivity entry) of the tolerances of ``summary.json``, the one ``metric`` is most
+    sensitive to first (:func:`strength`; the Saltelli design's ``rank_fallback`` when it has no
+    Sobol' indices for the metric); [] when the metric has no sensitivity."""
+    sens = summary.get("sensitivity", {})
+    ind = sens.get("indices", {}).get(metric) or sens.get("rank_fallback", {}).get(metric)
+    if not ind:
+        return []
+    paths = [t["path"] for t in summary["tolerances"]]
+    return sorted(((p, ind.get(p) or {}) for p in paths), key=lambda pe: -strength(pe[1]))
