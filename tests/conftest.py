@@ -1,8 +1,10 @@
 import math
+import os
 from pathlib import Path
 
 import pytest
 
+from designcalc import _jit
 from designcalc.elements.damper import ClutchDamper
 from designcalc.elements.excitation import TorqueTable
 from designcalc.sdof.model import SdofStepModel
@@ -10,6 +12,13 @@ from designcalc.sdof.model import SdofStepModel
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "cases"
 DEG = math.pi / 180
+
+# Off a terminal the verbs write progress lines every few seconds and the compile notice on stderr
+# (issue 26); tests that count the stderr lines of a refusal after a long run would see them on a
+# slow or cold machine. Both are off here (the processes the tests start inherit the interval) and
+# on in the tests of them (tests/test_cli_terminal.py, tests/test_cli.py set them).
+os.environ.setdefault("DESIGNCALC_PROGRESS_SECONDS", "3600")
+_jit._noticed = True
 
 
 def shipped_cases():
