@@ -112,9 +112,22 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``designcalc`` console script; returns the exit code."""
     import os
 
+    from .usage import click_exceptions, usage_error_line
+
     _register_verbs()
+    args = list(sys.argv[1:] if argv is None else argv)
     try:
-        app(args=argv, prog_name="designcalc")  # standalone mode: ends with SystemExit
+        # not standalone: the parser's errors come here as exceptions, to be printed in one line
+        code = app(args=args, prog_name="designcalc", standalone_mode=False)
+    except getattr(click_exceptions, "NoArgsIsHelpError", ()) as exc:  # a bare group: its help, as click does
+        typer.echo(exc.ctx.get_help())
+        return 2
+    except click_exceptions.UsageError as exc:
+        typer.echo(f"designcalc: error: {_one_line(usage_error_line(exc, args, typer.main.get_command(app)))}", err=True)
+        return 2
+    except typer.Abort:  # end of input at a prompt
+        typer.echo("designcalc: interrupted", err=True)
+        return 130
     except DesignCalcError as exc:
         typer.echo(f"designcalc: error: {_one_line(exc)}", err=True)
         return 2
@@ -140,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
                    f"{type(exc).__name__}: {_one_line(exc)[:300]}{where}; rerun with DESIGNCALC_DEBUG=1 for "
                    "the traceback", err=True)
         return 1
-    return 0
+    return code if isinstance(code, int) else 0  # an Exit's code (--help, --version: 0)
 
 
 def _register_verbs() -> None:
