@@ -341,3 +341,16 @@ def test_damper_plot_of_cases(tmp_path, case, n):
 def test_damper_plot_of_a_case_without_damper_exits_2(tmp_path, capsys):
     runup = next(p for p in sorted(CASES.glob("li2015-fig7-*.toml")))
     _bad(tmp_path, capsys, ["damper", "plot", str(runup)], "case.model")
+
+
+def test_shuffled_loop_is_refused_as_not_in_test_order(tmp_path, capsys):
+    """Issue 26 item 7: a loop whose rows were shuffled was fitted with every H = 0 and exit 0. Its
+    angle reverses at nearly every row; a loop in test order reverses only at its turning points."""
+    a, t = _good_rows()
+    order = np.random.default_rng(2612).permutation(len(a))
+    loop = write_loop(tmp_path / "shuffled.csv", a[order], t[order])
+    line = _bad(tmp_path, capsys, ["damper", "fit", str(loop)], "angle")
+    assert str(loop) in line and "test order" in line
+    # the same rows in test order fit (a noisy angle makes no extra reversal)
+    assert main(["damper", "fit", str(write_loop(tmp_path / "ordered.csv", a, t)), "--out",
+                 str(tmp_path / "ok")]) == 0

@@ -66,6 +66,8 @@ REVERSAL_SHARE = 0.01
 #: a stage holds at least this many samples, at least MIN_PER_BRANCH on each branch
 MIN_STAGE_SAMPLES = 8
 MIN_PER_BRANCH = 3
+#: a loop in test order holds on average at least this many rows per branch (sweep between reversals)
+MIN_ROWS_PER_BRANCH = 5
 #: a stage spans at least this share of the measured angle range (a steeper, narrower one is a preload)
 MIN_STAGE_SHARE = 0.01
 
@@ -87,12 +89,21 @@ def branch_directions(theta) -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     InputError
-        When the angle never reverses (a loop needs a loading and an unloading branch).
+        When the angle never reverses (a loop needs a loading and an unloading branch), or when the
+        rows are not in test order.
 
     Notes
     -----
     A reversal is the running extreme from which the angle has come back by more than
     :data:`REVERSAL_SHARE` of its range: sensor noise on the angle smaller than that makes none.
+
+    The rows are in test order (the time order of the test) when the angle reverses only at the
+    turning points of the sweep: the branches between reversals then hold many rows each. Rows in
+    any other order (shuffled, or sorted by torque) reverse at nearly every row, where a branch holds
+    one or two rows. The rule: the branches hold on average at least :data:`MIN_ROWS_PER_BRANCH` rows,
+    n_rows >= MIN_ROWS_PER_BRANCH (n_reversals + 1); the fewest rows a fit takes
+    (:data:`MIN_SAMPLES`, 20) on one cycle (two reversals) hold 6.7 per branch, a random
+    permutation about 1.5 (a run up or down of a random sequence is 1.5 rows long on average).
     """
     th = np.asarray(theta, dtype=float)
     span = float(np.max(th) - np.min(th))
@@ -122,6 +133,12 @@ def branch_directions(theta) -> tuple[np.ndarray, np.ndarray]:
         raise InputError("angle", f"{np.min(th):.6g} to {np.max(th):.6g} rad",
                          "the angle never reverses: a quasi-static loop needs a loading and an unloading branch "
                          f"(a reversal by more than {100 * REVERSAL_SHARE:g} % of the angle range)")
+    if len(th) < MIN_ROWS_PER_BRANCH * (len(reversals) + 1):
+        raise InputError("angle", f"{len(reversals)} reversals in {len(th)} rows",
+                         "the rows are not in test order: a quasi-static loop lists the samples in the order "
+                         "the test ran (angle swept up and down), so the angle reverses only at the turning "
+                         f"points (at least {MIN_ROWS_PER_BRANCH} rows per branch on average); sort the rows by "
+                         "time")
     out = np.empty(len(th), dtype=int)
     first = 1 if th[reversals[0]] > th[0] else -1
     start, d = 0, first

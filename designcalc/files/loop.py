@@ -19,7 +19,10 @@ flywheel speed record).
 Refused, naming the file, the column (and the row) and what is allowed: an unreadable file, a
 missing or repeated column, a header without a unit or with a unit of the wrong kind, a cell that
 is empty, not a number or not finite, an angle beyond ±180° (a damper never twists by half a
-turn: the unit is probably wrong), fewer than :data:`MIN_SAMPLES` rows.
+turn: the unit is probably wrong), fewer than :data:`MIN_SAMPLES` rows. The fit
+(:func:`designcalc.elements.loopfit.branch_directions`) refuses, naming the file, rows that are not in
+test order: an angle that never reverses, or one that reverses at nearly every row (shuffled rows;
+the rule is on that function).
 """
 
 from __future__ import annotations
