@@ -38,13 +38,14 @@ import re
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from .app import case_from_document, has_batch, sweep_rows
 from .app.analyses import DEFAULT_ANALYSIS, sweep_units
-from .errors import InputError
+from .errors import DesignCalcError, InputError
 from .files.fields import si_unit, walk_fields
 from .files.output_units import ascii_unit, with_units
 from .files.outputs import BOM, jsonable
@@ -728,7 +729,6 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         Refuse a larger grid (default :data:`DEFAULT_MAX_POINTS`; at most :data:`MAX_POINTS`).
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     units = sweep_units(case.info.model)
     varies = check_varies(case, varies)
     n = grid_size(varies)
@@ -736,15 +736,37 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         raise InputError("--vary", " ".join(v.spec for v in varies),
                          f"the grid has {n:,} points, more than {min(max_points, MAX_POINTS):,}"
                          + (f"; allow it with --max-points {n} (at most {MAX_POINTS:,})" if n <= MAX_POINTS else ""))
+    out_dir.mkdir(parents=True, exist_ok=True)  # after the checks: a refused sweep leaves no directory
     manifest = manifest_of(case, varies)
     # the units of the manifest's own numbers (files.output_units) and of the sweep table's
     # columns: "inputs" (the varied paths) and "metrics" (looked up by sweep.column_unit)
     manifest = with_units("sweep-manifest", manifest, extra={
         "inputs": {v.path: ascii_unit(v.unit) for v in varies},
         "metrics": {k: ascii_unit(u) for k, u in units.items()}})
-    lock = _lock(out_dir)
-    try:
+    with locked_run(out_dir, "sweep.lock", "sweep", POINTS):
         return _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progress, stream, command)
+
+
+@contextmanager
+def locked_run(out_dir: Path, lock_name: str, what: str, points_name: str):
+    """Hold the lock ``lock_name`` of ``out_dir`` (:func:`_lock`) for a run of many points (a sweep,
+    an uncertainty study: ``what``), and undo the run's files when a refusal ends it before any
+    point was stored: the files that were not in ``out_dir`` before (the lock, the manifest of
+    :func:`resume_or_start`, temporaries) are removed, so a refused run leaves its ``--out`` as it
+    found it and the corrected run is not taken for a different one (issue 26 item 7). Once points
+    are stored (``points_name`` not empty) everything is kept for the resume."""
+    out_dir = Path(out_dir)
+    before = set(os.listdir(out_dir))
+    lock = _lock(out_dir, lock_name, what)  # refused here: another run holds it; nothing is touched
+    try:
+        yield
+    except DesignCalcError:
+        points = out_dir / points_name
+        if points_name in before or not points.exists() or points.stat().st_size == 0:
+            for name in set(os.listdir(out_dir)) - before:
+                if (out_dir / name).is_file():
+                    (out_dir / name).unlink(missing_ok=True)
+        raise
     finally:
         lock.close()
 

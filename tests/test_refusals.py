@@ -62,3 +62,65 @@ def test_help_and_version_still_exit_0(capsys, argv):
     captured = capsys.readouterr()
     assert captured.out.strip() and not captured.err
 
+
+def _tree(path):
+    return sorted((str(p.relative_to(path)), p.read_bytes() if p.is_file() else None) for p in path.rglob("*"))
+
+
+UQ = ["uncertainty", str(SINGLE), "--tolerance", "damper.hysteresis_scale=relative-normal:20%"]
+
+
+def _unreachable(monkeypatch):
+    """A scheduler that cannot be reached: the refusal comes after the lock and the manifest (the
+    real one waits 20 s for the connection)."""
+    import designcalc.sweep as sw
+    from designcalc.errors import InputError
+
+    def refuse(address):
+        raise InputError("--dask-scheduler", address, "cannot connect to the scheduler (refused)")
+
+    monkeypatch.setattr(sw, "connect_dask", refuse)
+
+
+def _error_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.startswith("designcalc: error")]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+def test_refused_uncertainty_leaves_out_as_found_and_the_corrected_run_starts(tmp_path, capsys, monkeypatch):
+    """A study refused for its sample count wrote a lock and a manifest; the corrected run was then
+    refused as 'a different study'."""
+    out = tmp_path / "new" / "uq"  # not there: a refusal must not create it (nor its parent)
+    assert main(UQ + ["--samples", "100", "--sensitivity", "sobol", "--out", str(out)]) == 2
+    assert "power of 2" in _one_error_line(capsys.readouterr().err)
+    assert not (tmp_path / "new").exists()
+    existing = tmp_path / "uq"
+    existing.mkdir()
+    (existing / "notes.txt").write_text("mine\n")
+    before = _tree(existing)
+    assert main(UQ + ["--samples", "100", "--sensitivity", "sobol", "--out", str(existing)]) == 2
+    assert "power of 2" in _one_error_line(capsys.readouterr().err)
+    assert _tree(existing) == before
+    # refused after the lock was taken and the manifest written: an unreachable scheduler
+    _unreachable(monkeypatch)
+    assert main(UQ + ["--samples", "4", "--dask-scheduler", "tcp://127.0.0.1:1", "--out", str(existing)]) == 2
+    assert "--dask-scheduler" in _error_line(capsys.readouterr().err)
+    assert _tree(existing) == before
+    assert main(UQ + ["--samples", "4", "--jobs", "1", "--out", str(existing)]) == 0, capsys.readouterr().err
+    assert (existing / "summary.json").exists()
+
+
+def test_refused_sweep_leaves_out_as_found(tmp_path, capsys, monkeypatch):
+    _unreachable(monkeypatch)
+    out = tmp_path / "sw"
+    out.mkdir()
+    before = _tree(out)
+    assert main(["sweep", str(SINGLE), "--vary", "inertia.J=2.5:3.5:3", "--jobs", "1",
+                 "--dask-scheduler", "tcp://127.0.0.1:1", "--out", str(out)]) == 2
+    assert "--dask-scheduler" in _error_line(capsys.readouterr().err)
+    assert _tree(out) == before
+    assert main(["sweep", str(SINGLE), "--vary", "inertia.J=2.5:3.5:300", "--max-points", "10",
+                 "--out", str(tmp_path / "never")]) == 2
+    assert "--vary" in _one_error_line(capsys.readouterr().err)
+    assert not (tmp_path / "never").exists()

@@ -112,13 +112,15 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``designcalc`` console script; returns the exit code."""
     import os
 
+    from ..files.outputs import refusal_leaves_out_as_found
     from .usage import click_exceptions, usage_error_line
 
     _register_verbs()
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         # not standalone: the parser's errors come here as exceptions, to be printed in one line
-        code = app(args=args, prog_name="designcalc", standalone_mode=False)
+        with refusal_leaves_out_as_found():  # a refused run removes the --out it created
+            code = app(args=args, prog_name="designcalc", standalone_mode=False)
     except getattr(click_exceptions, "NoArgsIsHelpError", ()) as exc:  # a bare group: its help, as click does
         typer.echo(exc.ctx.get_help())
         return 2

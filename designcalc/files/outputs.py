@@ -12,12 +12,38 @@ import json
 import math
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import DesignCalcError, InputError
+
+#: the records of the open :func:`refusal_leaves_out_as_found` guards: directories created meanwhile
+_GUARDS: list[list[Path]] = []
+
+
+@contextmanager
+def refusal_leaves_out_as_found():
+    """Undo, when a refusal (:class:`~designcalc.errors.DesignCalcError`) ends the block, the output
+    directories :func:`prepare_output_dir` created in it: a refused run leaves its ``--out`` as it
+    found it (issue 26 item 7). Only directories this process created are removed, and only when
+    empty (what a verb writes into a directory it found is the verb's to undo, e.g.
+    :func:`designcalc.sweep.locked_run`). The command line runs every verb inside it."""
+    created: list[Path] = []
+    _GUARDS.append(created)
+    try:
+        yield
+    except DesignCalcError:
+        for path in reversed(created):  # the deepest first
+            try:
+                path.rmdir()
+            except OSError:  # not empty (or gone): leave it
+                break
+        raise
+    finally:
+        _GUARDS.remove(created)
 
 
 def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLike] = (),
@@ -36,10 +62,13 @@ def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLik
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", str(out), "must be a directory (it exists as a file)")
+    missing = [p for p in [out, *out.parents] if not p.exists()][::-1]  # the outermost first
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:  # a parent is a file, no permission, read-only file system, ...
         raise InputError("--out", str(out), f"cannot be created as a directory ({exc.strerror or exc})") from None
+    for guard in _GUARDS:
+        guard.extend(missing)
     resolved = {Path(p).resolve() for p in inputs}
     for name in outputs:
         target = (out / name).resolve()

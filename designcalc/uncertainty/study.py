@@ -143,18 +143,17 @@ def run_uncertainty(case, tolerances: list[Tolerance], out_dir: str | Path, samp
         what = f"{samples} x ({len(tolerances)} + 2) = {rows_total:,} runs" if sensitivity == "sobol" else f"{rows_total:,} runs"
         raise InputError("--samples", samples, f"gives {what}, more than {cap:,}"
                          + (f"; allow it with --max-points {rows_total}" if rows_total <= sw.MAX_POINTS else ""))
+    values = design_values(tolerances, samples, sampling, sensitivity, seed)  # refuses a bad N (power of 2)
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir.mkdir(parents=True, exist_ok=True)  # after the checks: a refused study leaves no directory
     manifest = manifest_of(case, tolerances, samples, sampling, sensitivity, seed)
     manifest["units"] = {"inputs": {t.path: t.unit for t in tolerances}, "metrics": sweep_units(case.info.model)}
-    lock = sw._lock(out_dir, LOCK, "uncertainty study")
-    try:
+    with sw.locked_run(out_dir, LOCK, "uncertainty study", POINTS):
         mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
         sw.resume_or_start(out_dir, mpath, ppath, manifest, _same_study,
                            "a different uncertainty study (other case, tolerances, samples, seed or design)")
         done = sw.recover_points(ppath)
         n_from_disk = len(done)
-        values = design_values(tolerances, samples, sampling, sensitivity, seed)
         todo = ((k, tuple((t.target, float(values[k, j]), float(values[k, j])) for j, t in enumerate(tolerances)))
                 for k in range(rows_total) if k not in done)
         base_doc = si_document(case)
@@ -166,8 +165,6 @@ def run_uncertainty(case, tolerances: list[Tolerance], out_dir: str | Path, samp
         csv_path, parquet_path, failed = write_tables(out_dir, manifest, roles)
         summary_path = write_summary(case, tolerances, out_dir / "summary.json", parquet_path, manifest,
                                      limits, base_doc, command=command)
-    finally:
-        lock.close()
     return StudySummary(samples, rows_total, n_from_disk, computed, failed, csv_path, parquet_path, summary_path,
                         tuple(tolerances))
 
