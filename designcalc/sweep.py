@@ -787,11 +787,16 @@ def _lock(out_dir: Path, name: str = "sweep.lock", what: str = "sweep"):
     return fh
 
 
-def resume_or_start(out_dir: Path, manifest_path: Path, points_path: Path, manifest: dict, same, different: str) -> None:
+def resume_or_start(out_dir: Path, manifest_path: Path, points_path: Path, manifest: dict, same, different: str,
+                    outputs: Iterable[str] = ()) -> None:
     """Resume the run in ``out_dir`` when its manifest describes the same run (``same(old, new)``),
     start it (write the manifest) when the directory holds none, and refuse a different run
     (``different`` says what it is) or points without a manifest: the one rule of every verb that
-    runs many points into a directory (sweep, uncertainty)."""
+    runs many points into a directory (sweep, uncertainty). Call it holding the lock
+    (:func:`locked_run`): a run resumed or started removes the temporaries an interrupted atomic
+    write of its ``outputs`` left (:func:`designcalc.files.outputs.remove_stale_temporaries`)."""
+    from .files.outputs import remove_stale_temporaries, write_json
+
     if manifest_path.exists():
         if not same(json.loads(manifest_path.read_text()), manifest):
             raise InputError("--out", str(out_dir), f"holds {different}; choose another directory or delete it")
@@ -799,15 +804,15 @@ def resume_or_start(out_dir: Path, manifest_path: Path, points_path: Path, manif
         raise InputError("--out", str(out_dir), f"holds {points_path.name} without {manifest_path.name}; delete it "
                                                 "or choose another directory")
     else:
-        from .files.outputs import write_json
-
         write_json(manifest_path, manifest)
+    remove_stale_temporaries(out_dir, outputs)
 
 
 def _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progress, stream,
                 command) -> SweepSummary:
     mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
-    resume_or_start(out_dir, mpath, ppath, manifest, _same_sweep, "a different sweep (other base case or grid)")
+    resume_or_start(out_dir, mpath, ppath, manifest, _same_sweep, "a different sweep (other base case or grid)",
+                    OUTPUTS)
     done = recover_points(ppath)
     n_from_disk = len(done)
     todo = ((i, a) for i, a in grid(varies) if i not in done)

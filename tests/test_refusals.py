@@ -124,3 +124,33 @@ def test_refused_sweep_leaves_out_as_found(tmp_path, capsys, monkeypatch):
                  "--out", str(tmp_path / "never")]) == 2
     assert "--vary" in _one_error_line(capsys.readouterr().err)
     assert not (tmp_path / "never").exists()
+
+
+STALE = [".sweep.csv.k3j_9a2b.tmp", ".sweep.xlsx.q0w9e8r7.tmp", ".sweep.manifest.json.abcdefgh.tmp"]
+FOREIGN = [".notes.txt.abcdefgh.tmp", "sweep.csv.tmp", ".sweep.csv.tmp", ".sweep.csv.toolongname.tmp", "mine.tmp"]
+
+
+def test_resume_removes_the_temporaries_of_an_interrupted_write(tmp_path, capsys):
+    """kill -9 during the final write left .sweep.csv.*.tmp and .sweep.xlsx.*.tmp that the resume
+    kept. Only the atomic writer's own pattern (.NAME.XXXXXXXX.tmp of an output NAME) goes."""
+    out = tmp_path / "sw"
+    argv = ["sweep", str(SINGLE), "--vary", "inertia.J=2.5:3.5:2", "--jobs", "1", "--out", str(out)]
+    assert main(argv) == 0
+    for name in STALE + FOREIGN:
+        (out / name).write_text("partial")
+    assert main(argv) == 0, capsys.readouterr().err
+    left = {p.name for p in out.iterdir()}
+    assert not left & set(STALE)
+    assert set(FOREIGN) <= left  # not ours: kept
+
+
+def test_uncertainty_resume_removes_its_temporaries(tmp_path, capsys):
+    out = tmp_path / "uq"
+    argv = UQ + ["--samples", "4", "--jobs", "1", "--out", str(out)]
+    assert main(argv) == 0
+    stale = [".samples.parquet.a1b2c3d4.tmp", ".summary.json.zzzzzzzz.tmp", ".samples.csv.0_0_0_0_.tmp"]
+    for name in stale + FOREIGN:
+        (out / name).write_text("partial")
+    assert main(argv) == 0, capsys.readouterr().err
+    left = {p.name for p in out.iterdir()}
+    assert not left & set(stale) and set(FOREIGN) <= left

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -81,6 +82,29 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def temporary_name(name: str) -> re.Pattern:
+    """The names of the temporary files an atomic write of the output ``name`` makes:
+    ``.NAME.XXXXXXXX.tmp``, the eight characters being :func:`tempfile.mkstemp`'s random part."""
+    return re.compile(rf"\.{re.escape(name)}\.[a-z0-9_]{{8}}\.tmp")
+
+
+def remove_stale_temporaries(out_dir: str | os.PathLike, outputs: Iterable[str]) -> list[Path]:
+    """Remove the temporary files an interrupted atomic write (kill -9, a power cut) left in
+    ``out_dir``: only the pattern :func:`temporary_name` of the given output names, only in that
+    directory. Call it only while no other process writes there (a resumed run holding its lock).
+    Returns the files removed."""
+    patterns = [temporary_name(name) for name in outputs]
+    removed = []
+    for entry in os.scandir(out_dir):
+        if entry.is_file(follow_symlinks=False) and any(p.fullmatch(entry.name) for p in patterns):
+            try:
+                os.unlink(entry.path)
+            except FileNotFoundError:
+                continue
+            removed.append(Path(entry.path))
+    return removed
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:

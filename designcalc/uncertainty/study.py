@@ -151,7 +151,8 @@ def run_uncertainty(case, tolerances: list[Tolerance], out_dir: str | Path, samp
     with sw.locked_run(out_dir, LOCK, "uncertainty study", POINTS):
         mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
         sw.resume_or_start(out_dir, mpath, ppath, manifest, _same_study,
-                           "a different uncertainty study (other case, tolerances, samples, seed or design)")
+                           "a different uncertainty study (other case, tolerances, samples, seed or design)",
+                           OUTPUTS)
         done = sw.recover_points(ppath)
         n_from_disk = len(done)
         todo = ((k, tuple((t.target, float(values[k, j]), float(values[k, j])) for j, t in enumerate(tolerances)))
