@@ -47,3 +47,9 @@ class InputError(DesignCalcError, ValueError):
 
 class SimulationError(DesignCalcError, RuntimeError):
     """The numerical solution could not be completed (e.g. too many events)."""
+
+
+class OutOfProportionError(SimulationError):
+    """A segment's natural period is below the resolution of the record: the inertia and a
+    stiffness are out of proportion (the application layer names the case's field,
+    :func:`designcalc.app.analyses.out_of_proportion`)."""

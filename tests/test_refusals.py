@@ -154,3 +154,67 @@ def test_uncertainty_resume_removes_its_temporaries(tmp_path, capsys):
     assert main(argv) == 0, capsys.readouterr().err
     left = {p.name for p in out.iterdir()}
     assert not left & set(stale) and set(FOREIGN) <= left
+
+
+# --------------------------------------------------------------- messages that name their real field
+FREE = '[[free]]\npath = "damper.hysteresis_scale"\nlower = 0.5\nupper = 2.5\n'
+
+
+def _refused(capsys, argv) -> str:
+    assert main(argv) == 2
+    return _one_error_line(capsys.readouterr().err)
+
+
+def test_unknown_analysis_in_a_targets_file_lists_the_real_analyses(tmp_path, capsys):
+    targets = tmp_path / "t.toml"
+    targets.write_text(FREE + '[[target]]\nanalysis = "nonsense"\nmetric = "t_ss_ni"\nmax = 10\n')
+    line = _refused(capsys, ["fit", str(SINGLE), "--targets", str(targets), "--out", str(tmp_path / "o")])
+    assert "target[0].analysis" in line and "'nonsense'" in line and str(targets) in line
+    assert "[]" not in line and "simulate" in line and "modal" in line, line
+
+
+def test_new_on_an_unwritable_path_names_the_os_reason(tmp_path, capsys):
+    import os
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full on this system")
+    line = _refused(capsys, ["new", "sdof-step", "--out", "/dev/full", "--force"])
+    assert "'/dev/full'" in line and "cannot be written" in line and "directory" not in line, line
+    line = _refused(capsys, ["new", "sdof-step", "--out", str(tmp_path)])  # a real directory
+    assert "directory" in line
+
+
+@pytest.mark.parametrize("old, new, field, value", [
+    ('J = "2.9 kg*m^2"', 'J = "1e-9 kg*m^2"', "inertia.J", "1e-9"),
+    ("[damper]\n", "[damper]\nelastic_scale = 1e10\n", "damper.elastic_scale", "10000000000.0"),
+])
+def test_out_of_proportion_step_case_names_file_field_value_range(tmp_path, capsys, old, new, field, value):
+    text = SINGLE.read_text()
+    assert old in text
+    case = tmp_path / "case.toml"
+    case.write_text(text.replace(old, new, 1))
+    line = _refused(capsys, ["simulate", str(case), "--out", str(tmp_path / "o")])
+    assert str(case) in line and f"'{field}'" in line and value in line.replace("e+", "e"), line
+    assert "at least" in line or "at most" in line, line  # the allowed range
+
+
+def test_chain_with_a_tiny_hub_inertia_blames_the_inertia(tmp_path, capsys):
+    text = (CASES / "saleh2015-a1-3dof.toml").read_text()
+    old = 'J = "0.02 kg*m^2"'
+    assert old in text
+    case = tmp_path / "chain.toml"
+    case.write_text(text.replace(old, 'J = "1e-6 kg*m^2"', 1))
+    line = _refused(capsys, ["simulate", str(case), "--out", str(tmp_path / "o")])
+    assert "inertias[2].J" in line and "hub" in line and "damping" not in line.split(":")[1], line
+    assert "at least" in line, line
+
+
+@pytest.mark.parametrize("verb", ["diagnose", "report"])
+def test_metrics_file_errors_name_the_option(tmp_path, capsys, verb):
+    metrics = tmp_path / "m.toml"
+    metrics.write_bytes(b"\xff\xfe[[target]]\n")
+    line = _refused(capsys, [verb, str(SINGLE), "--measured-metrics", str(metrics), "--out", str(tmp_path / "o")])
+    assert "'--measured-metrics'" in line and "TARGETS" not in line, line
+    line = _refused(capsys, ["fit", str(SINGLE), "--targets", str(tmp_path / "missing.toml"), "--out",
+                             str(tmp_path / "o")])
+    assert "'--targets'" in line and "TARGETS'" not in line, line

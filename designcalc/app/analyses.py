@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..errors import InputError
+from ..errors import InputError, OutOfProportionError
 from .results import (ChainResult, ModalResult, Result, RunupResult, SizingResult, StartupResult, StepResult,
                       runup_row)
 
@@ -48,13 +48,56 @@ def check_method(case, method: str | None) -> None:
                                              "--method reference (DOP853), or omit --method")
 
 
+def out_of_proportion(case) -> InputError:
+    """The refusal of a single-inertia case whose stiffest damper segment has a natural period
+    below the resolution of the record (the exact solver's :class:`OutOfProportionError`), naming
+    the case file, the field that puts it out of proportion, its value and the range that keeps the
+    period at or above the resolution.
+
+    The stiffest segment k = max(|dT_K/dθ| + |dH/dθ|) [N·m/rad] and J [kg·m²] have the period
+    P = 2π √(J/k) [s]; the resolution is the sample step τ_s (and, for velocity-dependent friction,
+    t_end / :data:`designcalc.sdof.exact.MAX_PERIODS`). P ≥ resolution needs J ≥ k (res/2π)², or an
+    elastic curve softer by J/(k (res/2π)²) (``damper.elastic_scale``: named when the scale is not 1
+    and the unscaled curve would keep P ≥ resolution). The range is sufficient: the solver resolves
+    periods down to about a tenth of it."""
+    import math
+
+    import numpy as np
+
+    from ..sdof.exact import MAX_PERIODS
+
+    model, sim = case.model, case.validated.simulation
+    seg = model.damper.segments
+    k = float(np.max(np.abs(seg.tk_k) + np.abs(seg.h_k)))
+    inertia = float(model.inertia)
+    resolution = float(sim.sample_period)
+    if getattr(model, "velocity_dependent", False):
+        resolution = max(resolution, float(sim.duration) / MAX_PERIODS)
+    period = 2.0 * math.pi * math.sqrt(inertia / k)
+    j_min = k * (resolution / (2.0 * math.pi)) ** 2
+    why = (f"the stiffest damper stage ({k:.4g} N·m/rad) and J = {inertia:.4g} kg·m² have a natural period "
+           f"2π√(J/k) = {period:.3g} s, below the record's resolution {resolution:.3g} s")
+    scale = float(case.validated.damper.elastic_scale)
+    source = str(case.path) if case.path else None
+    if scale != 1.0 and inertia >= j_min / scale:
+        raw = case.document.get("damper", {}).get("elastic_scale", scale)
+        return InputError("damper.elastic_scale", raw, f"{why}; allowed: at most about {scale * inertia / j_min:.3g} "
+                          "for this inertia", source)
+    raw = case.document.get("inertia", {}).get("J", inertia)
+    return InputError("inertia.J", raw, f"{why}; allowed: at least {j_min:.3g} kg·m² for this damper and record "
+                      "(or a softer damper)", source)
+
+
 def _simulate_step(case, method: str | None = None):
     from ..sdof.response import run_step_response
 
     sim = case.validated.simulation
     check_method(case, method)
-    return run_step_response(case.model, sim.duration, sim.sample_period, method or sim.solver,
-                             sim.displacement_regularization, sim.velocity_regularization)
+    try:
+        return run_step_response(case.model, sim.duration, sim.sample_period, method or sim.solver,
+                                 sim.displacement_regularization, sim.velocity_regularization)
+    except OutOfProportionError:
+        raise out_of_proportion(case) from None
 
 
 def _step_summary(case):
@@ -63,7 +106,10 @@ def _step_summary(case):
         return None
     from ..sdof.response import step_summary
 
-    return step_summary(case.model, sim.duration, sim.sample_period)
+    try:
+        return step_summary(case.model, sim.duration, sim.sample_period)
+    except OutOfProportionError:
+        raise out_of_proportion(case) from None
 
 
 def _simulate_chain(case, method: str | None = None):

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..files.targets import TargetFile, check_metrics, parse_targets, read_document
 from .analyses import ANALYSES, DEFAULT_ANALYSIS, analyses_for, run
 
@@ -104,8 +105,13 @@ def load_targets(case, path: str | Path, need_free: bool = True) -> TargetFile:
     """Read and check a target file against ``case``: parameter paths, then the metrics of the
     base case (run once per analysis the targets name). ``need_free=False``: a measured-metrics
     file (no ``[[free]]``)."""
-    doc, source = read_document(path)
+    doc, source = read_document(path, "--targets" if need_free else "--measured-metrics")
     spec = parse_targets(doc, case, source, need_free=need_free)
     analysis = DEFAULT_ANALYSIS[case.info.model]
+    allowed = [name for name in analyses_for(case.info.model) if name in ANALYSES]
+    for i, t in enumerate(spec.targets):  # before the base case runs: list what the case offers
+        if t.analysis is not None and t.analysis not in allowed:
+            raise InputError(f"target[{i}].analysis", t.analysis, f"must be one of {', '.join(allowed)} for a "
+                             f"'{case.info.model}' case", source)
     available = base_metrics(case, {t.analysis or analysis for t in spec.targets})
     return replace(spec, targets=check_metrics(spec.targets, available, source, analysis))

@@ -424,6 +424,20 @@ class ChainModel:
             The bound [rad/s], the index of the inertia whose row attains it and the index of the
             coupling that contributes most to that row (None without couplings).
         """
+        free = list(self.free)
+        best = (0.0, int(free[0]), None)
+        for i in free:
+            row, stiff, damp = self._gershgorin_row(i)
+            J = self.inertias[i].inertia
+            rate = math.sqrt(float(row @ stiff) / J) + float(row @ damp) / J
+            if rate > best[0]:
+                contrib = row * (stiff + damp)
+                best = (rate, int(i), int(np.argmax(contrib)) if len(contrib) and np.max(contrib) > 0 else None)
+        return best
+
+    def _gershgorin_row(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The weights of every coupling in the Gershgorin row of inertia ``i`` and every
+        coupling's stiffest stiffness [N·m/rad] and damping [N·m·s/rad] (:meth:`rate_bound`)."""
         G = self.kinematics
         free = list(self.free)
         stiff = np.zeros(len(self.couplings))
@@ -437,16 +451,22 @@ class ChainModel:
             else:
                 stiff[e] = float(getattr(c, "stiffness", 0.0))
                 damp[e] = float(getattr(c, "damping", 0.0))
-        best = (0.0, int(free[0]), None)
-        for i in free:
-            gi = np.abs(G[:, i])
-            row = gi * np.abs(G[:, free]).sum(axis=1)
-            J = self.inertias[i].inertia
-            rate = math.sqrt(float(row @ stiff) / J) + float(row @ damp) / J
-            if rate > best[0]:
-                contrib = row * (stiff + damp)
-                best = (rate, int(i), int(np.argmax(contrib)) if len(contrib) and np.max(contrib) > 0 else None)
-        return best
+        row = np.abs(G[:, i]) * np.abs(G[:, free]).sum(axis=1)
+        return row, stiff, damp
+
+    def smallest_inertia_for_rate(self, i: int, rate: float) -> float:
+        """The inertia [kg·m²] at which the :meth:`rate_bound` of inertia ``i``'s row equals
+        ``rate`` [rad/s] (its couplings as they are): √(S/J) + D/J = rate with S = Σ row·K and
+        D = Σ row·C, solved for x = 1/√J (D x² + √S x − rate = 0)."""
+        row, stiff, damp = self._gershgorin_row(i)
+        s_sum, d_sum = float(row @ stiff), float(row @ damp)
+        if d_sum > 0:
+            x = (-math.sqrt(s_sum) + math.sqrt(s_sum + 4.0 * d_sum * rate)) / (2.0 * d_sum)
+        elif s_sum > 0:
+            x = rate / math.sqrt(s_sum)
+        else:
+            return 0.0
+        return 1.0 / x ** 2
 
     # ------------------------------------------------------------------ variants
     def replace_coupling(self, name: str, new) -> "ChainModel":

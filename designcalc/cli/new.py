@@ -36,6 +36,18 @@ def case_id(path: Path) -> str | None:
     return stem or None
 
 
+def _kind_of(path: Path) -> str:
+    """What a path that is not a regular file is, in words (``a character device``)."""
+    import stat
+
+    mode = path.stat().st_mode
+    for test, name in ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a named pipe"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "a special file"
+
+
 @app.command("new")
 def new(
     kind: str = typer.Argument(..., metavar="KIND", help="Model kind: " + " | ".join(KINDS) + "."),
@@ -51,10 +63,13 @@ def new(
     from ..files.outputs import atomic_write_text
 
     text = template_text(kind)
+    if out.is_dir():
+        raise InputError("--out", str(out), "must be a file (it exists as a directory)")
+    if out.exists() and not out.is_file():  # a device, a pipe, a socket: never replaced by a file
+        raise InputError("--out", str(out), f"cannot be written: it is {_kind_of(out)}, not a regular file; "
+                                            "choose a file path")
     if out.exists() and not force:
         raise InputError("--out", str(out), "exists; choose another file or add --force to overwrite it")
-    if out.exists() and not out.is_file():
-        raise InputError("--out", str(out), "must be a file (it exists as a directory)")
     new_id = case_id(out)
     if new_id is not None:
         text = re.sub(r'^id = "[^"]*"', f'id = "{new_id}"', text, count=1, flags=re.MULTILINE)

@@ -182,16 +182,18 @@ def _check_keys(table: Any, allowed: tuple, where: str, source: str) -> dict:
     return table
 
 
-def read_document(path: str | Path) -> tuple[dict, str]:
-    """The TOML document of a target file and the file name (for messages)."""
+def read_document(path: str | Path, option: str = "--targets") -> tuple[dict, str]:
+    """The TOML document of a target file and the file name (for messages); ``option`` is the
+    command-line option that gave the file (``--targets``, ``--measured-metrics``), the field an
+    unreadable file is refused under."""
     path = Path(path)
     source = str(path)
     try:
         text = path.read_bytes().decode("utf-8-sig")
     except OSError as exc:
-        raise InputError("TARGETS", source, f"cannot be read ({exc.strerror})") from None
+        raise InputError(option, source, f"cannot be read ({exc.strerror})") from None
     except UnicodeDecodeError:
-        raise InputError("TARGETS", source, "must be UTF-8 text") from None
+        raise InputError(option, source, "must be UTF-8 text") from None
     try:
         return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:

@@ -37,7 +37,7 @@ import numpy as np
 
 from .._jit import njit
 from ..elements.excitation import forcing_at, leave_time
-from ..errors import SimulationError
+from ..errors import OutOfProportionError, SimulationError
 from .closed_form import (MAX_ZEROS, evaluate_derivative, evaluate_state, first_zero, root_in,
                           segment_coefficients, state_coefficients)
 from .events import (EV_RELEASE, EV_REVERSAL, EV_STAGE, EV_STICK, EVENT_NAMES, about_to_reverse,  # noqa: F401
@@ -304,7 +304,7 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000, located_rtol=LO
         k_max = max(float(np.max(np.abs(seg.tk_k) + np.abs(seg.h_k))), k_zero)
         omega = math.sqrt(k_max / float(model.inertia))
         if omega * float(t_end) > 2.0 * math.pi * MAX_PERIODS:
-            raise SimulationError(_OUT_OF_PROPORTION)
+            raise OutOfProportionError(_OUT_OF_PROPORTION)
         vf = (excess, v_s, delta, c_q, float(located_rtol), 1e-13 * scale, 1e-13 * scale * omega,
               0.02 * 2.0 * math.pi / omega)
     forcing = (model.excitation.times, model.excitation.torques)
@@ -314,5 +314,5 @@ def run(model, samples, t_end, snap=1e-12, max_events=1_000_000, located_rtol=LO
         raise SimulationError(f"more than {max_events} events before t = {t_end} s; "
                               "the motion chatters (check friction at preload angles)")
     if status == 2:
-        raise SimulationError(_OUT_OF_PROPORTION)
+        raise OutOfProportionError(_OUT_OF_PROPORTION)
     return out, events[:n_ev].copy()
