@@ -334,16 +334,16 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
     mode = (f"the chain's fastest mode (about {rate / (2 * math.pi):.3g} Hz at inertia '{model.inertias[i].name}', "
             f"J = {J:.3g} kg·m²) would need {steps:.3g} steps over the {doc.simulation.duration:g}-s record, more "
             f"than {MAX_STEPS:.0e}")
-    # the cause: the inertia or its largest coupling, whichever is further from the chain's median
-    # of its kind (a 1e-6 kg·m² hub among 0.05 kg·m² parts is the inertia, not the spline's damping)
-    inertias = [float(model.inertias[k].inertia) for k in model.free]
-    inertia_factor = float(np.median(inertias)) / J
+    # the cause: the inertia or its largest coupling, whichever is further from the median of the
+    # chain's others of its kind (a 1e-6 kg·m² hub among 0.05 kg·m² parts is the inertia, not the spline's damping)
+    others = [float(model.inertias[k].inertia) for k in model.free if k != i] or [J]
+    inertia_factor = float(np.median(others)) / J
     coupling = _coupling_cause(model, doc, e, rate) if e is not None else None
     if J < SMALL_INERTIA or coupling is None or inertia_factor >= coupling[2]:
         rate_max = min(2 * math.pi * MAX_STEPS / (12.0 * doc.simulation.duration), 2 * math.pi / MIN_PERIOD)
         j_min = model.smallest_inertia_for_rate(i, rate_max)
         raise InputError(f"inertias[{n}].J", J, f"{mode}: the inertia is out of proportion ({inertia_factor:.3g} "
-                         f"times below the chain's median {float(np.median(inertias)):.3g} kg·m²), a stiff mode "
+                         f"times below the median {float(np.median(others)):.3g} kg·m² of the chain's other inertias), a stiff mode "
                          f"of its own; allowed: at least {j_min:.3g} kg·m² with these couplings")
     field, value, _ = coupling
     raise InputError(field, value, f"{mode}: an inertia or a stiffness is out of proportion")
@@ -352,14 +352,16 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
 def _coupling_cause(model: ChainModel, doc: ChainDocument, e: int, rate: float):
     """(field, value, factor) of coupling ``e`` as the cause of a fast mode: its stiffness or its
     damping, whichever makes more of the rate, and the factor by which it exceeds the median of
-    that quantity over the chain's couplings (inf for a clutch damper: its curve is the cause)."""
+    that quantity over the chain's other couplings (inf for a clutch damper: its curve is the
+    cause)."""
     c = model.couplings[e]
     m = [x.name for x in doc.couplings].index(c.name)
     if isinstance(c, ClutchDamperCoupling):
         stages = is_stage_form(doc.couplings[m].damper)  # the stage form has no elastic curve
         return f"couplings[{m}].damper" + ("" if stages else ".elastic"), c.name, math.inf
     kind = "stiffness" if getattr(c, "stiffness", 0.0) * 1.0 >= getattr(c, "damping", 0.0) * rate else "damping"
-    values = [float(getattr(x, kind, 0.0)) for x in model.couplings if float(getattr(x, kind, 0.0)) > 0]
+    values = [float(getattr(x, kind, 0.0)) for k, x in enumerate(model.couplings)
+              if k != e and float(getattr(x, kind, 0.0) or 0.0) > 0]
     value = float(getattr(c, kind))
     factor = value / float(np.median(values)) if values and value > 0 else 1.0
     return f"couplings[{m}].{kind}", value, factor
