@@ -284,3 +284,49 @@ def test_search_reports_progress_per_generation():
     assert [k for k, _ in seen] == list(range(1, len(seen) + 1)) and 1 <= len(seen) <= 5
     assert all(b1 >= b2 for (_, b1), (_, b2) in zip(seen, seen[1:]))
     assert np.allclose(res.x, 0.3, atol=1e-3)
+
+
+def _hysteresis_variant_metrics():
+    base = load_case(CASE)
+    doc = set_value(base.document, resolve(base, "damper.hysteresis_scale"), 1.3)
+    return run(case_from_document(doc)).metrics
+
+
+def test_held_out_targets_are_checked_not_fitted(tmp_path, capsys):
+    """Issue 26 item 7: held_out = true was ignored by fit (the target was fitted). A held-out target
+    is predicted by the fitted case and reported, not fitted: a wrong held-out value neither pulls
+    the fit nor decides its status."""
+    m = _hysteresis_variant_metrics()
+    lines = ['[[free]]\npath = "damper.hysteresis_scale"\nlower = 0.5\nupper = 2.5\n']
+    for k in range(1, 5):
+        lines.append(f'[[target]]\nmetric = "p2p_alpha_norm"\nindex = {k}\nvalue = {m["p2p_alpha_norm"][k - 1]!r}\n')
+    lines.append(f'[[target]]\nmetric = "p2p_alpha_norm"\nindex = 5\nvalue = {m["p2p_alpha_norm"][4]!r}\n'
+                 'held_out = true\n')
+    lines.append(f'[[target]]\nmetric = "p2p_alpha_norm"\nindex = 6\nvalue = {3 * m["p2p_alpha_norm"][5]!r}\n'
+                 'held_out = true\nname = "wrong P-P 6"\n')
+    lines.append("[fit]\ngenerations = 8\n")
+    targets = tmp_path / "targets.toml"
+    targets.write_text("\n".join(lines))
+    assert main(["fit", str(CASE), "--targets", str(targets), "--out", str(tmp_path / "out"), "--seed", "1"]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads((tmp_path / "out" / "fit.json").read_text())
+    assert abs(doc["parameters"]["damper.hysteresis_scale"]["value"] - 1.3) < 0.01  # not pulled by P-P 6
+    assert doc["status"] == "met"  # the fitted targets; the held-out ones are a check
+    t = doc["targets"]
+    assert [name for name, x in t.items() if x["held_out"]] == ["p2p_alpha_norm[5]", "wrong P-P 6"]
+    assert t["p2p_alpha_norm[5]"]["met"] and not t["wrong P-P 6"]["met"]
+    assert doc["chi2_held_out"] > 100 and doc["chi2"] < 1
+    assert "held out" in out and "1 of 2" in out, out
+
+
+@pytest.mark.parametrize("text, field", [
+    ('[[target]]\nmetric = "t_ss_ni"\nmax = 10\nheld_out = true\n', "target"),      # nothing left to fit
+    ('[[target]]\nmetric = "t_ss_ni"\nmax = 10\nweight = 2\n', "target[0].weight"),  # an unknown key
+])
+def test_targets_file_all_held_out_or_unknown_key_refused(tmp_path, capsys, text, field):
+    targets = tmp_path / "t.toml"
+    targets.write_text('[[free]]\npath = "damper.hysteresis_scale"\nlower = 0.5\nupper = 2.5\n' + text)
+    assert main(["fit", str(CASE), "--targets", str(targets), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"field '{field}'" in err[0], err
+    assert not (tmp_path / "o").exists()

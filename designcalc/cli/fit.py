@@ -57,9 +57,13 @@ def fit(
     atomic_write_text(out_dir / "fitted_case.toml", result.fitted_case)
     atomic_write_text(out_dir / "fit.json", fit_json)
     doc = result.document
-    n_met = sum(t["met"] for t in doc["targets"].values())
-    typer.echo(f"{case.id}: status = {doc['status']}, {n_met} of {len(doc['targets'])} targets met, "
+    fitted = [t for t in doc["targets"].values() if not t["held_out"]]
+    held_out = [t for t in doc["targets"].values() if t["held_out"]]
+    typer.echo(f"{case.id}: status = {doc['status']}, {sum(t['met'] for t in fitted)} of {len(fitted)} targets met, "
                f"chi2 = {doc['chi2']:.3g}, {doc['convergence']['evaluations']} evaluations -> {out_dir}")
+    if held_out:  # the check on targets the fit did not see
+        typer.echo(f"held out (predicted, not fitted): {sum(t['met'] for t in held_out)} of {len(held_out)} met, "
+                   f"chi2 = {doc['chi2_held_out']:.3g}")
     if doc["status"] == "infeasible":  # like 'size': the outputs are written, the limits are refused
         t = next(t for t in result.result.spec.targets if t.is_limit and not doc["targets"][t.name]["met"])
         key = "max" if t.maximum is not None else "min"

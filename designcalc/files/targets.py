@@ -17,7 +17,8 @@ A target file is TOML with two kinds of tables (``docs/fit.md``)::
     sigma = 35                     # ... with its standard deviation (default 1 % of |value|)
     # min = 0.0 / max = 10.0       # or a design limit (either or both) instead of a value
     # tolerance = 70               # a value target is met within this distance (default 2 sigma)
-    # held_out = true              # diagnosis from metrics: predicted, not fitted
+    # held_out = true              # predicted, not fitted: fit checks it after the fit
+    #                              # (fit.json), the diagnosis from metrics scores candidates on it
     # analysis = "modal"           # the analysis the metric comes from (default: the case's own)
     # name = "P-P 1"               # label in outputs (default: metric[index])
 
@@ -241,6 +242,10 @@ def parse_targets(doc: dict, case, source: str = "<targets>", need_free: bool = 
                                  f"is already moved by free[{seen[text]}]", source)
             seen[text] = i
     targets = tuple(_target(t, i, source) for i, t in enumerate(targets_raw))
+    if need_free and all(t.held_out for t in targets):
+        raise InputError("target", f"{len(targets)} held out", "at least one target must be fitted (held_out = "
+                                                               "false, the default): held-out targets are only "
+                                                               "checked after the fit", source)
     labels: dict[str, int] = {}
     for i, t in enumerate(targets):
         if t.name in labels:

@@ -27,6 +27,11 @@ After the search:
 
 ``status``: ``"met"`` (every target met), ``"not_met"`` (every limit met, some value target outside
 its tolerance) or ``"infeasible"`` (a limit is not met: never reported as success).
+
+Targets marked ``held_out = true`` are not fitted: they take no part in the objective, the
+uncertainty, the conflicts or the status; the fitted case predicts them and ``fit.json`` reports
+each (``held_out``, ``achieved``, ``residual``, ``met``) and their χ² (``chi2_held_out``): a check of
+the fit on metrics it did not see, as the diagnosis from metrics uses them.
 """
 
 from __future__ import annotations
@@ -108,10 +113,11 @@ class FitResult:
 
     @property
     def status(self) -> str:
-        met = self.met
-        if any(not m for t, m in zip(self.spec.targets, met) if t.is_limit):
+        """Of the fitted targets (the held-out ones are a check, :meth:`document`)."""
+        met = [(t, m) for t, m in zip(self.spec.targets, self.met) if not t.held_out]
+        if any(not m for t, m in met if t.is_limit):
             return "infeasible"
-        return "met" if all(met) else "not_met"
+        return "met" if all(m for _, m in met) else "not_met"
 
     def document(self, case, targets_file: str = "", targets_sha256: str = "") -> dict:
         """The ``fit.json`` document."""
@@ -134,9 +140,15 @@ class FitResult:
             targets[t.name] = {"metric": t.metric, "index": t.index, "analysis": t.analysis, "unit": t.unit,
                                **goal, "achieved": a, "start": a0, "residual": _num(r), "met": t.met(a),
                                "relative_error": (None if a is None or t.is_limit or t.value == 0
-                                                  else (a - t.value) / abs(t.value))}
-        chi2 = float(sum(r * r for r in (t.residual(a) for t, a in zip(spec.targets, self.outcome.achieved))
-                         if r is not None))
+                                                  else (a - t.value) / abs(t.value)),
+                               "held_out": t.held_out}
+
+        def chi2_of(held_out: bool) -> float:
+            return float(sum(r * r for r in (t.residual(a) for t, a in zip(spec.targets, self.outcome.achieved)
+                                              if t.held_out == held_out) if r is not None))
+
+        chi2 = chi2_of(False)
+        chi2_held_out = chi2_of(True) if any(t.held_out for t in spec.targets) else None
         names = [f.text for f in spec.free]
         return {**header(case), "targets_file": targets_file, "targets_sha256": targets_sha256,
                 "status": self.status, "converged": self.search.converged, "message": self.search.message,
@@ -144,7 +156,7 @@ class FitResult:
                 "parameters": params,
                 "correlations": {"parameters": names,
                                  "matrix": [[_num(x) for x in row] for row in self.correlation]},
-                "targets": targets, "chi2": chi2, "n_missing": sum(a is None for a in self.outcome.achieved),
+                "targets": targets, "chi2": chi2, "chi2_held_out": chi2_held_out, "n_missing": sum(a is None for a in self.outcome.achieved),
                 "error": self.outcome.error,
                 "conflicts": [c.to_dict() for c in self.conflicts],
                 "robustness": self.robustness,
@@ -167,15 +179,16 @@ def fit_case(case, spec: TargetFile, seed: int = 0, mapper=None, executor: str =
     """
     mapper = mapper or (lambda f, xs: list(map(f, xs)))
     ev = Evaluator(si_document(case), spec.free, spec.targets)  # units parsed once per fit
+    fitted = tuple(i for i, t in enumerate(spec.targets) if not t.held_out)  # held-out: a check only
     start = start_values(spec.free)
     x0 = [f.coordinate(v) for f, v in zip(spec.free, start)]
-    search = global_search(Objective(ev), len(spec.free), seed, mapper, spec.population, spec.generations, x0,
-                           progress=progress)
+    search = global_search(Objective(ev, None if len(fitted) == len(spec.targets) else fitted), len(spec.free),
+                           seed, mapper, spec.population, spec.generations, x0, progress=progress)
     values = ev.values(search.x)
     outcome, start_outcome = mapper(Achieved(ev), [values, start])
-    # uncertainty from the value targets and the violated limits
+    # uncertainty from the fitted value targets and the violated limits
     rows = tuple(i for i, (t, a) in enumerate(zip(spec.targets, outcome.achieved))
-                 if a is not None and (not t.is_limit or not t.met(a)))
+                 if i in fitted and a is not None and (not t.is_limit or not t.met(a)))
     lower = np.array([f.lower for f in spec.free])
     upper = np.array([f.upper for f in spec.free])
     steps = np.array([JACOBIAN_STEP * (abs(v) if v != 0 else (f.upper - f.lower)) for f, v in zip(spec.free, values)])
@@ -225,7 +238,7 @@ def _robustness(ev: Evaluator, values: np.ndarray, outcome: Outcome, mapper) -> 
 
 def _conflicts(ev: Evaluator, outcome: Outcome, seed: int, mapper) -> tuple[Conflict, ...]:
     targets = ev.targets
-    limits = [i for i, t in enumerate(targets) if t.is_limit]
+    limits = [i for i, t in enumerate(targets) if t.is_limit and not t.held_out]
     unmet = [i for i in limits if not targets[i].met(outcome.achieved[i])]
     out: list[Conflict] = []
     n = len(ev.frees)

@@ -42,12 +42,18 @@ def fit_section(doc: dict) -> Section:
         f"{doc['convergence']['generations']} generations) and a Nelder–Mead polish, "
         f"{doc['convergence']['evaluations']} evaluations ({doc['executor']}).",
         emphasis=doc["status"] != "met")]
+    held_out = [t for t in targets.values() if t.get("held_out")]  # absent in fit.json before issue 26
+    if held_out:
+        blocks.append(Paragraph(
+            f"Held out (predicted by the fitted case, not fitted; not counted in the status): "
+            f"{sum(t['met'] for t in held_out)} of {len(held_out)} met, χ² = {doc['chi2_held_out']:.3g}.",
+            emphasis=not all(t["met"] for t in held_out)))
     for c in doc["conflicts"]:
         blocks.append(Paragraph("Conflict: " + c["message"] + ".", emphasis=True))
     rows = []
     for name, t in targets.items():
         rel = t.get("relative_error")
-        rows.append([name, t["unit"] or "-", _goal(t), t["start"], t["achieved"],
+        rows.append([name + (" (held out)" if t.get("held_out") else ""), t["unit"] or "-", _goal(t), t["start"], t["achieved"],
                      None if rel is None else 100 * rel, t["residual"], "yes" if t["met"] else "NO"])
     blocks.append(Table([Column("target"), Column("unit"), Column("goal"), Column("start", digits=4),
                          Column("fitted", digits=4), Column("error [%]", digits=2), Column("residual [σ]", digits=2),
