@@ -218,3 +218,15 @@ def test_metrics_file_errors_name_the_option(tmp_path, capsys, verb):
     line = _refused(capsys, ["fit", str(SINGLE), "--targets", str(tmp_path / "missing.toml"), "--out",
                              str(tmp_path / "o")])
     assert "'--targets'" in line and "TARGETS'" not in line, line
+
+
+def test_rerun_of_a_verb_removes_the_temporaries_of_its_interrupted_write(tmp_path, capsys):
+    out = tmp_path / "sim"
+    argv = ["simulate", str(SINGLE), "--out", str(out)]
+    assert main(argv) == 0
+    stale = [".metrics.json.a1b2c3d4.tmp", ".timeseries.csv.zz_zz_zz.tmp"]
+    for name in stale + FOREIGN:
+        (out / name).write_text("partial")
+    assert main(argv) == 0, capsys.readouterr().err
+    left = {p.name for p in out.iterdir()}
+    assert not left & set(stale) and set(FOREIGN) <= left

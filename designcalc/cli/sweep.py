@@ -38,7 +38,7 @@ def sweep(
         raise InputError("--max-points", max_points, "must be between 1 and 1,000,000")
     varies = [parse_vary(v) for v in vary]
     case = load_case(case_file)
-    out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
+    out_dir = prepare_output_dir(out, [case_file], OUTPUTS, locked=True)
     try:
         summary = run_sweep(case, varies, out_dir, jobs=jobs, dask_scheduler=dask_scheduler,
                             command="designcalc " + " ".join(sys.argv[1:]), max_points=max_points)

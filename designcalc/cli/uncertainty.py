@@ -57,7 +57,7 @@ def uncertainty(
     tolerances = [parse_tolerance(t) for t in tolerance]
     limits = [parse_limit(x) for x in limit]
     case = load_case(case_file)
-    out_dir = prepare_output_dir(out, [case_file], OUTPUTS)
+    out_dir = prepare_output_dir(out, [case_file], OUTPUTS, locked=True)
     try:
         s = run_uncertainty(case, tolerances, out_dir, samples, seed=seed, sampling=sampling,
                             sensitivity=sensitivity, limits=limits, jobs=jobs, dask_scheduler=dask_scheduler,

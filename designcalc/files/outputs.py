@@ -48,8 +48,10 @@ def refusal_leaves_out_as_found():
 
 
 def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLike] = (),
-                       outputs: Iterable[str] = ()) -> Path:
-    """Create the output directory and check that no output would overwrite an input.
+                       outputs: Iterable[str] = (), locked: bool = False) -> Path:
+    """Create the output directory, check that no output would overwrite an input and remove the
+    temporaries an interrupted atomic write of the outputs left there (a rerun is the resume of a
+    run killed while writing; :func:`remove_stale_temporaries`).
 
     Parameters
     ----------
@@ -59,6 +61,10 @@ def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLik
         Input files that must never be written.
     outputs : str
         File names that will be written inside ``out``.
+    locked : bool
+        The verb runs under a lock of the directory (sweep, uncertainty): its temporaries are
+        removed under that lock (:func:`designcalc.sweep.resume_or_start`), not here, where another
+        run may hold it and be writing.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -75,6 +81,8 @@ def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLik
         target = (out / name).resolve()
         if target in resolved:
             raise InputError("--out", str(out), f"would overwrite the input file {target}; choose another directory")
+    if not locked:
+        remove_stale_temporaries(out, outputs)
     return out
 
 
