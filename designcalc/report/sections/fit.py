@@ -30,19 +30,20 @@ def _goal(t: dict) -> str:
 def fit_section(doc: dict) -> Section:
     """The section from a ``fit.json`` document."""
     targets, params = doc["targets"], doc["parameters"]
-    n_met = sum(t["met"] for t in targets.values())
+    fitted = [t for t in targets.values() if not t.get("held_out")]  # held_out: absent before issue 26
+    n_met = sum(t["met"] for t in fitted)
     status = {"met": "every target is met",
               "not_met": "every limit is met, but some value targets are outside their tolerance",
               "infeasible": "some limits are NOT met: the limits cannot all be met within the bounds of the free "
                             "parameters"}[doc["status"]]
     blocks: list = [Paragraph(
-        f"The fit of {len(params)} free parameter(s) to {len(targets)} target(s) ({doc['targets_file']}): "
-        f"{status} ({n_met} of {len(targets)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
+        f"The fit of {len(params)} free parameter(s) to {len(fitted)} target(s) ({doc['targets_file']}): "
+        f"{status} ({n_met} of {len(fitted)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
         f"(seed {doc['seed']}, {doc['convergence']['population']} members per parameter, at most "
         f"{doc['convergence']['generations']} generations) and a Nelder–Mead polish, "
         f"{doc['convergence']['evaluations']} evaluations ({doc['executor']}).",
         emphasis=doc["status"] != "met")]
-    held_out = [t for t in targets.values() if t.get("held_out")]  # absent in fit.json before issue 26
+    held_out = [t for t in targets.values() if t.get("held_out")]
     if held_out:
         blocks.append(Paragraph(
             f"Held out (predicted by the fitted case, not fitted; not counted in the status): "
