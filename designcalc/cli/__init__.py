@@ -125,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
         typer.echo(exc.ctx.get_help())
         return 2
     except click_exceptions.UsageError as exc:
-        typer.echo(f"designcalc: error: {_one_line(usage_error_line(exc, args, typer.main.get_command(app)))}", err=True)
+        line = usage_error_line(exc, args, typer.main.get_command(app))
+        typer.echo(f"designcalc: error: {_one_line(line)}", err=True)
         return 2
     except typer.Abort:  # end of input at a prompt
         typer.echo("designcalc: interrupted", err=True)

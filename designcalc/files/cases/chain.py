@@ -335,7 +335,8 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
             f"J = {J:.3g} kg·m²) would need {steps:.3g} steps over the {doc.simulation.duration:g}-s record, more "
             f"than {MAX_STEPS:.0e}")
     # the cause: the inertia or its largest coupling, whichever is further from the median of the
-    # chain's others of its kind (a 1e-6 kg·m² hub among 0.05 kg·m² parts is the inertia, not the spline's damping)
+    # chain's others of its kind (a 1e-6 kg·m² hub among 0.05 kg·m² parts is the inertia, not the
+    # spline's damping)
     others = [float(model.inertias[k].inertia) for k in model.free if k != i] or [J]
     inertia_factor = float(np.median(others)) / J
     coupling = _coupling_cause(model, doc, e, rate) if e is not None else None
@@ -343,8 +344,9 @@ def _check_time_scales(model: ChainModel, doc: ChainDocument) -> None:
         rate_max = min(2 * math.pi * MAX_STEPS / (12.0 * doc.simulation.duration), 2 * math.pi / MIN_PERIOD)
         j_min = model.smallest_inertia_for_rate(i, rate_max)
         raise InputError(f"inertias[{n}].J", J, f"{mode}: the inertia is out of proportion ({inertia_factor:.3g} "
-                         f"times below the median {float(np.median(others)):.3g} kg·m² of the chain's other inertias), a stiff mode "
-                         f"of its own; allowed: at least {j_min:.3g} kg·m² with these couplings")
+                         f"times below the median {float(np.median(others)):.3g} kg·m² of the chain's other "
+                         f"inertias), a stiff mode of its own; allowed: at least {j_min:.3g} kg·m² with these "
+                         "couplings")
     field, value, _ = coupling
     raise InputError(field, value, f"{mode}: an inertia or a stiffness is out of proportion")
 

@@ -54,7 +54,8 @@ def fit_section(doc: dict) -> Section:
     rows = []
     for name, t in targets.items():
         rel = t.get("relative_error")
-        rows.append([name + (" (held out)" if t.get("held_out") else ""), t["unit"] or "-", _goal(t), t["start"], t["achieved"],
+        label = name + (" (held out)" if t.get("held_out") else "")
+        rows.append([label, t["unit"] or "-", _goal(t), t["start"], t["achieved"],
                      None if rel is None else 100 * rel, t["residual"], "yes" if t["met"] else "NO"])
     blocks.append(Table([Column("target"), Column("unit"), Column("goal"), Column("start", digits=4),
                          Column("fitted", digits=4), Column("error [%]", digits=2), Column("residual [σ]", digits=2),
