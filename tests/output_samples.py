@@ -115,7 +115,9 @@ def _fit(tmp: Path) -> Path:
     from test_fit import CASE, _targets_text, _variant_metrics
 
     targets = tmp / "targets.toml"
-    targets.write_text(_targets_text(_variant_metrics(), generations=3))
+    text = _targets_text(_variant_metrics(), generations=3)
+    text = text.replace("sigma = 0.2\n", "sigma = 0.2\nheld_out = true\n", 1)  # chi2_held_out: a number
+    targets.write_text(text)
     _main(["fit", CASE, "--targets", targets, "--out", tmp / "out", "--seed", "3"])
     return tmp / "out"
 
