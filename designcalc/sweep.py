@@ -38,6 +38,7 @@ import re
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
@@ -45,7 +46,7 @@ from typing import Any, Iterable, Iterator
 from .app import case_from_document, has_batch, sweep_rows
 from .app.analyses import DEFAULT_ANALYSIS, sweep_units
 from .app.progress import Progress as _Progress
-from .errors import InputError
+from .errors import DesignCalcError, InputError
 from .files.fields import si_unit, walk_fields
 from .files.output_units import ascii_unit, with_units
 from .files.outputs import BOM, jsonable
@@ -719,7 +720,6 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         Refuse a larger grid (default :data:`DEFAULT_MAX_POINTS`; at most :data:`MAX_POINTS`).
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     units = sweep_units(case.info.model)
     varies = check_varies(case, varies)
     n = grid_size(varies)
@@ -727,15 +727,37 @@ def run_sweep(case, varies: list[Vary], out_dir: str | Path, jobs: int | None = 
         raise InputError("--vary", " ".join(v.spec for v in varies),
                          f"the grid has {n:,} points, more than {min(max_points, MAX_POINTS):,}"
                          + (f"; allow it with --max-points {n} (at most {MAX_POINTS:,})" if n <= MAX_POINTS else ""))
+    out_dir.mkdir(parents=True, exist_ok=True)  # after the checks: a refused sweep leaves no directory
     manifest = manifest_of(case, varies)
     # the units of the manifest's own numbers (files.output_units) and of the sweep table's
     # columns: "inputs" (the varied paths) and "metrics" (looked up by sweep.column_unit)
     manifest = with_units("sweep-manifest", manifest, extra={
         "inputs": {v.path: ascii_unit(v.unit) for v in varies},
         "metrics": {k: ascii_unit(u) for k, u in units.items()}})
-    lock = _lock(out_dir)
-    try:
+    with locked_run(out_dir, "sweep.lock", "sweep", POINTS):
         return _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progress, stream, command)
+
+
+@contextmanager
+def locked_run(out_dir: Path, lock_name: str, what: str, points_name: str):
+    """Hold the lock ``lock_name`` of ``out_dir`` (:func:`_lock`) for a run of many points (a sweep,
+    an uncertainty study: ``what``), and undo the run's files when a refusal ends it before any
+    point was stored: the files that were not in ``out_dir`` before (the lock, the manifest of
+    :func:`resume_or_start`, temporaries) are removed, so a refused run leaves its ``--out`` as it
+    found it and the corrected run is not taken for a different one (issue 26 item 7). Once points
+    are stored (``points_name`` not empty) everything is kept for the resume."""
+    out_dir = Path(out_dir)
+    before = set(os.listdir(out_dir))
+    lock = _lock(out_dir, lock_name, what)  # refused here: another run holds it; nothing is touched
+    try:
+        yield
+    except DesignCalcError:
+        points = out_dir / points_name
+        if points_name in before or not points.exists() or points.stat().st_size == 0:
+            for name in set(os.listdir(out_dir)) - before:
+                if (out_dir / name).is_file():
+                    (out_dir / name).unlink(missing_ok=True)
+        raise
     finally:
         lock.close()
 
@@ -756,11 +778,16 @@ def _lock(out_dir: Path, name: str = "sweep.lock", what: str = "sweep"):
     return fh
 
 
-def resume_or_start(out_dir: Path, manifest_path: Path, points_path: Path, manifest: dict, same, different: str) -> None:
+def resume_or_start(out_dir: Path, manifest_path: Path, points_path: Path, manifest: dict, same, different: str,
+                    outputs: Iterable[str] = ()) -> None:
     """Resume the run in ``out_dir`` when its manifest describes the same run (``same(old, new)``),
     start it (write the manifest) when the directory holds none, and refuse a different run
     (``different`` says what it is) or points without a manifest: the one rule of every verb that
-    runs many points into a directory (sweep, uncertainty)."""
+    runs many points into a directory (sweep, uncertainty). Call it holding the lock
+    (:func:`locked_run`): a run resumed or started removes the temporaries an interrupted atomic
+    write of its ``outputs`` left (:func:`designcalc.files.outputs.remove_stale_temporaries`)."""
+    from .files.outputs import remove_stale_temporaries, write_json
+
     if manifest_path.exists():
         if not same(json.loads(manifest_path.read_text()), manifest):
             raise InputError("--out", str(out_dir), f"holds {different}; choose another directory or delete it")
@@ -768,15 +795,15 @@ def resume_or_start(out_dir: Path, manifest_path: Path, points_path: Path, manif
         raise InputError("--out", str(out_dir), f"holds {points_path.name} without {manifest_path.name}; delete it "
                                                 "or choose another directory")
     else:
-        from .files.outputs import write_json
-
         write_json(manifest_path, manifest)
+    remove_stale_temporaries(out_dir, outputs)
 
 
 def _run_locked(case, varies, out_dir, manifest, n, jobs, dask_scheduler, progress, stream,
                 command) -> SweepSummary:
     mpath, ppath = out_dir / MANIFEST, out_dir / POINTS
-    resume_or_start(out_dir, mpath, ppath, manifest, _same_sweep, "a different sweep (other base case or grid)")
+    resume_or_start(out_dir, mpath, ppath, manifest, _same_sweep, "a different sweep (other base case or grid)",
+                    OUTPUTS)
     done = recover_points(ppath)
     n_from_disk = len(done)
     todo = ((i, a) for i, a in grid(varies) if i not in done)

@@ -270,7 +270,7 @@ def fit(document: dict) -> list[str]:
     and units, and whether the targets were met (with the targets missed and why when not)."""
     from ..fit.solve import STATUS_TEXT
 
-    targets = document["targets"]
+    targets = {k: t for k, t in document["targets"].items() if not t.get("held_out")}  # the fitted ones
     n_met = sum(bool(t["met"]) for t in targets.values())
     lines = [f"fitted parameters: {_parameters(document['parameters'])}",
              f"targets met: {n_met} of {len(targets)} ({STATUS_TEXT[document['status']]})"]

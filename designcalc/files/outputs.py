@@ -11,18 +11,47 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import DesignCalcError, InputError
+
+#: the records of the open :func:`refusal_leaves_out_as_found` guards: directories created meanwhile
+_GUARDS: list[list[Path]] = []
+
+
+@contextmanager
+def refusal_leaves_out_as_found():
+    """Undo, when a refusal (:class:`~designcalc.errors.DesignCalcError`) ends the block, the output
+    directories :func:`prepare_output_dir` created in it: a refused run leaves its ``--out`` as it
+    found it (issue 26 item 7). Only directories this process created are removed, and only when
+    empty (what a verb writes into a directory it found is the verb's to undo, e.g.
+    :func:`designcalc.sweep.locked_run`). The command line runs every verb inside it."""
+    created: list[Path] = []
+    _GUARDS.append(created)
+    try:
+        yield
+    except DesignCalcError:
+        for path in reversed(created):  # the deepest first
+            try:
+                path.rmdir()
+            except OSError:  # not empty (or gone): leave it
+                break
+        raise
+    finally:
+        _GUARDS.remove(created)
 
 
 def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLike] = (),
-                       outputs: Iterable[str] = ()) -> Path:
-    """Create the output directory and check that no output would overwrite an input.
+                       outputs: Iterable[str] = (), locked: bool = False) -> Path:
+    """Create the output directory, check that no output would overwrite an input and remove the
+    temporaries an interrupted atomic write of the outputs left there (a rerun is the resume of a
+    run killed while writing; :func:`remove_stale_temporaries`).
 
     Parameters
     ----------
@@ -32,19 +61,28 @@ def prepare_output_dir(out: str | os.PathLike, inputs: Iterable[str | os.PathLik
         Input files that must never be written.
     outputs : str
         File names that will be written inside ``out``.
+    locked : bool
+        The verb runs under a lock of the directory (sweep, uncertainty): its temporaries are
+        removed under that lock (:func:`designcalc.sweep.resume_or_start`), not here, where another
+        run may hold it and be writing.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", str(out), "must be a directory (it exists as a file)")
+    missing = [p for p in [out, *out.parents] if not p.exists()][::-1]  # the outermost first
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:  # a parent is a file, no permission, read-only file system, ...
         raise InputError("--out", str(out), f"cannot be created as a directory ({exc.strerror or exc})") from None
+    for guard in _GUARDS:
+        guard.extend(missing)
     resolved = {Path(p).resolve() for p in inputs}
     for name in outputs:
         target = (out / name).resolve()
         if target in resolved:
             raise InputError("--out", str(out), f"would overwrite the input file {target}; choose another directory")
+    if not locked:
+        remove_stale_temporaries(out, outputs)
     return out
 
 
@@ -52,6 +90,29 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def temporary_name(name: str) -> re.Pattern:
+    """The names of the temporary files an atomic write of the output ``name`` makes:
+    ``.NAME.XXXXXXXX.tmp``, the eight characters being :func:`tempfile.mkstemp`'s random part."""
+    return re.compile(rf"\.{re.escape(name)}\.[a-z0-9_]{{8}}\.tmp")
+
+
+def remove_stale_temporaries(out_dir: str | os.PathLike, outputs: Iterable[str]) -> list[Path]:
+    """Remove the temporary files an interrupted atomic write (kill -9, a power cut) left in
+    ``out_dir``: only the pattern :func:`temporary_name` of the given output names, only in that
+    directory. Call it only while no other process writes there (a resumed run holding its lock).
+    Returns the files removed."""
+    patterns = [temporary_name(name) for name in outputs]
+    removed = []
+    for entry in os.scandir(out_dir):
+        if entry.is_file(follow_symlinks=False) and any(p.fullmatch(entry.name) for p in patterns):
+            try:
+                os.unlink(entry.path)
+            except FileNotFoundError:
+                continue
+            removed.append(Path(entry.path))
+    return removed
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:

@@ -17,7 +17,8 @@ A target file is TOML with two kinds of tables (``docs/fit.md``)::
     sigma = 35                     # ... with its standard deviation (default 1 % of |value|)
     # min = 0.0 / max = 10.0       # or a design limit (either or both) instead of a value
     # tolerance = 70               # a value target is met within this distance (default 2 sigma)
-    # held_out = true              # diagnosis from metrics: predicted, not fitted
+    # held_out = true              # predicted, not fitted: fit checks it after the fit
+    #                              # (fit.json), the diagnosis from metrics scores candidates on it
     # analysis = "modal"           # the analysis the metric comes from (default: the case's own)
     # name = "P-P 1"               # label in outputs (default: metric[index])
 
@@ -182,16 +183,18 @@ def _check_keys(table: Any, allowed: tuple, where: str, source: str) -> dict:
     return table
 
 
-def read_document(path: str | Path) -> tuple[dict, str]:
-    """The TOML document of a target file and the file name (for messages)."""
+def read_document(path: str | Path, option: str = "--targets") -> tuple[dict, str]:
+    """The TOML document of a target file and the file name (for messages); ``option`` is the
+    command-line option that gave the file (``--targets``, ``--measured-metrics``), the field an
+    unreadable file is refused under."""
     path = Path(path)
     source = str(path)
     try:
         text = path.read_bytes().decode("utf-8-sig")
     except OSError as exc:
-        raise InputError("TARGETS", source, f"cannot be read ({exc.strerror})") from None
+        raise InputError(option, source, f"cannot be read ({exc.strerror})") from None
     except UnicodeDecodeError:
-        raise InputError("TARGETS", source, "must be UTF-8 text") from None
+        raise InputError(option, source, "must be UTF-8 text") from None
     try:
         return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:
@@ -239,6 +242,10 @@ def parse_targets(doc: dict, case, source: str = "<targets>", need_free: bool = 
                                  f"is already moved by free[{seen[text]}]", source)
             seen[text] = i
     targets = tuple(_target(t, i, source) for i, t in enumerate(targets_raw))
+    if need_free and all(t.held_out for t in targets):
+        raise InputError("target", f"{len(targets)} held out", "at least one target must be fitted (held_out = "
+                                                               "false, the default): held-out targets are only "
+                                                               "checked after the fit", source)
     labels: dict[str, int] = {}
     for i, t in enumerate(targets):
         if t.name in labels:

@@ -31,21 +31,29 @@ def _goal(t: dict) -> str:
 def fit_section(doc: dict) -> Section:
     """The section from a ``fit.json`` document."""
     targets, params = doc["targets"], doc["parameters"]
-    n_met = sum(t["met"] for t in targets.values())
+    fitted = [t for t in targets.values() if not t.get("held_out")]  # held_out: absent before issue 26
+    n_met = sum(t["met"] for t in fitted)
     status = STATUS_TEXT[doc["status"]]
     blocks: list = [Paragraph(
-        f"The fit of {len(params)} free parameter(s) to {len(targets)} target(s) ({doc['targets_file']}): "
-        f"{status} ({n_met} of {len(targets)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
+        f"The fit of {len(params)} free parameter(s) to {len(fitted)} target(s) ({doc['targets_file']}): "
+        f"{status} ({n_met} of {len(fitted)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
         f"(seed {doc['seed']}, {doc['convergence']['population']} members per parameter, at most "
         f"{doc['convergence']['generations']} generations) and a Nelder–Mead polish, "
         f"{doc['convergence']['evaluations']} evaluations ({doc['executor']}).",
         emphasis=doc["status"] != "met")]
+    held_out = [t for t in targets.values() if t.get("held_out")]
+    if held_out:
+        blocks.append(Paragraph(
+            f"Held out (predicted by the fitted case, not fitted; not counted in the status): "
+            f"{sum(t['met'] for t in held_out)} of {len(held_out)} met, χ² = {doc['chi2_held_out']:.3g}.",
+            emphasis=not all(t["met"] for t in held_out)))
     for c in doc["conflicts"]:
         blocks.append(Paragraph("Conflict: " + c["message"] + ".", emphasis=True))
     rows = []
     for name, t in targets.items():
         rel = t.get("relative_error")
-        rows.append([name, t["unit"] or "-", _goal(t), t["start"], t["achieved"],
+        label = name + (" (held out)" if t.get("held_out") else "")
+        rows.append([label, t["unit"] or "-", _goal(t), t["start"], t["achieved"],
                      None if rel is None else 100 * rel, t["residual"], "yes" if t["met"] else "NO"])
     blocks.append(Table([Column("target"), Column("unit"), Column("goal"), Column("start", digits=4),
                          Column("fitted", digits=4), Column("error [%]", digits=2), Column("residual [σ]", digits=2),
