@@ -12,16 +12,23 @@ blocks; the interface is documented in ``docs/report.md``.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 #: equation status tags (``equations.md``): shown next to each equation's citation
 STATUSES = {
     "SEED": "",  # readable in the paper: no mark
-    "FIX": "[FIX]",  # the printed form is wrong or garbled; the corrected form is shown
+    "FIX": "[FIX]",  # the printed form is wrong or garbled; the corrected form is shown (a footnote)
     "DERIVED": "[DERIVED]",  # derived from first principles for designcalc
     "RECON": "[RECON]",  # a reconstruction, NOT the authors' form
 }
+
+#: the word printed next to an equation's citation for its status
+STATUS_WORDS = {"SEED": "", "FIX": "corrected", "DERIVED": "derived", "RECON": "reconstructed"}
+#: the start of an equation's footnote for its status
+STATUS_FOOTNOTES = {"SEED": "", "FIX": "Corrected from the paper", "DERIVED": "Derived for designcalc",
+                    "RECON": "Reconstructed, not the authors' form"}
 
 
 @dataclass(frozen=True)
@@ -39,13 +46,15 @@ class Column:
     plain numbers) or explicit display unit, and significant digits.
 
     ``kind`` is a key of :data:`designcalc.report.render.DISPLAY_UNITS`; ``unit`` (a pint unit
-    such as ``"N*m/deg"``) overrides the kind's display unit.
+    such as ``"N*m/deg"``) overrides the kind's display unit; ``count``: the column counts
+    something (a whole number prints as one: ``8``, not ``8.000``).
     """
 
     heading: str
     kind: str | None = None
     unit: str | None = None
     digits: int = 4
+    count: bool = False
 
 
 @dataclass(frozen=True)
@@ -57,6 +66,7 @@ class Value:
     kind: str | None = None
     digits: int = 4
     unit: str | None = None
+    count: bool = False
 
 
 @dataclass(frozen=True)
@@ -111,8 +121,26 @@ class Equation:
 
     @property
     def mark(self) -> str:
-        """``"[FIX]"``, ``"[RECON]"``, ``"[DERIVED]"`` or ``""``."""
+        """``"[FIX]"``, ``"[RECON]"``, ``"[DERIVED]"`` or ``""`` (the provenance tag of docs/equations.md;
+        a report prints :attr:`word` and :attr:`footnote` instead)."""
         return STATUSES[self.status]
+
+    @property
+    def word(self) -> str:
+        """What the status tag means, as printed next to the citation (``"corrected"``, ...)."""
+        return STATUS_WORDS[self.status]
+
+    @property
+    def footnote(self) -> str:
+        """The note as a sentence a person reads: what the status means and the note in plain
+        notation (no bracketed tags, no ASCII carets: :func:`designcalc.report.render.math_text`)."""
+        from .render import math_text
+
+        note = math_text(re.sub(r"\[[A-Z +]+\]", "", self.note)).strip()
+        lead = STATUS_FOOTNOTES[self.status]
+        if note and lead:
+            return f"{lead}: {note[0].lower() + note[1:] if note[:2].isalpha() and note[1].islower() else note}"
+        return note or lead
 
 
 @dataclass(frozen=True)

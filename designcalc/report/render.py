@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from functools import lru_cache
 from pathlib import Path
 
@@ -48,7 +49,7 @@ DISPLAY_UNITS: dict[str, tuple[str, str]] = {
     "dimensionless": ("", ""),
 }
 
-_PRETTY = {"*": "·", "^2": "²", "^3": "³"}
+_PRETTY = {"*": "·", "^2": "²", "^3": "³", "^-1": "⁻¹"}
 
 
 def pretty_unit(unit: str) -> str:
@@ -58,8 +59,16 @@ def pretty_unit(unit: str) -> str:
     return unit
 
 
+#: the space between a number and its unit: never broken across lines ("16.00 deg", not "16.00 / deg")
+NBSP = "\u00a0"
+_SUPERSCRIPT = str.maketrans("0123456789-−", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁻")
+#: units that mean "no unit": a dimensionless value prints as a bare number
+_NO_UNIT = ("", "-", "1")
+
+
 def significant(x: float, digits: int = 4) -> str:
-    """``x`` with ``digits`` significant digits, positional for 1e-3 <= |x| < 1e6, else ``a×10ⁿ``."""
+    """``x`` with ``digits`` significant digits, positional for 1e-3 <= |x| < 1e6, else with a
+    superscript power of ten (``2.369×10⁻⁴``); the minus sign is U+2212."""
     if x == 0:
         return "0"
     mag = abs(x)
@@ -75,24 +84,52 @@ def significant(x: float, digits: int = 4) -> str:
     if round(abs(mant), digits - 1) >= 10:
         mant /= 10
         exp += 1
-    return f"{mant:.{digits - 1}f}×10^{exp}".replace("-", "−")
+    return f"{mant:.{digits - 1}f}".replace("-", "−") + "×10" + str(exp).translate(_SUPERSCRIPT)
+
+
+_GREEK = {"Theta": "Θ", "Omega": "Ω", "theta": "θ", "omega": "ω", "alpha": "α", "beta": "β", "gamma": "γ",
+          "zeta": "ζ", "tau": "τ", "rho": "ρ", "phi": "φ", "pi": "π", "sqrt": "√"}
+
+
+def math_text(text: str) -> str:
+    """ASCII math in a note (``m(L_x^2+L_y^2)/12``, ``(tau_n/2pi)^2 - J_B``) in the notation of the
+    report: powers as superscripts (``L_x²``), Greek letters by name, a minus sign U+2212."""
+    text = re.sub(r"\^(?:\((-?[0-9.]+)\)|(-?[0-9.]*[0-9]))",
+                  lambda m: (m.group(1) or m.group(2)).replace(".", "·").translate(_SUPERSCRIPT), text)
+    text = re.sub(r"(?<![A-Za-z])(" + "|".join(_GREEK) + r")(?=[^a-z]|$)", lambda m: _GREEK[m.group(1)], text)
+    text = re.sub(r"(?<=\d)pi\b", "π", text)
+    return text.replace(" - ", " − ")
 
 
 def _missing(x) -> bool:
     return x is None or (isinstance(x, float) and not math.isfinite(x))
 
 
-def fmt_number(x, digits: int = 4) -> str:
-    """Plain number with significant digits; None/NaN -> "—"; strings pass through."""
+def format_value(x, unit: str | None = None, digits: int = 4, count: bool = False) -> str:
+    """THE number format of every report table and sentence: ``x`` (already in the display unit)
+    with ``digits`` significant digits and its printed ``unit`` after a non-breaking space.
+
+    None/NaN -> "—"; a bool -> "yes"/"no"; a string passes; an int, or a float of a ``count``
+    that is whole, prints as a whole number (``8 impacts``, not ``8.000``); a dimensionless unit
+    (``""``, ``"-"``) prints no unit; large and small magnitudes get a superscript power of ten
+    (``2.369×10⁻⁴ rad``)."""
     if _missing(x):
         return "—"
     if isinstance(x, bool):
         return "yes" if x else "no"
-    if isinstance(x, (int,)) and not isinstance(x, bool):
-        return str(x)
     if isinstance(x, str):
         return x
-    return significant(float(x), digits)
+    if isinstance(x, int) or (count and float(x).is_integer()):
+        text = str(int(x)).replace("-", "−")
+    else:
+        text = significant(float(x), digits)
+    unit = (unit or "").strip()
+    return text if unit in _NO_UNIT else f"{text}{NBSP}{pretty_unit(unit)}"
+
+
+def fmt_number(x, digits: int = 4, count: bool = False) -> str:
+    """Plain number with significant digits (:func:`format_value` without a unit)."""
+    return format_value(x, None, digits, count)
 
 
 def display_unit(kind: str | None = None, unit: str | None = None) -> str:
@@ -118,18 +155,25 @@ def fmt_quantity(x, kind: str | None = None, digits: int = 4, unit: str | None =
     ``"angle"`` -> ``"8.000 deg"``. None/NaN -> "—"; strings pass through."""
     if _missing(x) or isinstance(x, (str, bool)):
         return fmt_number(x, digits)
-    text = significant(in_display_unit(x, kind, unit), digits)
-    shown = display_unit(kind, unit)
-    return f"{text} {shown}" if (with_unit and shown) else text
+    return format_value(in_display_unit(x, kind, unit), display_unit(kind, unit) if with_unit else None, digits)
 
 
 def fmt_cell(x, column) -> str:
     """Format a table cell under a :class:`~designcalc.report.blocks.Column` (unit in the heading)."""
     if hasattr(x, "si") and hasattr(x, "kind"):  # a blocks.Value: unit in the cell
+        if x.kind is None and x.unit is None:
+            return fmt_number(x.si, x.digits, x.count)
         return fmt_quantity(x.si, x.kind, x.digits, x.unit)
     if column.kind is None and column.unit is None:
-        return fmt_number(x, column.digits)
+        return fmt_number(x, column.digits, column.count)
     return fmt_quantity(x, column.kind, column.digits, column.unit, with_unit=False)
+
+
+def cell_class(x) -> str:
+    """CSS class of a table cell: ``"num"`` for a number (kept on one line, right-aligned), ``""``
+    for text."""
+    numeric = hasattr(x, "si") or (isinstance(x, (int, float)) and not isinstance(x, bool)) or x is None
+    return "num" if numeric else ""
 
 
 def heading(column) -> str:
@@ -152,15 +196,14 @@ def template_dir() -> Path:
 
 def fmt_with_unit(x, unit: str, digits: int = 4) -> str:
     """A number and a unit given as text (``"0.8 s"``); None/NaN -> "—"."""
-    text = fmt_number(x, digits)
-    return text if text == "—" or not unit else f"{text} {unit}"
+    return format_value(x, unit, digits)
 
 
 def fmt_percent(x) -> str:
     """A fraction as a whole percentage (``0.93`` -> ``"93 %"``); None/NaN -> "—"."""
     if _missing(x):
         return "—"
-    return f"{100 * float(x):.0f} %"
+    return f"{100 * float(x):.0f}{NBSP}%"
 
 
 #: unit given by a capability -> friendlier display unit
@@ -176,18 +219,18 @@ def friendly(value, unit: str | None, digits: int = 4) -> str:
     if not isinstance(value, (int, float)):
         return str(value)
     unit = (unit or "").strip()
-    if unit in ("", "-", "1"):
+    if unit in _NO_UNIT:
         # a count stays a whole number: "840 events", not "840.0"
-        return str(value) if isinstance(value, int) else significant(float(value), digits)
+        return format_value(value, None, digits)
     target = _FRIENDLY.get(unit)
     if unit == "Pa":  # shop air in kPa, a Young's modulus in GPa (not "2.000×10^8 kPa")
         target = "kPa" if abs(value) < 1e6 else "MPa" if abs(value) < 1e9 else "GPa"
     if target:
         try:
-            return f"{significant(to_unit(float(value), target), digits)} {pretty_unit(target)}"
+            return format_value(to_unit(float(value), target), target, digits)
         except Exception:  # an unparseable unit: print as given
             pass
-    return f"{significant(float(value), digits)} {pretty_unit(unit)}"
+    return format_value(float(value), unit, digits)
 
 
 @lru_cache(maxsize=4)
@@ -200,8 +243,12 @@ def _environment(path: str) -> jinja2.Environment:
         lstrip_blocks=True,
         keep_trailing_newline=True,
     )
+    from ..labels import metric_label, mechanism_label, path_label, plural, stage_label, verdict_label
+
     env.filters.update(num=fmt_number, qty=fmt_quantity, cell=fmt_cell, heading=heading, q=fmt_with_unit,
-                       pct=fmt_percent)
+                       pct=fmt_percent, cellclass=cell_class, path=path_label, metric=metric_label, mechanism=mechanism_label,
+                       stage=stage_label, verdict=verdict_label)
+    env.globals.update(plural=plural)
     return env
 
 

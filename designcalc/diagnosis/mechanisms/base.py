@@ -185,6 +185,8 @@ class Mechanism:
     ----------
     name : str
         The mechanism name (JSON contract: ``cause``, ``causes``, ``ranking[].cause``).
+    label : str
+        What a person reads for the name ("Coulomb friction"; :func:`designcalc.labels.mechanism_label`).
     candidates : callable
         ``candidates(model, context) -> list[Candidate]``: zero or more candidates for the nominal
         model (a ``SdofStepModel`` or a ``ChainRig``, seen through :func:`..sdofrig.as_rig`;
@@ -220,6 +222,7 @@ class Mechanism:
     """
 
     name: str
+    label: str
     candidates: Callable[[SdofStepModel, Context], list[Candidate]]
     equation: str
     description: str

@@ -31,6 +31,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="coulomb_friction",
+    label="Coulomb friction",
     candidates=candidates,
     equation=(r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) "
               r"+ T_{c}\,\mathrm{sgn}(\dot{\theta}) = T(t)"),

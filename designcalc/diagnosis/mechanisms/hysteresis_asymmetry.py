@@ -112,6 +112,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="hysteresis_asymmetry",
+    label="drive/coast hysteresis asymmetry",
     candidates=candidates,
     equation=r"T_{D} = T_{K}(\theta) + s(\theta)\,H(\theta)\,\Psi(\dot{\theta}),\quad "
              r"s = s_{d}\ (\theta > 0),\ s = s_{c}\ (\theta < 0)",

@@ -27,6 +27,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="hysteresis_level",
+    label="hysteresis level",
     candidates=candidates,
     equation=r"T_{D} = T_{K}(\theta) + k\,H(\theta)\,\Psi(\dot{\theta})",
     description="the damper hysteresis scaled by the fitted factor k [-]",

@@ -43,6 +43,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="quadratic_drag",
+    label="quadratic drag",
     candidates=candidates,
     equation=(r"J\ddot{\theta} + C\,\dot{\theta} + c_{q}\,\dot{\theta}\,|\dot{\theta}| "
               r"+ T_{D}(\theta,\dot{\theta}) = T(t)"),

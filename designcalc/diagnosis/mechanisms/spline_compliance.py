@@ -42,6 +42,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="spline_compliance",
+    label="spline compliance and free play",
     candidates=candidates,
     equation=(r"T_{23} = K_{23}\,f(\theta_{2}-\theta_{3};\,b/2) + C_{23}\,(\dot{\theta}_{2}-\dot{\theta}_{3})"
               r"\ \text{in contact},\ 0\ \text{in the free play}"),

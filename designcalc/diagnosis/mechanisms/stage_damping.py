@@ -27,6 +27,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="stage_damping",
+    label="stage damping",
     candidates=candidates,
     equation=r"T_{v} = c_{s}\,K_{D}(\theta)\,\dot{\theta},\quad c_{s} = \beta/\omega_{1}",
     description="viscous damping in the damper springs, proportional to the local stage stiffness K_D; "

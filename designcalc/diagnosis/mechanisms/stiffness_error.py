@@ -35,6 +35,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="stiffness_error",
+    label="stage stiffness error",
     candidates=candidates,
     equation=r"K_{D}(\theta) \to f\,K_{D}(\theta)\ \text{in one stage}",
     description="one stage's stiffness scaled by the fitted factor f [-] about its end nearest theta = 0, "

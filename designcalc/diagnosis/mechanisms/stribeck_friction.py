@@ -55,6 +55,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="stribeck_friction",
+    label="Stribeck friction",
     candidates=candidates,
     equation=(r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) + \mathrm{sgn}(\dot{\theta})"
               r"\left[T_{c} + (T_{s}-T_{c})\,e^{-(|\dot{\theta}|/v_{s})^{\delta}}\right] = T(t)"),

@@ -29,6 +29,7 @@ def candidates(model, ctx: Context) -> list[Candidate]:
 
 MECHANISM = register(Mechanism(
     name="viscous_damping",
+    label="viscous damping",
     candidates=candidates,
     equation=r"J\ddot{\theta} + C\,\dot{\theta} + T_{D}(\theta,\dot{\theta}) = T(t)",
     description="uniform viscous damping: the fitted C [N·m·s/rad] replaces the case's C",

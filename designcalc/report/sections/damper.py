@@ -77,7 +77,7 @@ def section(ctx) -> Section | None:
     lo, hi = loop_range(damper, [a for a, _, _ in operating])
     fig = figure_block(damper_figure(damper, operating),
                        "Quasi-static curve of the clutch damper: loading and unloading branches "
-                       "(Krak 2016, Eqs. 16–18; Eq. 18 corrected [FIX]); dotted lines are the "
+                       "(Krak 2016, Eqs. 16–18; Eq. 18 as corrected); dotted lines are the "
                        "breakpoints of T_K.")
     stages = Table(
         columns=[Column("Stage (datasheet)"), Column("Datasheet"), Column("Krak 2016"), Column("From", "angle"),

@@ -8,7 +8,8 @@ import os
 from ..._version import __version__
 from ...files.fields import FieldInfo, walk_fields
 from ..blocks import Column, Section, Table, Value
-from ..render import fmt_quantity
+from ...labels import path_label
+from ..render import fmt_quantity, pretty_unit
 
 
 def report_date() -> str:
@@ -36,10 +37,16 @@ def title_block(case) -> dict:
 
 
 def _given_text(value) -> str:
+    """A value as the case file gives it, its unit in print notation (``"3 kg*m^2"`` ->
+    ``"3 kg·m²"``); ``"(default)"`` when the file does not set it."""
     if value is None:
         return "(default)"
     if isinstance(value, str):
-        return value
+        return pretty_unit(value)
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, dict):  # a table given inline: its keys
+        return ", ".join(f"{k} = {_given_text(v)}" for k, v in value.items())
     return repr(value)
 
 
@@ -92,7 +99,9 @@ def inputs_section(case) -> Section:
     file sets it; a hysteresis given as the loop width 2H shows the amplitude H used."""
     scalars, curves = [], []
     unused = _unused_inputs(case)
+    doc = case.document
     for f in walk_fields(case.validated, case.document):
+        name = path_label(f.path, doc)
         if f.path in unused and f.is_default:
             continue
         if _is_curve(f):
@@ -100,7 +109,7 @@ def inputs_section(case) -> Section:
             continue
         if f.element_kinds is not None and len(f.element_kinds) > 1:  # an empty list of points
             if not f.is_default:
-                scalars.append([f.path, _given_text(f.given), "(none)"])
+                scalars.append([name, _given_text(f.given), "(none)"])
             continue
         given = _given_text(f.given)
         if _is_list(f):
@@ -110,7 +119,7 @@ def inputs_section(case) -> Section:
                 ", ".join(str(v) for v in items)
             if isinstance(f.given, (list, tuple)):
                 given = ", ".join(_given_text(v) for v in f.given)
-            scalars.append([f.path, given, used or "(none)"])
+            scalars.append([name, given, used or "(none)"])
             continue
         if f.kind is not None and isinstance(f.value, (int, float)) and not isinstance(f.value, bool):
             factor = _convention_factor(case, f.path)
@@ -119,10 +128,10 @@ def inputs_section(case) -> Section:
                 given += " (loop width 2H)"
                 used = "H = " + fmt_quantity(factor * float(f.value), f.kind, 5)
         else:
-            used = "—" if f.value is None else str(f.value)
+            used = "none" if f.value is None else _given_text(f.value)
         if f.path in unused:
             used = f"{used if isinstance(used, str) else fmt_quantity(used.si, used.kind, 5)} (not used by this analysis)"
-        scalars.append([f.path, given, used])
+        scalars.append([name, given, used])
     blocks = [Table(columns=[Column("Input"), Column("As given"), Column("Value used")], rows=scalars,
                     caption="Inputs of the case file. Values without a unit in the file are SI; "
                             "'(default)' marks a value the file does not set.")]
@@ -135,7 +144,7 @@ def inputs_section(case) -> Section:
             rows.append([n] + [v if isinstance(v, str) else float(v) for v in items])
         scaled = f.path.split(".")[-1] in ("elastic", "hysteresis")
         blocks.append(Table(columns=columns, rows=rows,
-                            caption=f"{f.path}: breakpoints, values used "
+                            caption=f"{path_label(f.path, doc)}: breakpoints, values used "
                                     f"({'default' if f.is_default else 'set in the case file'}"
                                     f"{'; scale factors are applied in the damper section' if scaled else ''})."))
     return Section(key="inputs", title="Inputs", blocks=blocks)

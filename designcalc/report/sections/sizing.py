@@ -4,8 +4,10 @@ arm length and cylinder bore, and the equations (from
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
+from ...labels import path_label, stage_label
 from ...sizing.document import sizing_report_data
 from ..blocks import Check, Checklist, Column, Paragraph, Section, Table
 from ..equations import equation_blocks
@@ -47,6 +49,23 @@ def _dig(doc: Any, path: tuple) -> Any:
     return doc
 
 
+_SOURCE = re.compile(r"\[([A-Za-z_.]+)\] ([A-Za-z_]+)\b(.*)")
+_SYMBOL = re.compile(r"\b(" + "|".join(re.escape(k) for k in sorted(SYMBOL_TEXT, key=len, reverse=True)) + r")\+?(?![A-Za-z_])")
+
+
+def _words(text: str) -> str:
+    """Sizing text with its symbols in Krak 2016's notation (``Theta_II+`` -> ``Θ_II+``) and case-file
+    keys by their labels (``[rig.requirements] max_pressure (upper limit)`` -> ``highest cylinder
+    pressure (upper limit)``, ``see damper_curve`` -> ``see the damper curve of the case``)."""
+    text = str(text or "")
+    m = _SOURCE.fullmatch(text)
+    if m and path_label(f"{m.group(1)}.{m.group(2)}") != f"{m.group(1)}.{m.group(2)}":
+        text = path_label(f"{m.group(1)}.{m.group(2)}") + m.group(3)
+    text = re.sub(r"^\[([a-z_.]+)\] ", lambda g: f"{path_label(g.group(1))}: ", text)
+    text = re.sub(r"\b(damper_curve|parallel_dampers)\b", lambda g: path_label("rig." + g.group(1)), text)
+    return _SYMBOL.sub(lambda g: SYMBOL_TEXT[g.group(1)], text)
+
+
 def _check_limit(c: dict) -> str:
     sign = {"min": "≥", "max": "≤", "target": "≈"}.get(c.get("kind"), "")
     text = f"{sign} {friendly(c.get('limit'), c.get('unit'))}".strip()
@@ -66,8 +85,8 @@ def sizing_section(data: dict) -> Section:
     checks = data.get("checks") or []
     if checks:
         blocks.append(Checklist(
-            checks=[Check(requirement=f"{c.get('description') or c.get('name')}"
-                          + (f" ({c['source']})" if c.get("source") else ""),
+            checks=[Check(requirement=_words(c.get('description') or c.get('name'))
+                          + (f" ({_words(c['source'])})" if c.get("source") else ""),
                           value=friendly(c.get("value"), c.get("unit")), limit=_check_limit(c),
                           passed=bool(c.get("passed"))) for c in checks],
             caption="Rig design card: requirements (Krak 2016, Section 3) and the designed values."))
@@ -75,7 +94,7 @@ def sizing_section(data: dict) -> Section:
     op = results.get("operating_stage") or {}
     if op.get("name"):
         blocks.append(Paragraph(f"Operating stage (its stiffness sets τ_n; it holds the operating point): "
-                                f"{op['name']}, {op.get('chosen_by', '')}."))
+                                f"{stage_label(op['name'])}, {_words(op.get('chosen_by', ''))}."))
     rows = [[label, friendly(_dig(results, path), unit)] for label, path, unit in _SIZING_RESULTS
             if _dig(results, path) is not None]
     if rows:
@@ -84,9 +103,9 @@ def sizing_section(data: dict) -> Section:
     inputs = data.get("inputs") or []
     if inputs:
         blocks.append(Table(columns=[Column("Input"), Column("Description"), Column("Value"), Column("From")],
-                            rows=[[SYMBOL_TEXT.get(i.get("name", ""), i.get("name", "")), i.get("description", ""),
+                            rows=[[SYMBOL_TEXT.get(i.get("name", ""), i.get("name", "")), _words(i.get("description", "")),
                                    friendly(i.get("value"), i.get("unit")),
-                                   i.get("source", "")] for i in inputs],
+                                   _words(i.get("source", ""))] for i in inputs],
                             caption="Sizing inputs."))
     grid = data.get("grid")
     fig = _sizing_grid_figure(grid, results)

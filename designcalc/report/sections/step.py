@@ -177,9 +177,9 @@ def model_section(ctx) -> Section | None:
         caption="The model as simulated (after unit conversion, scale factors and the damping ratio).")
     intro = Paragraph(
         "Single inertia J coupled to ground through the clutch damper and excited by a step-like "
-        "torque (Krak 2016, Section 6). Solver: " + _METHODS[solver] + ". Tags: [FIX] a corrected "
-        "form of a garbled printed equation, [DERIVED] derived for designcalc, [RECON] a "
-        "reconstruction that is not the authors' form.")
+        "torque (Krak 2016, Section 6). Solver: " + _METHODS[solver] + ". An equation marked "
+        "'corrected' replaces a form printed wrongly in the paper, 'derived' was derived for designcalc and "
+        "'reconstructed' is a reconstruction, not the authors' form.")
     return Section(key="model", title="Model and equations", blocks=[intro, *model_equations(case), params],
                    references=["krak2016", "saleh2015"])
 
