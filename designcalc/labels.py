@@ -130,6 +130,13 @@ def stage_label(text: str) -> str:
     return f"stage {m.group(1)}, {m.group(2)}" if m else text
 
 
+def stage_words(text: str) -> str:
+    """Stage names inside a sentence: ``"end of the operating stage stage 2 drive"`` -> ``"end of
+    the operating stage: 2, drive"``, ``"stage 2 drive"`` -> ``"stage 2, drive"``."""
+    text = re.sub(r"operating stage stage (\S+) (drive|coast)\b", r"operating stage: \1, \2", text or "")
+    return re.sub(r"\bstage (\S+) (drive|coast)\b", r"stage \1, \2", text)
+
+
 def regime_label(key: str) -> str:
     """``"DS"`` -> ``"double-sided impacts (DS)"``."""
     return table()["regimes"].get(key, key)
@@ -138,6 +145,24 @@ def regime_label(key: str) -> str:
 def verdict_label(verdict: str) -> str:
     """One word for each verdict of a diagnosis (``partially_explained`` -> ``"partly explained"``)."""
     return table()["verdicts"].get(verdict, verdict.replace("_", " "))
+
+
+_TOKEN = re.compile(r"(?<![\w.\-/])[A-Za-z][A-Za-z0-9]*(?:(?:_|\.)[A-Za-z0-9]+|\[\d+\])+(?![\w\-])")
+
+
+def words(text: str, document: dict | None = None) -> str:
+    """Free text with every key the table knows replaced by its label (``"runup.zeta = 0 is
+    outside ..."`` -> ``"damping ratio ζ = 0 is outside ..."``; ``"stage 2 drive"`` -> ``"stage 2,
+    drive"``); other words, symbols (``T_c``) and file names pass."""
+    def one(m):
+        key = m.group(0)
+        if "_" not in key and "." not in key:
+            return key
+        if re.fullmatch(r"[\w-]+\.(?:toml|csv|json|html|pdf|parquet|xlsx)", key):
+            return key
+        return key_label(key, document)
+
+    return stage_words(_TOKEN.sub(one, str(text)))
 
 
 def key_label(key: str, document: dict | None = None) -> str:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "designcalc"
 LAYERS = [("errors", "_version", "_jit", "timegrid", "optimize"), ("elements", "signals"), ("sdof",),
-          ("chain", "runup", "sizing"), ("diagnosis",), ("files",), ("app",), ("sweep", "uncertainty", "report", "fit"), ("cli",)]
+          ("chain", "runup", "sizing"), ("diagnosis",), ("files", "labels"), ("app",), ("sweep", "uncertainty", "report", "fit"), ("cli",)]
 RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}
 
 

@@ -47,9 +47,11 @@ def equation(expr, description: str, citation: str, status: str = "SEED", note: 
     note : str
         What was corrected or reconstructed.
     """
+    from .render import math_text
+
     latex = to_latex(expr)
-    return Equation(data_uri=latex_svg_uri(latex), latex=latex, description=description,
-                    citation=citation, status=status, note=note)
+    return Equation(data_uri=latex_svg_uri(latex), latex=latex, description=math_text(description),
+                    citation=math_text(citation), status=status, note=note)
 
 
 def status_of(tag: str | None) -> tuple[str, str]:

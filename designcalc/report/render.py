@@ -164,6 +164,10 @@ def fmt_cell(x, column) -> str:
         if x.kind is None and x.unit is None:
             return fmt_number(x.si, x.digits, x.count)
         return fmt_quantity(x.si, x.kind, x.digits, x.unit)
+    if isinstance(x, str):
+        from ..labels import words
+
+        return words(x)
     if column.kind is None and column.unit is None:
         return fmt_number(x, column.digits, column.count)
     return fmt_quantity(x, column.kind, column.digits, column.unit, with_unit=False)
@@ -243,11 +247,11 @@ def _environment(path: str) -> jinja2.Environment:
         lstrip_blocks=True,
         keep_trailing_newline=True,
     )
-    from ..labels import metric_label, mechanism_label, path_label, plural, stage_label, verdict_label
+    from ..labels import metric_label, mechanism_label, path_label, plural, stage_label, verdict_label, words
 
     env.filters.update(num=fmt_number, qty=fmt_quantity, cell=fmt_cell, heading=heading, q=fmt_with_unit,
                        pct=fmt_percent, cellclass=cell_class, path=path_label, metric=metric_label, mechanism=mechanism_label,
-                       stage=stage_label, verdict=verdict_label)
+                       stage=stage_label, verdict=verdict_label, words=words)
     env.globals.update(plural=plural)
     return env
 

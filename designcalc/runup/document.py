@@ -82,7 +82,7 @@ def runup_report_data(params: RunupParams, analysis=None, max_points: int = 4000
     r = an.result
     sl = _decimate(r.t.size, max_points)
     out = {
-        "title": "Run-up transient (dimensionless start-up model, [RECON])",
+        "title": "Run-up transient (dimensionless start-up model, reconstructed)",
         "parameters": an.to_dict()["parameters"],
         "numbers": {k: v for k, v in an.to_dict().items() if k not in ("parameters",)},
         "envelope_chart": {
@@ -95,7 +95,7 @@ def runup_report_data(params: RunupParams, analysis=None, max_points: int = 4000
         },
         "equations": [dict(e) for e in EQUATIONS],
         "references": list(REFERENCES),
-        "labels": {"model": "[RECON] The model is a reconstruction of Li 2015, Eqs. 8-14 (the "
+        "labels": {"model": "The model is a reconstruction of Li 2015, Eqs. 8-14 (the "
                    "equations are lost from the paper's text), not the authors' published form.",
                    "formula": "The E_max/Ω_p formula is designcalc's, built on the linear passage-"
                    "through-resonance theory; it is NOT the paper's Eq. 15, which is lost."},
@@ -168,7 +168,7 @@ def startup_report_data(analysis, max_points: int = 4000) -> dict:
                   "firing_frequency": an.firing_frequency[sl].tolist(), "t_p": an.peak.time, "Emax": an.peak.value},
         "equations": [dict(e) for e in STARTUP_EQUATIONS],
         "references": ["li2015", "markert2001"],
-        "labels": {"model": "[RECON] reconstruction of Li 2015, Eq. 7 (the lumped flywheel-driven SDOF) and of the "
+        "labels": {"model": "A reconstruction of Li 2015, Eq. 7 (the lumped flywheel-driven SDOF) and of the "
                    "dimensionless parameters of Eq. 10; the paper's equations are lost from its text",
                    "formula": "the formula estimate is this project's closed form built on the linear "
                    "passage-through-resonance theory, not the paper's lost Eq. 15"},

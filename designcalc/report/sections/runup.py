@@ -5,6 +5,7 @@ through resonance, the design chart over the sweep rate and the equations (from
 from __future__ import annotations
 
 from ...runup.document import runup_report_data
+from ...labels import path_label
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation_blocks
 from ..figures import figure_block, pyplot
@@ -18,15 +19,6 @@ def section(ctx) -> Section | None:
         return None
     return runup_section(runup_report_data(ctx.case.model, analysis=ctx.result("runup").output))
 
-
-#: parameter key of runup.json -> what it is, with Li's symbol
-PARAMETER_NAMES = {
-    "zeta": "damping ratio ζ", "stiffness_ratio": "stiffness ratio η = K_I/K_II",
-    "transition": "stage transition angle φ", "preload": "preload T_p", "hysteresis": "main-stage hysteresis T_h",
-    "mean_torque": "mean torque γ_m", "alternating_torque": "alternating torque amplitude γ_a",
-    "sweep_rate": "sweep rate ᾱ", "direction": "sweep direction", "start_frequency": "start frequency Ω_0",
-    "end_frequency": "end frequency Ω_end",
-}
 
 _RUNUP_NUMBERS = (
     ("E_max (numerical)", "Emax"), ("Ω_p (numerical)", "Omega_p"), ("time of E_max t̄_p = ω_1 t_p", "t_p"),
@@ -51,7 +43,7 @@ def runup_section(data: dict) -> Section:
     params = data.get("parameters") or {}
     if params:
         blocks.append(Table(columns=[Column("Parameter"), Column("Value")],
-                            rows=[[PARAMETER_NAMES.get(k, k), friendly(v, "")] for k, v in params.items()],
+                            rows=[[path_label(f"runup.{k}"), friendly(v, "")] for k, v in params.items()],
                             caption="Parameters of the dimensionless start-up model."))
     env = data.get("envelope_chart")
     if env:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from ...labels import path_label, stage_label
+from ...labels import path_label, stage_label, stage_words
 from ...sizing.document import sizing_report_data
 from ..blocks import Check, Checklist, Column, Paragraph, Section, Table
 from ..equations import equation_blocks
@@ -63,7 +63,7 @@ def _words(text: str) -> str:
         text = path_label(f"{m.group(1)}.{m.group(2)}") + m.group(3)
     text = re.sub(r"^\[([a-z_.]+)\] ", lambda g: f"{path_label(g.group(1))}: ", text)
     text = re.sub(r"\b(damper_curve|parallel_dampers)\b", lambda g: path_label("rig." + g.group(1)), text)
-    return _SYMBOL.sub(lambda g: SYMBOL_TEXT[g.group(1)], text)
+    return stage_words(_SYMBOL.sub(lambda g: SYMBOL_TEXT[g.group(1)], text))
 
 
 def _check_limit(c: dict) -> str:

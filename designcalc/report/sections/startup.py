@@ -93,7 +93,7 @@ def startup_section(data: dict) -> Section:
                         f"–{_hz(d['dimensional']['natural_frequency']) * p['end_frequency']:.4g} Hz",
                         f"{p['start_frequency']:.4g}–{p['end_frequency']:.4g}", "Ω̄ = Ω/ω1"])
     blocks.append(Table(columns=[Column("Quantity"), Column("Dimensional"), Column("Dimensionless", digits=4),
-                                 Column("Mapping (Li 2015, Eq. 10 [RECON])")],
+                                 Column("Mapping (Li 2015, Eq. 10, reconstructed)")],
                         rows=figures,
                         caption="The start-up in engineering units and Li's dimensionless parameters of the same "
                                 "passage (the drive side of the damper; — where the mapping does not apply)."))
