@@ -118,6 +118,12 @@ def mechanism_label(name: str) -> str:
     return mech.label if mech is not None and mech.label else name
 
 
+def parameter_label(name: str) -> str:
+    """The label of a fitted parameter of a mechanism or a nuisance (``coulomb_torque`` ->
+    ``"Coulomb friction torque T_c"``); a case-file path by :func:`path_label`; unknown: the name."""
+    return table()["parameters"].get(name) or path_label(name)
+
+
 def nuisance_label(name: str) -> str:
     """The label of a nuisance of the test (``torque_gain`` -> ``"torque gain of the step"``)."""
     return table()["nuisances"].get(name, name)
@@ -168,7 +174,7 @@ def words(text: str, document: dict | None = None) -> str:
 def key_label(key: str, document: dict | None = None) -> str:
     """The label of any key: a case-file path, a metric, a mechanism or a nuisance (the first that
     knows it); unknown: the key as it is."""
-    for find in (lambda k: path_label(k, document), metric_label):
+    for find in (lambda k: path_label(k, document), metric_label, parameter_label):
         text = find(key)
         if text != key:
             return text

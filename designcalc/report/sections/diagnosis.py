@@ -10,7 +10,8 @@ import numpy as np
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation
 from ..figures import figure_block, literal, pyplot
-from ..render import fmt_number
+from ...labels import mechanism_label, nuisance_label, parameter_label, plural, stage_label, verdict_label
+from ..render import fmt_number, format_value
 
 #: bibliography keys (:data:`designcalc.report.references.BIBLIOGRAPHY`) of the diagnosis
 REFERENCES = ("krak2016", "saleh2015", "kass1995")
@@ -78,6 +79,11 @@ def figures(result) -> list[tuple]:
     return out
 
 
+#: the fit signal of the diagnosis as a person reads it
+_SIGNALS = {"omega": "ω (angular velocity)", "theta": "θ (angle)", "alpha": "θ̈ (angular acceleration)",
+            "torque": "torque"}
+
+
 def metric_rows(result) -> list[dict]:
     rows = []
     for i, run in enumerate(result.problem.runs):
@@ -106,18 +112,21 @@ def _paragraphs(lines, prefix: str = "• "):
 
 
 def _parameter_table(params: dict, caption: str):
-    rows = [[name, p.get("stage", "—"), p["value"], p["stderr"], p["unit"]] for name, p in params.items()]
-    return Table(columns=[Column("Parameter"), Column("Stage"), Column("Value (SI)"), Column("Standard error"),
-                          Column("Unit")], rows=rows, caption=caption)
+    rows = [[parameter_label(name), stage_label(p.get("stage", "—")), format_value(p["value"], p["unit"]),
+             format_value(p["stderr"], p["unit"], 2)] for name, p in params.items()]
+    return Table(columns=[Column("Parameter"), Column("Stage"), Column("Value"), Column("Standard error")],
+                 rows=rows, caption=caption)
 
 
 def _ranking_table(ranking: list[dict]):
     rows = []
     for r in ranking:
-        par = ", ".join(f"{k} = {fmt_number(v['value'])}" + (f" ({v['stage']})" if "stage" in v else "")
+        par = ", ".join(f"{parameter_label(k)} = {format_value(v['value'], v.get('unit'))}"
+                        + (f" ({stage_label(v['stage'])})" if "stage" in v else "")
                         for k, v in r["parameters"].items()) or "—"
-        rows.append([r["cause"], par, r["score"], r["delta_score"], r["delta_chi2_holdout"], r["error"]])
-    return Table(columns=[Column("Cause"), Column("Parameters (SI)"), Column("BIC"), Column("ΔBIC vs baseline"),
+        rows.append([mechanism_label(r["cause"]), par, r["score"], r["delta_score"], r["delta_chi2_holdout"],
+                     r["error"]])
+    return Table(columns=[Column("Cause"), Column("Parameters"), Column("BIC"), Column("ΔBIC vs baseline"),
                           Column("Held-out Δχ²"), Column("Held-out error")],
                  rows=rows, caption="Ranking of the candidate mechanisms (lower BIC is better; a cause is named "
                                     "when ΔBIC > 10 and held-out Δχ² > 4)")
@@ -146,13 +155,15 @@ def diagnosis_section(d, case):
     runs = ", ".join(Path(f).name for f in d.files)
     noise = doc["noise"]
     extension = doc.get("extension", [])
-    found = ", ".join(e["term"] + (f"[{e['stage']}]" if "stage" in e else "") for e in extension)
-    verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): "
-               f"cause{'s' if len(doc['causes']) > 1 else ''} = {' + '.join(doc['causes'])}, "
-               f"verdict: {doc['verdict']}"
+    found = ", ".join(e["term"] + (f" ({stage_label(e['stage'])})" if "stage" in e else "") for e in extension)
+    causes = " + ".join(mechanism_label(c) for c in doc["causes"]) or mechanism_label("none")
+    verdict = (f"Diagnosis of {plural(len(d.files), 'measured run')} ({runs}): "
+               f"cause{'s' if len(doc['causes']) > 1 else ''}: {causes}; "
+               f"verdict: {verdict_label(doc['verdict'])}"
                + (f" (data-driven extra torque: {found})" if found else "")
                + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" or extension else "")
-               + f"; noise level {fmt_number(noise['level'], 3)} {noise['unit']} on the fit signal {noise['signal']}.")
+               + f"; noise level {format_value(noise['level'], noise['unit'], 3)} on the fit signal "
+                 f"{_SIGNALS.get(noise['signal'], noise['signal'])}.")
     blocks = [Paragraph(verdict, emphasis=True), Paragraph("Findings (what the baseline model gets wrong):")]
     blocks += _paragraphs(doc["discrepancies"])
     if doc["unexplained"]:
@@ -160,7 +171,7 @@ def diagnosis_section(d, case):
         blocks += _paragraphs(f["description"] for f in doc["unexplained"])
     if doc["nuisance"]:
         blocks.append(Paragraph("Test nuisances (estimated with the fit, never a cause): " + "; ".join(
-            f"{k} = {fmt_number(v['value'], 4)} ± {fmt_number(v['stderr'], 2)} {v['unit']}"
+            f"{nuisance_label(k)} = {format_value(v['value'], v['unit'], 4)} ± {format_value(v['stderr'], v['unit'], 2)}"
             for k, v in doc["nuisance"].items()) + "."))
     for title, fig in figures(result):
         note = " (green band: held-out data)" if title.startswith("Overlay") else ""
@@ -168,13 +179,13 @@ def diagnosis_section(d, case):
     blocks.append(_metric_table(result, doc))
     blocks.append(_ranking_table(doc["ranking"]))
     if doc["cause"] != "none":
-        named = " + ".join(doc["causes"])
+        named = causes
         blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {named} (all data; standard "
                                                           "errors from the Jacobian, the noise level and the "
                                                           "residual's effective sample size)"))
         for cause in doc["causes"]:
             latex, desc, cite, status = mechanism_equation(cause)
-            blocks.append(Paragraph(f"Equation of the named mechanism {cause}:"))
+            blocks.append(Paragraph(f"Equation of the named mechanism, {mechanism_label(cause)}:"))
             blocks.append(equation(latex, desc, cite, status))
         if doc["remaining_discrepancies"]:
             blocks.append(Paragraph("Remaining discrepancies of the extended model:"))

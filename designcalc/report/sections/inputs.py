@@ -9,7 +9,7 @@ from ..._version import __version__
 from ...files.fields import FieldInfo, walk_fields
 from ..blocks import Column, Section, Table, Value
 from ...labels import path_label
-from ..render import fmt_quantity, pretty_unit
+from ..render import fmt_quantity, format_value, pretty_unit
 
 
 def report_date() -> str:
@@ -48,6 +48,16 @@ def _given_text(value) -> str:
     if isinstance(value, dict):  # a table given inline: its keys
         return ", ".join(f"{k} = {_given_text(v)}" for k, v in value.items())
     return repr(value)
+
+
+def _used_text(value) -> str:
+    """A value used that has no quantity kind: a number by the report's number format, an empty
+    list or None as "none", text as it is."""
+    if value is None or (isinstance(value, (list, tuple)) and not value):
+        return "none"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return format_value(value, None, 5)
+    return _given_text(value)
 
 
 def _is_curve(f: FieldInfo) -> bool:
@@ -128,7 +138,7 @@ def inputs_section(case) -> Section:
                 given += " (loop width 2H)"
                 used = "H = " + fmt_quantity(factor * float(f.value), f.kind, 5)
         else:
-            used = "none" if f.value is None else _given_text(f.value)
+            used = _used_text(f.value)
         if f.path in unused:
             used = f"{used if isinstance(used, str) else fmt_quantity(used.si, used.kind, 5)} (not used by this analysis)"
         scalars.append([name, given, used])
