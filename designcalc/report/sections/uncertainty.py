@@ -14,7 +14,8 @@ import re
 
 from ..blocks import Column, Paragraph, Section, Table, Value
 from ..figures import figure_block, pyplot
-from ..render import DISPLAY_UNITS, in_display_unit, pretty_unit
+from ...labels import is_count, metric_label, path_label, plural
+from ..render import DISPLAY_UNITS, format_value, in_display_unit, pretty_unit
 
 REFERENCES = (
     "McKay, M. D., Beckman, R. J., Conover, W. J. (1979). A comparison of three methods for selecting values "
@@ -42,12 +43,13 @@ def section(ctx) -> Section | None:
     return uncertainty_section(doc, ctx.options.get("uncertainty_map"))
 
 
-def _cell(value, unit: str):
-    """An SI value as a cell in the display unit of its kind (a plain number when dimensionless)."""
+def _cell(value, unit: str, count: bool = False):
+    """An SI value as a cell in the display unit of its kind (a plain number when dimensionless;
+    a whole number for a ``count``)."""
     if value is None:
         return None
     kind = KIND_OF_UNIT.get(unit)
-    return Value(value, kind) if kind else Value(value, None)
+    return Value(value, kind) if kind else Value(value, None, count=count)
 
 
 def _metric_unit(doc: dict, name: str) -> str:
@@ -74,7 +76,7 @@ def _unit(t: dict) -> str:
 
 def _params(t: dict) -> str:
     p, unit = t["parameters"], _unit(t)
-    q = (lambda x: f"{x:.4g} {unit}".rstrip())
+    q = (lambda x: format_value(float(f"{x:.4g}"), unit))
     if t["distribution"] == "relative-normal":
         return f"mean {q(p['mean'])} (the case's value), SD {p['sd_percent']:.3g} % ({q(p['sd'])})"
     if t["distribution"] == "normal":
@@ -101,7 +103,7 @@ def sentence(doc: dict, limit: dict) -> str:
     """The designer's sentence of one limit: how often it is exceeded and where the metric's
     variance (or, without a Saltelli design, its strongest rank correlation) comes from."""
     name = limit["metric"]
-    text = f"{name} {_OP[limit['op']]} {limit['value']:.4g} in {_pct(limit['probability'])} of builds"
+    text = f"{metric_label(name)} {_OP[limit['op']]} {limit['value']:.4g} in {_pct(limit['probability'])} of builds"
     if limit.get("p_null"):
         text += f" (no value, i.e. not observed within the record, in {_pct(limit['p_null'])})"
     sens = doc["sensitivity"]
@@ -109,14 +111,14 @@ def sentence(doc: dict, limit: dict) -> str:
     if ind:
         if sens["method"] == "sobol":
             path, best = max(ind.items(), key=lambda kv: kv[1]["S1"])
-            text += (f"; {100 * max(best['S1'], 0.0):.0f} % of its variance comes from {path} alone "
+            text += (f"; {100 * max(best['S1'], 0.0):.0f} % of its variance comes from {path_label(path)} alone "
                      f"(S1 ± {100 * best['S1_conf']:.0f} %, {100 * min(max(best['ST'], 0.0), 1.0):.0f} % with interactions)")
         else:
             path, best = max(ind.items(), key=lambda kv: abs(kv[1]["rho"] or 0.0))
-            text += f"; it follows {path} most closely (Spearman ρ = {best['rho']:.2f})"
+            text += f"; it follows {path_label(path)} most closely (Spearman ρ = {best['rho']:.2f})"
     elif sens.get("rank_fallback", {}).get(name):
         path, best = max(sens["rank_fallback"][name].items(), key=lambda kv: abs(kv[1]["rho"] or 0.0))
-        text += (f"; it follows {path} most closely (Spearman ρ = {best['rho']:.2f}; no Sobol' indices: "
+        text += (f"; it follows {path_label(path)} most closely (Spearman ρ = {best['rho']:.2f}; no Sobol' indices: "
                  "they need a value in every run)")
     elif name in sens.get("missing", {}):
         text += f"; no sensitivity ({sens['missing'][name]})"
@@ -131,14 +133,14 @@ def uncertainty_section(doc: dict, regime_map=None) -> Section:
     runs = (f"{s['n_base']} base samples, {s['n_rows']} runs" if s["design"] == "saltelli"
             else f"{s['n_rows']} samples")
     blocks: list = [Paragraph(
-        f"{len(doc['tolerances'])} tolerance(s) as distributions over built parts: {runs} drawn by {design} "
-        f"(seed {s['seed']}), each run as the case's own analysis; {s['n_failed']} run(s) failed. The statistics "
-        f"use {s['n_statistics']} runs.", emphasis=s["n_failed"] > 0)]
+        f"{plural(len(doc['tolerances']), 'tolerance')} as distributions over built parts: {runs} drawn by {design} "
+        f"(seed {s['seed']}), each run as the case's own analysis; {plural(s['n_failed'], 'run')} failed. The "
+        f"statistics use {plural(s['n_statistics'], 'run')}.", emphasis=s["n_failed"] > 0)]
     for lim in doc["limits"]:
         blocks.append(Paragraph(sentence(doc, lim), emphasis=True))
     blocks.append(Table(
         [Column("parameter"), Column("distribution"), Column("parameters"), Column("nominal"), Column("truncated")],
-        [[t["path"], t["distribution"], _params(t), _cell(t["nominal"], t["unit"]), _truncation(t)]
+        [[path_label(t["path"]), t["distribution"], _params(t), _cell(t["nominal"], t["unit"]), _truncation(t)]
          for t in doc["tolerances"]],
         caption="Tolerances. A normal is truncated where the case becomes invalid (e.g. no negative friction) and "
                 "at ±8 SD; values are drawn by the inverse CDF of the (truncated) distribution."))
@@ -147,8 +149,9 @@ def uncertainty_section(doc: dict, regime_map=None) -> Section:
         if "mean" not in m or m.get("std") is None or m["std"] <= 1e-9 * max(abs(m["mean"]), 1e-300):
             continue  # constant over the builds (to rounding)
         unit = _metric_unit(doc, name)
-        rows.append([name, _cell(m["nominal"], unit), _cell(m["mean"], unit), _cell(m["std"], unit),
-                     _cell(m["q05"], unit), _cell(m["q50"], unit), _cell(m["q95"], unit), _pct(m["p_null"])])
+        rows.append([metric_label(name), _cell(m["nominal"], unit, is_count(name)), _cell(m["mean"], unit),
+                     _cell(m["std"], unit),
+                     *(_cell(m[q], unit, is_count(name)) for q in ("q05", "q50", "q95")), _pct(m["p_null"])])
     if rows:
         blocks.append(Table(
             [Column("metric"), Column("nominal"), Column("mean"), Column("std"), Column("5 %"), Column("50 %"),
@@ -246,10 +249,10 @@ def _sensitivity_figure(doc: dict):
             ax.barh(list(y), rho, height=0.5, xerr=[lo, hi])
             ax.set_xlim(-1.05, 1.05)
             ax.axvline(0, color="black", lw=0.6)
-        ax.set_title(name, fontsize=9)
+        ax.set_title(metric_label(name), fontsize=9)
         ax.grid(True, axis="x", alpha=0.3)
     axes[0][0].set_yticks(list(y))
-    axes[0][0].set_yticklabels(paths, fontsize=8)
+    axes[0][0].set_yticklabels([path_label(p) for p in paths], fontsize=8)
     if sens["method"] == "sobol":
         flat[len(names) - 1].legend(fontsize=8)
         caption = ("Sensitivity: first-order (S1, the share of the metric's variance a tolerance explains alone) "
@@ -280,14 +283,15 @@ def _bins_text(m) -> str:
     lo, hi = (int(nonzero.min()), int(nonzero.max())) if nonzero.size else (0, 0)
     empty = int((m.count == 0).sum())
     share = (f"1/{m.shape[1]}" if m.shape[0] == m.shape[1] else
-             f"1/{m.shape[1]} ({m.x_path}) or 1/{m.shape[0]} ({m.y_path})")
+             f"1/{m.shape[1]} ({path_label(m.x_path)}) or 1/{m.shape[0]} ({path_label(m.y_path)})")
     per_cell = f"{lo}–{hi}" if lo != hi else f"{lo}"
-    text = (f"{m.shape[1]} × {m.shape[0]} cells: quantile bins of {m.x_path} and {m.y_path} (each bin of a "
-            f"parameter holds {share} of the {m.n_runs} runs), {per_cell} runs a cell")
+    text = (f"{m.shape[1]} × {m.shape[0]} cells: quantile bins of {path_label(m.x_path)} and "
+            f"{path_label(m.y_path)} (each bin of a parameter holds {share} of the {m.n_runs} runs), {per_cell} runs "
+            f"a cell")
     if empty:
-        text += f", {empty} cell(s) empty"
+        text += f", {plural(empty, 'cell')} empty"
     if m.n_failed:
-        text += f"; {m.n_failed} failed run(s) left out"
+        text += f"; {plural(m.n_failed, 'failed run')} left out"
     if m.n_ab:
         text += (f"; the {m.n_ab} rows AB of the Saltelli design are not used (they repeat "
                  f"coordinates of the independent rows A and B)")
@@ -304,18 +308,46 @@ def _map_panel(fig, ax, m, values, notes, label, vmin=None, vmax=None, cmap="vir
     cbar = fig.colorbar(mesh, ax=ax)
     cbar.set_label(label, fontsize=8)
     cbar.ax.tick_params(labelsize=7)
+    # a label only where it fits its cell (quantile bins differ in width): the size of the axes in
+    # points, each cell's share of it, the text at about 0.6 em a character and 1.3 em high
+    box = ax.get_position()
+    width_pt, height_pt = box.width * fig.get_figwidth() * 72, box.height * fig.get_figheight() * 72
+    fontsize = 6.5
+    drawn = True
     for i in range(m.shape[0]):
         for j in range(m.shape[1]):
+            cell_w = width_pt * abs(xe[j + 1] - xe[j]) / abs(xe[-1] - xe[0])
+            cell_h = height_pt * abs(ye[i + 1] - ye[i]) / abs(ye[-1] - ye[0])
+            if len(notes[i][j]) * 0.6 * fontsize > 0.9 * cell_w or 1.3 * fontsize > 0.9 * cell_h:
+                drawn = False
+                continue
             dark = False
             if np.isfinite(values[i, j]):
                 r, g, b, _ = mesh.cmap(mesh.norm(values[i, j]))
                 dark = 0.2126 * r + 0.7152 * g + 0.0722 * b < 0.5  # relative luminance of the cell
             ax.text(0.5 * (xe[j] + xe[j + 1]), 0.5 * (ye[i] + ye[i + 1]), notes[i][j], ha="center", va="center",
-                    fontsize=6.5, color="white" if dark else "black")
+                    fontsize=fontsize, color="white" if dark else "black")
     ax.grid(False)
-    ax.set_xlabel(f"{m.x_path} [{xu}]", fontsize=8)
-    ax.set_ylabel(f"{m.y_path} [{yu}]", fontsize=8)
+    ax.set_xlabel(f"{path_label(m.x_path)} [{xu}]", fontsize=8)
+    ax.set_ylabel(f"{path_label(m.y_path)} [{yu}]", fontsize=8)
     ax.tick_params(labelsize=7)
+    return drawn
+
+
+def _counts_table(m, caption: str):
+    """The runs per cell (observed DS, SS, NI / runs) as a table: for a map whose cells are too small
+    for their labels."""
+    xe, xu = _axis(m.x_edges, m.x_unit)
+    ye, yu = _axis(m.y_edges, m.y_unit)
+    rows = []
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            rows.append([f"{format_value(xe[j], None, 3)} … {format_value(xe[j + 1], None, 3)}",
+                         f"{format_value(ye[i], None, 3)} … {format_value(ye[i + 1], None, 3)}",
+                         int(m.count[i, j]), *(int(m.observed[r][i, j]) for r in ("DS", "SS", "NI"))])
+    return Table([Column(f"{path_label(m.x_path)} [{xu}]"), Column(f"{path_label(m.y_path)} [{yu}]"),
+                  Column("runs", count=True), Column("DS observed", count=True), Column("SS observed", count=True),
+                  Column("NI observed", count=True)], rows, caption=caption)
 
 
 def regime_map_figures(m) -> list:
@@ -325,10 +357,11 @@ def regime_map_figures(m) -> list:
     plt = pyplot()
     blocks = []
     fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.3))
+    labelled = True
     for ax, regime in zip(axes, ("DS", "SS", "NI")):
         obs = m.observed[regime]
         notes = [[f"{obs[i, j]}/{m.count[i, j]}" for j in range(m.shape[1])] for i in range(m.shape[0])]
-        _map_panel(fig, ax, m, m.mean[regime], notes, f"mean {regime} duration [t/τ_n]")
+        labelled &= _map_panel(fig, ax, m, m.mean[regime], notes, f"mean {regime} duration [t/τ_n]")
         ax.set_title(_REGIME_NAMES[regime], fontsize=9)
     fig.tight_layout()
     unobserved = {r: int(m.unobserved(r).sum()) for r in ("DS", "SS", "NI")}
@@ -338,15 +371,24 @@ def regime_map_figures(m) -> list:
              f"t̄(SS→NI). {_bins_text(m)}. Each cell is labelled observed/runs: a duration is averaged over the "
              f"runs where its transitions are observed within the record; not observed (no value given) in "
              f"{unobserved['DS']} (DS), {unobserved['SS']} (SS) and {unobserved['NI']} (NI) of the {m.n_runs} runs; "
-             f"a blank cell has none observed.", "regime map of the DS, SS and NI durations"))
+             f"a blank cell has none observed" + ("." if labelled else "; cells too small for their label are "
+                                                 "listed in the table below."),
+        "regime map of the DS, SS and NI durations"))
+    if not labelled:
+        blocks.append(_counts_table(m, "Regime map: runs per cell and the runs in which each regime's duration is "
+                                       "observed."))
     if m.limits:
         k = len(m.limits)
         fig, axes = plt.subplots(1, k, figsize=(3.6 * k + 0.4, 3.3), squeeze=False)
         for ax, lim in zip(axes[0], m.limits):
             notes = [[f"{m.count[i, j]}" for j in range(m.shape[1])] for i in range(m.shape[0])]
-            _map_panel(fig, ax, m, lim.probability, notes, f"P({lim.spec})",
-                       vmin=0.0, vmax=1.0, cmap="magma")
+            fits = _map_panel(fig, ax, m, lim.probability, notes, f"P({lim.spec})",
+                              vmin=0.0, vmax=1.0, cmap="magma")
             ax.set_title(lim.spec, fontsize=9)
+            if not fits and labelled:  # the runs per cell in a table instead (once)
+                blocks.append(_counts_table(m, "Regime map: runs per cell and the runs in which each regime's "
+                                               "duration is observed."))
+                labelled = False
         fig.tight_layout()
         nulls = ", ".join(f"{lim.spec}: {int(round(float((lim.p_null * m.count)[m.count > 0].sum())))}"
                           for lim in m.limits)
@@ -354,6 +396,6 @@ def regime_map_figures(m) -> list:
             fig, f"Regime map: probability of each limit per cell of {m.x_path} and {m.y_path} (the share of the "
                  f"cell's runs whose transition time has a value and meets the limit; each cell is labelled with "
                  f"its runs). {_bins_text(m)}. Runs without a value (the transition not reached within the record) "
-                 f"are not in the probability; for a limit 'later than' they add to it (later or never): {nulls} "
-                 f"run(s).", "regime map of the probabilities of the limits"))
+                 f"are not in the probability; for a limit 'later than' they add to it (later or never, runs): "
+                 f"{nulls}.", "regime map of the probabilities of the limits"))
     return blocks
