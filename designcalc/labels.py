@@ -48,6 +48,9 @@ def metric_label(key: str) -> str:
     metrics = table()["metrics"]
     if key in metrics:
         return metrics[key]
+    m = re.fullmatch(r"(\w+)\[(\d+)\]", key)  # a target's element: p2p_alpha_norm[2] (1-based, as in targets)
+    if m and m.group(1) + "_p" in metrics:
+        return metrics[m.group(1) + "_p"].format(n=m.group(2))
     m = _PERIOD.fullmatch(key)
     if m and m.group(1) + "_p" in metrics:
         return metrics[m.group(1) + "_p"].format(n=m.group(2))
@@ -59,6 +62,17 @@ def metric_label(key: str) -> str:
             return f"{metrics[head]} at {'.'.join(parts[:-1])}: {last}"
         return f"{metrics[head]}, {rest}"
     return key
+
+
+def unit_label(unit: str | None) -> str:
+    """A unit as printed: ``"-"`` -> ``""`` (a dimensionless value prints no unit), the normalized
+    units in symbols (``"theta/theta_0"`` -> ``"θ/θ_0+"``), ``"N*m^2"`` -> ``"N·m²"``."""
+    unit = (unit or "").strip()
+    if unit in table()["units"]:
+        return table()["units"][unit]
+    for a, b in (("*", "·"), ("^2", "²"), ("^3", "³"), ("^-1", "⁻¹")):
+        unit = unit.replace(a, b)
+    return unit
 
 
 def missing_metrics(keys) -> list[str]:
@@ -180,4 +194,6 @@ def key_label(key: str, document: dict | None = None) -> str:
             return text
     if key in table()["nuisances"]:
         return table()["nuisances"][key]
+    if key in table()["verdicts"]:
+        return table()["verdicts"][key]
     return mechanism_label(key)

@@ -5,6 +5,7 @@ document of ``designcalc fit`` (:mod:`designcalc.fit.solve`); the template only 
 
 from __future__ import annotations
 
+from ...labels import metric_label, path_label, plural, unit_label
 from ..blocks import Column, Paragraph, Section, Table
 from ..figures import figure_block, pyplot
 
@@ -36,7 +37,7 @@ def fit_section(doc: dict) -> Section:
               "infeasible": "some limits are NOT met: the limits cannot all be met within the bounds of the free "
                             "parameters"}[doc["status"]]
     blocks: list = [Paragraph(
-        f"The fit of {len(params)} free parameter(s) to {len(targets)} target(s) ({doc['targets_file']}): "
+        f"The fit of {plural(len(params), 'free parameter')} to {plural(len(targets), 'target')} ({doc['targets_file']}): "
         f"{status} ({n_met} of {len(targets)} met); χ² = {doc['chi2']:.3g}. Search: differential evolution "
         f"(seed {doc['seed']}, {doc['convergence']['population']} members per parameter, at most "
         f"{doc['convergence']['generations']} generations) and a Nelder–Mead polish, "
@@ -47,7 +48,7 @@ def fit_section(doc: dict) -> Section:
     rows = []
     for name, t in targets.items():
         rel = t.get("relative_error")
-        rows.append([name, t["unit"] or "-", _goal(t), t["start"], t["achieved"],
+        rows.append([metric_label(name), unit_label(t["unit"]), _goal(t), t["start"], t["achieved"],
                      None if rel is None else 100 * rel, t["residual"], "yes" if t["met"] else "NO"])
     blocks.append(Table([Column("target"), Column("unit"), Column("goal"), Column("start", digits=4),
                          Column("fitted", digits=4), Column("error [%]", digits=2), Column("residual [σ]", digits=2),
@@ -58,9 +59,10 @@ def fit_section(doc: dict) -> Section:
     prow = []
     fragile = {p: r["fragile"] for p, r in doc["robustness"].items()}
     for path, p in params.items():
-        prow.append([path, p["unit"] or "-", p["start"], p["value"],
+        prow.append([path_label(path), unit_label(p["unit"]), p["start"], p["value"],
                      p["stderr"] if p["identifiable"] else None, f"{p['lower']:.4g} … {p['upper']:.4g}",
-                     ("at bound; " if p["at_bound"] else "") + (", ".join(fragile.get(path, [])) or "none")])
+                     ("at bound; " if p["at_bound"] else "") + (", ".join(metric_label(f) for f in fragile.get(path, []))
+                                                                 or "none")])
     blocks.append(Table([Column("parameter"), Column("unit"), Column("start", digits=5), Column("fitted", digits=5),
                          Column("std. error", digits=2), Column("bounds"), Column("fragile targets (±5 %)")], prow,
                         caption="Fitted parameters (SI). Standard errors from the linearised covariance (JᵀJ)⁻¹ of "

@@ -6,7 +6,9 @@ unexplained. Numbers from :func:`designcalc.app.diagnose.diagnose_metrics_case`.
 
 from __future__ import annotations
 
+from ...labels import mechanism_label, metric_label, parameter_label, stage_label, verdict_label
 from ..blocks import Column, Paragraph, Section, Table
+from ..render import format_value
 from ..figures import figure_block, pyplot
 
 REFERENCES = ("krak2016", "saleh2015", "kass1995", "storn1997")
@@ -36,7 +38,7 @@ def section(ctx) -> Section | None:
 
 
 def _names(names: list[str]) -> str:
-    return ", ".join(names) if names else "none"
+    return ", ".join(metric_label(n) for n in names) if names else "none"
 
 
 def metrics_section(doc: dict) -> Section:
@@ -45,26 +47,26 @@ def metrics_section(doc: dict) -> Section:
     base, ext = doc["baseline"], doc["extended"]
     blocks: list = []
     if causes:
-        head = (f"Cause: {' + '.join(causes)}. Fitted on {_names(proto['fit'])}, the extended model predicts the "
+        head = (f"Cause: {' + '.join(mechanism_label(c) for c in causes)}. Fitted on {_names(proto['fit'])}, the extended model predicts the "
                 f"held-out {_names(proto['held_out'])} with an RMS error of {ext['error']:.2g} σ instead of the "
-                f"baseline's {base['error']:.2g} σ (gain {doc['gain']:.2f}). Verdict: {doc['verdict']}.")
+                f"baseline's {base['error']:.2g} σ (gain {doc['gain']:.2f}). Verdict: {verdict_label(doc['verdict'])}.")
     else:
         best = next((r for r in doc["ranking"] if r["cause"] != "none"), None)
-        more = "" if best is None else (f" The best candidate, {best['cause']}, changes the score by "
+        more = "" if best is None else (f" The best candidate, {mechanism_label(best['cause'])}, changes the score by "
                                         f"{best['delta_score']:.3g} and the held-out χ² by "
                                         f"{best['delta_chi2_holdout']:.3g} (thresholds {proto['bic_threshold']:g} "
                                         f"and {proto['holdout_threshold']:g}).")
         head = ("No candidate mechanism explains the published metrics better than the baseline by the evidence "
-                f"rules: cause = none. Verdict: {doc['verdict']}." + more)
+                f"rules: cause = none. Verdict: {verdict_label(doc['verdict'])}." + more)
     if causes and doc["gain"] < 0.1:
         head += (f" The named mechanism barely improves the prediction of the held-out metrics (gain "
                  f"{doc['gain']:.2f}): it passes the evidence rules on the fitted metrics but does not explain the gap.")
     ins = doc.get("in_sample")
     if ins and ins["fits"]:
         b = ins["fits"][0]
-        pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}".rstrip() for k, v in b["parameters"].items())
+        pars = ", ".join(f"{parameter_label(k)} = {format_value(v['value'], v['unit'], 3)}" for k, v in b["parameters"].items())
         worst = [f"{k} ({r:+.1f} σ)" for k, r in b["residuals"].items() if r is not None and abs(r) > 2]
-        head += (f" Refitted on every metric (in-sample), {b['cause']} ({pars}) closes most of the gap: χ² "
+        head += (f" Refitted on every metric (in-sample), {mechanism_label(b['cause'])} ({pars}) closes most of the gap: χ² "
                  f"{ins['baseline_chi2']:.3g} → {b['chi2']:.3g}, RMS {ins['baseline_error']:.2g} σ → {b['error']:.2g} σ"
                  + (f"; still off by more than 2 σ: {', '.join(worst)}." if worst else "."))
     blocks.append(Paragraph(head, emphasis=True))
@@ -82,7 +84,7 @@ def metrics_section(doc: dict) -> Section:
         "the published σ (the spread of the sets, not the error of their mean: the test is conservative)."))
     rows = []
     for r in doc["targets"]:
-        rows.append([r["name"] + (" (held out)" if r["held_out"] else ""), f"{r['measured']:.4g} ± {r['sigma']:.2g}",
+        rows.append([metric_label(r["name"]) + (" (held out)" if r["held_out"] else ""), f"{r['measured']:.4g} ± {r['sigma']:.2g}",
                      r["baseline"], r["baseline_residual"], r["predicted"], r["predicted_residual"], r["extended"],
                      r["extended_residual"]])
     blocks.append(Table([Column("metric"), Column("measured"), Column("baseline", digits=4),
@@ -92,14 +94,15 @@ def metrics_section(doc: dict) -> Section:
                                 "fitted on the fitted metrics only (its held-out rows are predictions), and refitted "
                                 "on every metric (the reported parameters); r = (model − measured)/σ."))
     if doc["parameters"]:
-        prow = [[k, p.get("stage", "—"), p["value"], p.get("stderr"), p["unit"], "yes" if p.get("at_bound") else "no"]
+        prow = [[parameter_label(k), stage_label(p.get("stage", "—")), format_value(p["value"], p["unit"]),
+                 format_value(p.get("stderr"), p["unit"], 2), "yes" if p.get("at_bound") else "no"]
                 for k, p in doc["parameters"].items()]
-        blocks.append(Table([Column("parameter"), Column("stage"), Column("value", digits=4),
-                             Column("std. error", digits=2), Column("unit"), Column("at a bound")], prow,
+        blocks.append(Table([Column("parameter"), Column("stage"), Column("value"),
+                             Column("std. error"), Column("at a bound")], prow,
                             caption="Fitted parameters of the named mechanisms (refitted on every metric; standard "
                                     "errors from the linearised covariance with the published σ; at a bound, e.g. "
                                     "a damping of 0, the standard error says little)."))
-    rank = [[r["cause"], r["delta_score"], r["chi2_train"], r["chi2_holdout"], r["error"]] for r in doc["ranking"]]
+    rank = [[mechanism_label(r["cause"]), r["delta_score"], r["chi2_train"], r["chi2_holdout"], r["error"]] for r in doc["ranking"]]
     blocks.append(Table([Column("candidate"), Column("Δ score", digits=3), Column("χ² fitted", digits=3),
                          Column("χ² held out", digits=3), Column("held-out RMS [σ]", digits=2)], rank,
                         caption="Every candidate (best variant), best score first: Δ score = baseline BIC − candidate "
@@ -108,12 +111,12 @@ def metrics_section(doc: dict) -> Section:
     ins = doc.get("in_sample")
     if ins and ins["fits"]:
         top = ins["fits"][:8]
-        rows = [[f["cause"], f["chi2"], f["error"], f["score"],
-                 "; ".join(f"{k} = {v['value']:.4g} {v['unit']}".rstrip() for k, v in f["parameters"].items())]
+        rows = [[mechanism_label(f["cause"]), f["chi2"], f["error"], f["score"],
+                 "; ".join(f"{parameter_label(k)} = {format_value(v['value'], v['unit'])}" for k, v in f["parameters"].items())]
                 for f in top]
         rows.append(["none (baseline)", ins["baseline_chi2"], ins["baseline_error"], ins["baseline_chi2"], ""])
         blocks.append(Table([Column("refitted on every metric"), Column("χ²", digits=3), Column("RMS [σ]", digits=2),
-                             Column("BIC", digits=3), Column("parameters (SI)")], rows,
+                             Column("BIC", digits=3), Column("parameters")], rows,
                             caption="What closes the gap in-sample: each cause and pair refitted on all the published "
                                     "metrics (no held-out test, so this is description, not evidence of a cause)."))
     for u in doc["unexplained"]:
