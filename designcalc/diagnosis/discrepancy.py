@@ -100,6 +100,21 @@ def simulated_signature(run: PreparedRun, sim: Simulated) -> Signature:
     return signature(run, sim.t, sim.theta, sim.alpha, sim.damper_torque)
 
 
+def as_measured_signature(run: PreparedRun, sim: Simulated) -> Signature:
+    """The signature of a simulation seen through the measurement's own chain: where the record's
+    θ̈ (or θ̇ and θ̈) was derived by differentiating (:func:`designcalc.files.measured`:
+    ``numpy.gradient`` on the record's samples), the model's is derived the same way from its θ̇
+    (or θ) on the same samples, so that a P-P of θ̈ compares like with like (the model's exact θ̈
+    has none of the differentiation's smoothing of the peaks; the measured one adds the noise's
+    P-P, :func:`p2p_noise`)."""
+    derived = run.measurement.derived
+    alpha = sim.alpha
+    if "alpha" in derived and len(sim.t) > 2:
+        omega = np.gradient(sim.theta, sim.t) if "omega" in derived else sim.omega
+        alpha = np.gradient(omega, sim.t)
+    return signature(run, sim.t, sim.theta, alpha, sim.damper_torque)
+
+
 def p2p_noise(run: PreparedRun, sig: Signature) -> float:
     """P-P of the measured normalised acceleration that noise alone gives: 6 σ(θ̈) τ_n²/θ_0+ [-]."""
     from ..signals.measurement import difference_noise

@@ -10,8 +10,9 @@ import numpy as np
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation
 from ..figures import figure_block, literal, pyplot
+from ...diagnosis.discrepancy import as_measured_signature, p2p_noise
 from ...labels import mechanism_label, nuisance_label, parameter_label, plural, stage_label, verdict_label
-from ..render import fmt_number, format_value
+from ..render import format_value
 
 #: bibliography keys (:data:`designcalc.report.references.BIBLIOGRAPHY`) of the diagnosis
 REFERENCES = ("krak2016", "saleh2015", "kass1995")
@@ -36,7 +37,8 @@ def figures(result) -> list[tuple]:
         ax[0].plot(1e3 * m.t[sel_m], m.theta[sel_m], color="0.55", lw=1.0, label="measured")
         ax[0].plot(1e3 * b.t[sel_s], b.theta[sel_s], color="tab:red", lw=1.0, label="baseline")
         if result.cause != "none":
-            ax[0].plot(1e3 * e.t[sel_s], e.theta[sel_s], color="tab:blue", lw=1.0, ls="--", label=f"extended ({result.cause})")
+            ax[0].plot(1e3 * e.t[sel_s], e.theta[sel_s], color="tab:blue", lw=1.0, ls="--",
+                       label=f"extended ({mechanism_label(result.cause)})")
         ax[0].set_ylabel("θ [rad]")
         ax[0].legend(loc="upper right", fontsize=8)
         ym = m.signal(sig)
@@ -60,10 +62,10 @@ def figures(result) -> list[tuple]:
                     a.axvspan(1e3 * w.lo, 1e3 * w.hi, color="tab:green", alpha=0.07)
         ax[0].set_title(f"{literal(name)}: measured, baseline and extended (green band: held-out data)", fontsize=10)
         out.append((f"Overlay and residuals, {name}", fig))
-        # P-P acceleration per period
+        # P-P acceleration per period: the models' θ̈ derived from their θ̇ as the record's was
         pm = result.measured[i].metrics.p2p_alpha_norm[:6]
-        pb = result.baseline.signatures[i].metrics.p2p_alpha_norm[:6]
-        pe = result.extended.signatures[i].metrics.p2p_alpha_norm[:6]
+        pb = as_measured_signature(run, b).metrics.p2p_alpha_norm[:6]
+        pe = as_measured_signature(run, e).metrics.p2p_alpha_norm[:6]
         n = min(len(pm), len(pb), len(pe))
         if n:
             fig, ax = plt.subplots(figsize=(7, 3.2))
@@ -72,10 +74,15 @@ def figures(result) -> list[tuple]:
             ax.bar(x, pb[:n], 0.27, color="tab:red", label="baseline")
             if result.cause != "none":
                 ax.bar(x + 0.27, pe[:n], 0.27, color="tab:blue", label="extended")
+            noise = p2p_noise(run, result.measured[i])
+            if np.isfinite(noise) and noise > 0:
+                ax.axhline(noise, color="0.3", ls=":", lw=1.0, label="P-P of the noise alone")
             ax.set_xlabel("period")
-            ax.set_ylabel("P-P normalised θ̈ [-]")
+            ax.set_ylabel("P-P normalized θ̈")
             ax.legend(fontsize=8)
-            out.append((f"Peak-to-peak normalised acceleration per period, {name}", fig))
+            out.append((f"Peak-to-peak normalized acceleration per period, {name} (the models' θ̈ "
+                        f"{_DERIVED.get(_derivation(run), 'as simulated')}; dotted: the P-P that the record's "
+                        f"noise gives alone)", fig))
     return out
 
 
@@ -84,13 +91,26 @@ _SIGNALS = {"omega": "ω (angular velocity)", "theta": "θ (angle)", "alpha": "�
             "torque": "torque"}
 
 
+def _derivation(run) -> str:
+    derived = run.measurement.derived
+    return "theta" if "omega" in derived and "alpha" in derived else "omega" if "alpha" in derived else ""
+
+
+#: how the models' θ̈ is derived to compare with the record's (:func:`as_measured_signature`)
+_DERIVED = {"theta": "differentiated twice from their θ on the record's samples, as the record's was",
+            "omega": "differentiated from their θ̇ on the record's samples, as the record's was"}
+
+
 def metric_rows(result) -> list[dict]:
+    """Metrics of the record and of the models per run; the models' through the record's own
+    differentiation (:func:`designcalc.diagnosis.discrepancy.as_measured_signature`)."""
     rows = []
     for i, run in enumerate(result.problem.runs):
         name = Path(run.measurement.source).name
-        views = [("measured", result.measured[i].metrics), ("baseline", result.baseline.signatures[i].metrics)]
+        views = [("measured", result.measured[i].metrics),
+                 ("baseline", as_measured_signature(run, result.baseline.sims[i]).metrics)]
         if result.cause != "none":
-            views.append(("extended", result.extended.signatures[i].metrics))
+            views.append(("extended", as_measured_signature(run, result.extended.sims[i]).metrics))
         for label, m in views:
             pp = list(m.p2p_alpha_norm[:6]) + [None] * (6 - min(len(m.p2p_alpha_norm), 6))
             rows.append({"run": name, "model": label, "p2p": pp, "t_ds_ss": m.t_ds_ss, "t_ss_ni": m.t_ss_ni,
