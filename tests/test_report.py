@@ -56,11 +56,12 @@ def test_report_writes_html_and_pdf(rendered):
 
 
 def test_report_contents(rendered):
-    html = (rendered / "report.html").read_text(encoding="utf-8")
+    html = (rendered / "report.html").read_text(encoding="utf-8").replace("\xa0", " ")
     case = load_case(FIXTURE)
     for expected in (case.sha256, "designcalc version", "(Krak 2016, Eq. 15)", "(Krak 2016, Eq. 18)",
-                     "[FIX]", "(Krak 2016, Eq. 14)", "Saleh 2015, Eq. 10", "P-P normalized θ̈",
-                     "References", "Quasi-static curve", "t(DS→SS)", "ms (t̄ = ", "2.92 kg*m^2"):
+                     "corrected", "Corrected from the paper", "(Krak 2016, Eq. 14)", "Saleh 2015, Eq. 10",
+                     "P-P normalized θ̈", "References", "Quasi-static curve", "t(DS→SS)", "ms (t̄ = ",
+                     "2.92 kg·m²", "flywheel inertia J"):
         assert expected in html, expected
     # sections of other model kinds are absent, not faked
     for absent in ('id="sizing"', 'id="modal"', 'id="runup"', 'id="diagnosis"'):
@@ -136,16 +137,16 @@ def test_templates_are_strict():
 
 
 def test_number_filters():
-    from designcalc.report.render import fmt_quantity, significant
+    from designcalc.report.render import NBSP, fmt_quantity, significant
 
-    assert fmt_quantity(0.13962634015954636, "angle") == "8.000 deg"
-    assert fmt_quantity(0.1003, "time") == "100.3 ms"
-    assert fmt_quantity(11459.155902616463, "stiffness") == "200.0 N·m/deg"
+    assert fmt_quantity(0.13962634015954636, "angle") == f"8.000{NBSP}deg"
+    assert fmt_quantity(0.1003, "time") == f"100.3{NBSP}ms"
+    assert fmt_quantity(11459.155902616463, "stiffness") == f"200.0{NBSP}N·m/deg"
     assert fmt_quantity(None, "torque") == "—"
     assert fmt_quantity(float("nan"), "torque") == "—"
     assert significant(-0.012345, 3) == "−0.0123"
     assert significant(9.99996, 4) == "10.00"
-    assert significant(2.5e-7, 3) == "2.50×10^−7"
+    assert significant(2.5e-7, 3) == "2.50×10⁻⁷"
 
 
 def test_generic_parts_work_for_any_model_kind(monkeypatch):
@@ -180,7 +181,7 @@ NOT_FORWARDABLE = {
     "project notes": re.compile(r"equations\.md|\bnotes [0-9]|notes/"),
     "placeholder table heading": re.compile(r"\bitem [0-9]\b"),
     "count printed as a float": re.compile(r"\bevents \d+\.0\b"),
-    "unit prefix too small": re.compile(r"×10\^[0-9]+ kPa"),
+    "unit prefix too small": re.compile(r"×10[⁰¹²³⁴⁵⁶⁷⁸⁹]+\s?kPa"),
 }
 
 
@@ -267,7 +268,7 @@ def test_equations_follow_the_model_actually_simulated():
                .replace('duration = "0.4 s"', 'duration = "0.15 s"')
                .replace('sample_period = "0.781 ms"', 'sample_period = "0.781 ms"\nsolver = "regularized"\n'
                         'displacement_regularization = 2e4\nvelocity_regularization = 2e4'))
-    markup = render_html(parse_case(variant))
+    markup = render_html(parse_case(variant)).replace("\xa0", " ")
     assert "Eq. 19a–b" in markup and "(Krak 2016, Eq. 16; Saleh 2015, Eq. 11)" in markup
     assert "T_c = 2 N·m" in markup
     assert c_from_zeta not in markup  # C is given directly
@@ -281,7 +282,8 @@ def test_status_marks_render():
     block = equation(r"E_{max} \approx G(x)", "equivalent-linear estimate", "Li 2015, Eq. 15", "RECON",
                      "not the authors' form")
     markup = environment().from_string('{% import "blocks.html.j2" as b %}{{ b.render(block) }}').render(block=block)
-    assert "[RECON]" in markup and "(Li 2015, Eq. 15)" in markup and "not the authors&#39; form" in markup
+    assert "reconstructed" in markup and "(Li 2015, Eq. 15)" in markup and "not the authors&#39; form" in markup
+    assert "[RECON]" not in markup  # the provenance tag stays in docs/equations.md
     assert 'src="data:image/svg+xml;base64,' in markup
 
 

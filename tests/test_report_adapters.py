@@ -20,7 +20,7 @@ from designcalc.report.sections import modal, runup, sizing
 def _render(section: Section) -> str:
     tpl = environment().from_string(
         '{% import "blocks.html.j2" as b %}{% for blk in s.blocks %}{{ b.render(blk) }}{% endfor %}')
-    return tpl.render(s=section)
+    return tpl.render(s=section).replace("\xa0", " ")  # the non-breaking space between a number and its unit
 
 
 def test_friendly_units_and_tags():
@@ -56,7 +56,7 @@ def test_sizing_section_design_card():
     assert Checklist in kinds and Table in kinds and Figure in kinds and Equation in kinds
     html = _render(section)
     assert "≤ 690.0 kPa" in html and "600.0 kPa" in html and "PASS" in html and "FAIL" in html
-    assert "does NOT meet every requirement" in html and "[FIX]" in html and "(Krak 2016, Eq. 4)" in html
+    assert "does NOT meet every requirement" in html and "corrected" in html and "(Krak 2016, Eq. 4)" in html
     assert "800.0 mm" in html  # effective length, from the results document
     assert "krak2016" in section.references
 
@@ -71,7 +71,7 @@ def test_modal_section_table_and_equations():
             "closed_form": {"n_dof": 1, "latex": r"\omega = \sqrt{k/J}", "citation": "sympy"},
             "dof_names": ["hub", "input"], "notes": ["Linearized with every clearance closed."]}
     html = _render(modal.modal_section(data))
-    assert "12.04" in html and "Frequency [Hz]" in html and "[RECON]" in html and "[DERIVED]" in html
+    assert "12.04" in html and "Frequency [Hz]" in html and "reconstructed" in html and "derived" in html
     assert "Linearized with every clearance closed." in html and "hub, input" in html
 
 
@@ -89,7 +89,7 @@ def test_runup_section_charts():
     section = runup.runup_section(data)
     assert sum(isinstance(b, Figure) for b in section.blocks) == 2
     html = _render(section)
-    assert "2.450" in html and "Warning: peak near the record end" in html and "[RECON]" in html
+    assert "2.450" in html and "Warning: peak near the record end" in html and "reconstructed" in html
     assert section.references == ["li2015"]
 
 

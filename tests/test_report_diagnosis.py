@@ -37,23 +37,26 @@ def test_report_with_measured_has_the_diagnosis_section(measured_report):
     out, truth = measured_report
     html = (out / "report.html").read_text(encoding="utf-8")
     assert 'id="diagnosis"' in html
-    for expected in ("Model-discrepancy diagnosis", "cause = stage_damping", "Findings",
+    for expected in ("Model-discrepancy diagnosis", "cause: stage damping", "Findings", "1 measured run (",
                      "Overlay and residuals, run1.csv: measured", "Ranking of the candidate mechanisms",
-                     "Fitted parameters of stage_damping", "Standard error", "Saleh 2015, Eqs. 11–12",
+                     "Fitted parameters of stage damping", "Standard error", "Saleh 2015, Eqs. 11–12",
                      "Kass &amp; Raftery 1995", "Held-out error"):
         assert expected in html, expected
     # the ranking lists every first-stage candidate and the baseline (the record is explained in
     # the first stage: the second stage is not fitted)
     from designcalc.diagnosis.mechanisms.base import second_stage
 
+    from designcalc.labels import mechanism_label
+
     for cause in synth.MECHANISMS:  # the registry's vocabulary for a single inertia, with none
-        assert (cause in html) != second_stage(cause), cause
+        if cause != "none":  # a ranking row starts with the mechanism's label (a variant adds its stage)
+            assert (f'<td class="">{mechanism_label(cause)}' in html) != second_stage(cause), cause
     # the diagnosis section sits after the step-response results
     assert html.index('id="diagnosis"') > html.index('id="results"')
     pypdf = pytest.importorskip("pypdf", reason="pypdf is in the dev extra")
     reader = pypdf.PdfReader(str(out / "report.pdf"))
     text = "\n".join(p.extract_text() for p in reader.pages)
-    assert "Model-discrepancy diagnosis" in text and "stage_damping" in text
+    assert "Model-discrepancy diagnosis" in text and "stage damping" in text
 
 
 def test_report_bad_measured_file_exits_2(tmp_path, capsys):
@@ -76,7 +79,7 @@ def test_chain_case_report_with_measured_names_the_worn_spline(tmp_path):
     text, frame, _ = synth.chain_scenario(7, "spline_compliance", 0.01)
     out = report_with_measured(tmp_path, text, frame)
     html = (out / "report.html").read_text(encoding="utf-8")
-    for expected in ('id="diagnosis"', "cause = spline_compliance", "Saleh 2015, Eq. 6", "spline_stiffness",
-                     "spline_backlash", "Ranking of the candidate mechanisms"):
+    for expected in ('id="diagnosis"', "cause: spline compliance and free play", "Saleh 2015, Eq. 6",
+                     "spline contact stiffness K", "spline free play b", "Ranking of the candidate mechanisms"):
         assert expected in html, expected
     assert (out / "report.pdf").stat().st_size > 10_000

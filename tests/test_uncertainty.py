@@ -396,11 +396,11 @@ def test_report_section_from_the_summary(serial, short_case, tmp_path):
     doc = json.loads((out / "summary.json").read_text())
     lim = doc["limits"][0]
     text = sentence(doc, lim)
-    assert text.startswith(f"t_ds_ss > 1.5 in {100 * lim['probability']:.0f} % of builds")
+    assert text.startswith(f"transition DS → SS t̄(DS→SS) > 1.5 in {100 * lim['probability']:.0f} % of builds")
     # a plain design: the strongest rank correlation, not a variance share, and said so
     assert "Spearman" in text and "variance" not in text
     html = render_html(load_case(short_case), {"uncertainty": doc})
-    assert "Tolerances and robustness" in html and "inertia.J" in html and "Metric bands" in html
+    assert "Tolerances and robustness" in html and "flywheel inertia J" in html and "Metric bands" in html
     assert "sensitivity bar chart" in html
     # the designer's sentence on the report's first page (the results summary)
     summary = html[html.index('id="summary"'):html.index("Provenance")]
@@ -410,7 +410,7 @@ def test_report_section_from_the_summary(serial, short_case, tmp_path):
     sobol["sensitivity"] = {"method": "sobol", "indices": {"t_ds_ss": {
         "inertia.J": {"S1": 0.1, "S1_conf": 0.02, "ST": 0.15, "ST_conf": 0.03},
         "damper.hysteresis_scale": {"S1": 0.81, "S1_conf": 0.05, "ST": 0.86, "ST_conf": 0.04}}}, "missing": {}}
-    assert "81 % of its variance comes from damper.hysteresis_scale alone" in sentence(sobol, lim)
+    assert "81 % of its variance comes from hysteresis scale factor alone" in sentence(sobol, lim)
 
 
 def test_report_refuses_a_study_of_another_case(serial, tmp_path, capsys):
