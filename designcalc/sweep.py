@@ -871,6 +871,25 @@ def _cell(value):
     return value
 
 
+def _header_cells(ws, columns: list[str], head: list[str]) -> list:
+    """The header row of the ``results`` sheet: each column's key and unit as the cell's value (the
+    same as the CSV) and, where the label table knows the key, its human label as the cell's note
+    (:func:`designcalc.labels.key_label`: ``inertia.J`` -> "flywheel inertia J")."""
+    from openpyxl.cell import WriteOnlyCell
+    from openpyxl.comments import Comment
+
+    from .labels import key_label
+
+    cells = []
+    for column, text in zip(columns, head):
+        cell = WriteOnlyCell(ws, value=text)
+        label = key_label(column)
+        if label != column:
+            cell.comment = Comment(label, "designcalc")
+        cells.append(cell)
+    return cells
+
+
 def write_outputs(case, varies, out_dir: Path, manifest: dict, executor: str,
                   n_from_disk: int, command: str | None = None) -> tuple[Path, Path, int]:
     """Write ``sweep.csv`` and ``sweep.xlsx`` atomically, streaming rows from the JSONL file."""
@@ -891,7 +910,7 @@ def write_outputs(case, varies, out_dir: Path, manifest: dict, executor: str,
         ws.freeze_panes = "B2"  # keep the headers and the point numbers in view
         for k, h in enumerate(head, start=1):
             ws.column_dimensions[get_column_letter(k)].width = max(10, min(40, len(h) + 2))
-        ws.append(head)
+        ws.append(_header_cells(ws, columns, head))
         ascii_only = True
         with open(tmp_csv, "w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh, lineterminator="\n")

@@ -241,3 +241,18 @@ def test_report_with_measured_metrics_has_human_labels(tmp_path):
     markup = render_html(case, {"measured_metrics_specs": [read_metrics_file(case, metrics)],
                                 "measured_metrics": [metrics]})
     assert label_problems(markup) == []
+
+
+def test_spreadsheet_headers_carry_the_labels_as_notes(tmp_path):
+    """The ``results`` sheet of ``sweep.xlsx``: the header cell keeps the key and unit (as the CSV)
+    and carries the human label as its note."""
+    openpyxl = pytest.importorskip("openpyxl", reason="openpyxl writes sweep.xlsx (a core dependency)")
+    from designcalc.cli import main
+
+    assert main(["sweep", str(ROOT / "cases" / "krak2016-single.toml"), "--vary", "inertia.J=2.5:3.5:2",
+                 "--out", str(tmp_path), "--jobs", "1"]) == 0
+    ws = openpyxl.load_workbook(tmp_path / "sweep.xlsx")["results"]
+    notes = {c.value: c.comment.text if c.comment else None for c in ws[1]}
+    assert notes["inertia.J [kg*m^2]"] == "flywheel inertia J"
+    assert notes["t_ss_ni [t/tau_n]"].startswith("transition SS → NI")
+    assert notes["n_impacts [-]"] == "impacts"
