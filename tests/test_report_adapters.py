@@ -24,10 +24,12 @@ def _render(section: Section) -> str:
 
 
 def test_friendly_units_and_tags():
-    assert friendly(690e3, "Pa") == "690.0 kPa"
-    assert friendly(0.8, "m") == "800.0 mm"
-    assert friendly(0.1, "s") == "100.0 ms"
-    assert friendly(2.5, "kg*m^2") == "2.500 kg·m²"
+    from designcalc.report.render import NBSP
+
+    assert friendly(690e3, "Pa") == f"690.0{NBSP}kPa"
+    assert friendly(0.8, "m") == f"800.0{NBSP}mm"
+    assert friendly(0.1, "s") == f"100.0{NBSP}ms"
+    assert friendly(2.5, "kg*m^2") == f"2.500{NBSP}kg·m²"
     assert friendly(None, "m") == "—"
     assert status_of("[RECON]") == ("RECON", "")
     assert status_of("FIX") == ("FIX", "")
