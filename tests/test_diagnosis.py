@@ -154,7 +154,10 @@ def test_cli_contract(tmp_path):
     assert doc["gain_excess"] >= doc["gain"]
     assert doc["absent"] == {"spline_compliance": doc["absent"]["spline_compliance"]}
     html = (out / "diagnosis.html").read_text()
-    assert "data:image/svg+xml;base64," in html and "src=\"http" not in html and "coulomb_friction" in html
+    assert "data:image/svg+xml;base64," in html and "src=\"http" not in html and "Coulomb friction" in html
+    from test_report_labels import internal_keys, visible_text
+
+    assert internal_keys(visible_text(html)) == []  # the diagnosis page names things by label too
     # the extended case runs with simulate and carries the fitted value
     ext = out / "extended_case.toml"
     ext_case = parse_case(ext.read_text())

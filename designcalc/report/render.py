@@ -174,8 +174,7 @@ def fmt_cell(x, column) -> str:
 
 
 def cell_class(x) -> str:
-    """CSS class of a table cell: ``"num"`` for a number (kept on one line, right-aligned), ``""``
-    for text."""
+    """CSS class of a table cell: ``"num"`` for a number (kept on one line), ``""`` for text."""
     numeric = hasattr(x, "si") or (isinstance(x, (int, float)) and not isinstance(x, bool)) or x is None
     return "num" if numeric else ""
 
