@@ -52,7 +52,7 @@ def test_page_one_carries_the_results_summary_and_provenance(flagship):
                      f"{m.t_ds_ss:.3f}",                                         # ... and in t̄
                      fmt_quantity(m.t_ss_ni * m.natural_period, "time"),
                      "peak damper torque", "P-P damper torque", "PASS", "Eq. 1a", "Eq. 2b"):
-        assert expected in page1, expected
+        assert _norm(expected) in page1, expected
     assert "FAIL" not in page1
 
 
@@ -86,7 +86,9 @@ def test_regularized_solver_report_keeps_them(tmp_path):
     from designcalc.report.sections.inputs import inputs_section
 
     rows = [r[0] for r in inputs_section(load_case(path)).blocks[0].rows]
-    assert "simulation.displacement_regularization" in rows
+    from designcalc.labels import path_label
+
+    assert path_label("simulation.displacement_regularization") in rows
     del render_html  # the full report of a regularized case is covered by the solver tests
 
 
@@ -104,15 +106,18 @@ def test_stage_form_inputs_as_given(tmp_path):
     text = _norm(html_text((tmp_path / "report.html").read_text(encoding="utf-8")))
     pdf_text = _norm(_pdf_text(tmp_path / "report.pdf")[1])
     # hysteresis_convention = "loop-width": the file's 2H as given, the amplitude H used
-    assert re.search(r"damper\.drive\[1\]\.hysteresis 40 N\*m \(loop width 2H\) H = 20\.000 N·m", text)
+    assert re.search(r"drive stage 2: hysteresis 40 N·m \(loop width 2H\) H = 20\.000 N·m", text)
     assert "loop width 2H" in pdf_text
     # the clearance is a pair of angles, not a breakpoint table
-    assert re.search(r"damper\.clearance -3\.7 deg, 0\.5 deg −3\.7000 deg, 0\.50000 deg", text)
-    assert "damper.clearance: breakpoints" not in text
+    assert re.search(r"clearance angle \(free play\) -3\.7 deg, 0\.5 deg −3\.7000 deg, 0\.50000 deg", text)
+    assert "clearance angle (free play): breakpoints" not in text
 
 
 def test_counts_and_units_print_as_a_designer_expects():
-    from designcalc.report.render import friendly
+    from designcalc.report.render import friendly as _friendly
+
+    def friendly(*args):  # the number and its unit are joined by a non-breaking space
+        return _friendly(*args).replace("\xa0", " ")
 
     assert friendly(840, "") == "840"
     assert friendly(200e9, "Pa") == "200.0 GPa"
