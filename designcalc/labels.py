@@ -173,7 +173,8 @@ _TOKEN = re.compile(r"(?<![\w.\-/])[A-Za-z][A-Za-z0-9]*(?:(?:_|\.)[A-Za-z0-9]+|\
 def words(text: str, document: dict | None = None) -> str:
     """Free text with every key the table knows replaced by its label (``"runup.zeta = 0 is
     outside ..."`` -> ``"damping ratio ζ = 0 is outside ..."``; ``"stage 2 drive"`` -> ``"stage 2,
-    drive"``); other words, symbols (``T_c``) and file names pass."""
+    drive"``; an ASCII arrow ``DS->SS`` as ``DS→SS``); other words, symbols (``T_c``) and file
+    names pass."""
     def one(m):
         key = m.group(0)
         if "_" not in key and "." not in key:
@@ -182,7 +183,7 @@ def words(text: str, document: dict | None = None) -> str:
             return key
         return key_label(key, document)
 
-    return stage_words(_TOKEN.sub(one, str(text)))
+    return stage_words(_TOKEN.sub(one, str(text))).replace("->", "→")
 
 
 def key_label(key: str, document: dict | None = None) -> str:
