@@ -117,8 +117,9 @@ def mechanism_label(name: str) -> str:
     (``coulomb_friction+stage_damping``) and a variant (``stiffness_error[stage 2 drive]``):
     the mechanism's own :attr:`~designcalc.diagnosis.mechanisms.Mechanism.label`. Unknown: the
     name as it is."""
-    if "+" in name:
-        return " + ".join(mechanism_label(p) for p in name.split("+"))
+    parts = re.split(r"\+(?![^\[]*\])", name)  # not the + of a variant: stiffness_error[III+]
+    if len(parts) > 1:
+        return " + ".join(mechanism_label(p) for p in parts)
     base, _, variant = name.partition("[")
     if variant:
         return f"{mechanism_label(base)} ({stage_label(variant.rstrip(']'))})"

@@ -256,3 +256,12 @@ def test_spreadsheet_headers_carry_the_labels_as_notes(tmp_path):
     assert notes["inertia.J [kg*m^2]"] == "flywheel inertia J"
     assert notes["t_ss_ni [t/tau_n]"].startswith("transition SS → NI")
     assert notes["n_impacts [-]"] == "impacts"
+
+
+def test_mechanism_labels_of_combinations_and_variants():
+    from designcalc.labels import mechanism_label
+
+    assert mechanism_label("coulomb_friction+stage_damping") == "Coulomb friction + stage damping"
+    assert mechanism_label("stiffness_error[III+]+stribeck_friction") == \
+        "stage stiffness error (III+) + Stribeck friction"
+    assert mechanism_label("stiffness_error[stage 2 drive]") == "stage stiffness error (stage 2, drive)"
