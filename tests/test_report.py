@@ -166,7 +166,8 @@ def test_generic_parts_work_for_any_model_kind(monkeypatch):
     register_model("toy-test", ToyDocument)(lambda doc: object())
     case = parse_case('[case]\nid = "toy"\ntitle = "Toy"\nmodel = "toy-test"\nsource = "test"\n'
                       '[toy]\nlength = "250 mm"\n')
-    markup = render_html(case)
+    markup = render_html(case).replace("\xa0", " ")
+    # a path the label table does not know is printed as it is (tests/test_report_labels.py finds it)
     assert "toy.length" in markup and "250.00 mm" in markup and "toy.count" in markup
     assert 'id="results"' not in markup and 'id="damper"' not in markup
     assert case.sha256 in markup
