@@ -265,3 +265,29 @@ def test_mechanism_labels_of_combinations_and_variants():
     assert mechanism_label("stiffness_error[III+]+stribeck_friction") == \
         "stage stiffness error (III+) + Stribeck friction"
     assert mechanism_label("stiffness_error[stage 2 drive]") == "stage stiffness error (stage 2, drive)"
+
+
+@pytest.mark.parametrize("n, bins, labelled", [(40, 2, True), (4000, 10, False)])
+def test_regime_map_labels_only_where_they_fit(n, bins, labelled):
+    """Few wide cells carry their "observed/runs" labels; many narrow ones with long labels
+    (hundreds of runs a cell) get none, and the runs per cell come in a table instead."""
+    import numpy as np
+    import pandas as pd
+
+    from designcalc.report.blocks import Figure, Table
+    from designcalc.report.sections.uncertainty import regime_map_figures
+    from designcalc.uncertainty.regime_map import regime_map
+
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(size=n), rng.uniform(size=n)
+    t_ds, t_ni = 2.0 * x, 2.0 * x + 3.0 * y
+    samples = pd.DataFrame({"inertia.J [kg*m^2]": 2.5 + x, "damper.hysteresis_scale [-]": y, "status": "ok",
+                            "natural_period [s]": 0.1, "t_ds_ss [t/tau_n]": t_ds, "t_ss_ni [t/tau_n]": t_ni,
+                            "t_ds_ss_s [s]": 0.1 * t_ds, "t_ss_ni_s [s]": 0.1 * t_ni})
+    m = regime_map(samples, "inertia.J", "damper.hysteresis_scale", record_end_s=1.0, bins=bins)
+    blocks = regime_map_figures(m)
+    tables = [b for b in blocks if isinstance(b, Table)]
+    assert isinstance(blocks[0], Figure) and (tables == []) == labelled
+    if not labelled:
+        assert len(tables[0].rows) == bins * bins and sum(r[2] for r in tables[0].rows) == n
+        assert "listed in the table below" in blocks[0].caption
