@@ -1,7 +1,7 @@
 """The headline answer every verb prints last, in two to six lines on stdout after its line of
 output files: the one place that turns a verb's result into the lines a person reads.
 
-Every number carries a human label (:mod:`designcalc.files.labels`) and its unit; counts are
+Every number carries a human label (:mod:`designcalc.labels`) and its unit; counts are
 integers; times, lengths, pressures and frequencies take an SI prefix (``585.2 ms``, ``539.1 kPa``);
 angles are written in degrees. Each function takes the verb's result (or its JSON document) and
 returns the lines; :func:`echo` prints them, indented by two spaces.
@@ -13,8 +13,7 @@ import math
 
 import typer
 
-from ..files.labels import (check_label, mechanism_label, metric_label, parameter_label, regime_label,
-                            unit_label)
+from ..labels import check_label, mechanism_label, metric_label, parameter_label, regime_label, unit_suffix
 
 #: units that take an SI prefix in prose
 _PREFIXED = ("s", "m", "Pa", "Hz", "J", "N", "W")
@@ -64,7 +63,7 @@ def quantity(value, unit: str | None) -> str:
     if unit in _PREFIXED and value != 0:
         scale, prefix = next(((s, p) for s, p in _PREFIXES if abs(value) >= s * (1 - 5e-5)), _PREFIXES[-1])
         return f"{number(value / scale)} {prefix}{unit}"
-    text = unit_label(unit)
+    text = unit_suffix(unit)
     if not text:
         return number(value)
     return f"{number(value)}{text if text.startswith(('°', '/')) else ' ' + text}"

@@ -10,7 +10,9 @@ import numpy as np
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation
 from ..figures import figure_block, literal, pyplot
-from ..render import fmt_number
+from ...diagnosis.discrepancy import as_measured_signature, p2p_noise
+from ...labels import mechanism_label, nuisance_label, parameter_label, plural, stage_label, verdict_label
+from ..render import format_value
 
 #: bibliography keys (:data:`designcalc.report.references.BIBLIOGRAPHY`) of the diagnosis
 REFERENCES = ("krak2016", "saleh2015", "kass1995")
@@ -35,7 +37,8 @@ def figures(result) -> list[tuple]:
         ax[0].plot(1e3 * m.t[sel_m], m.theta[sel_m], color="0.55", lw=1.0, label="measured")
         ax[0].plot(1e3 * b.t[sel_s], b.theta[sel_s], color="tab:red", lw=1.0, label="baseline")
         if result.cause != "none":
-            ax[0].plot(1e3 * e.t[sel_s], e.theta[sel_s], color="tab:blue", lw=1.0, ls="--", label=f"extended ({result.cause})")
+            ax[0].plot(1e3 * e.t[sel_s], e.theta[sel_s], color="tab:blue", lw=1.0, ls="--",
+                       label=f"extended ({mechanism_label(result.cause)})")
         ax[0].set_ylabel("θ [rad]")
         ax[0].legend(loc="upper right", fontsize=8)
         ym = m.signal(sig)
@@ -59,10 +62,10 @@ def figures(result) -> list[tuple]:
                     a.axvspan(1e3 * w.lo, 1e3 * w.hi, color="tab:green", alpha=0.07)
         ax[0].set_title(f"{literal(name)}: measured, baseline and extended (green band: held-out data)", fontsize=10)
         out.append((f"Overlay and residuals, {name}", fig))
-        # P-P acceleration per period
+        # P-P acceleration per period: the models' θ̈ derived from their θ̇ as the record's was
         pm = result.measured[i].metrics.p2p_alpha_norm[:6]
-        pb = result.baseline.signatures[i].metrics.p2p_alpha_norm[:6]
-        pe = result.extended.signatures[i].metrics.p2p_alpha_norm[:6]
+        pb = as_measured_signature(run, b).metrics.p2p_alpha_norm[:6]
+        pe = as_measured_signature(run, e).metrics.p2p_alpha_norm[:6]
         n = min(len(pm), len(pb), len(pe))
         if n:
             fig, ax = plt.subplots(figsize=(7, 3.2))
@@ -71,20 +74,43 @@ def figures(result) -> list[tuple]:
             ax.bar(x, pb[:n], 0.27, color="tab:red", label="baseline")
             if result.cause != "none":
                 ax.bar(x + 0.27, pe[:n], 0.27, color="tab:blue", label="extended")
+            noise = p2p_noise(run, result.measured[i])
+            if np.isfinite(noise) and noise > 0:
+                ax.axhline(noise, color="0.3", ls=":", lw=1.0, label="P-P of the noise alone")
             ax.set_xlabel("period")
-            ax.set_ylabel("P-P normalised θ̈ [-]")
+            ax.set_ylabel("P-P normalized θ̈")
             ax.legend(fontsize=8)
-            out.append((f"Peak-to-peak normalised acceleration per period, {name}", fig))
+            out.append((f"Peak-to-peak normalized acceleration per period, {name} (the models' θ̈ "
+                        f"{_DERIVED.get(_derivation(run), 'as simulated')}; dotted: the P-P that the record's "
+                        f"noise gives alone)", fig))
     return out
 
 
+#: the fit signal of the diagnosis as a person reads it
+_SIGNALS = {"omega": "ω (angular velocity)", "theta": "θ (angle)", "alpha": "θ̈ (angular acceleration)",
+            "torque": "torque"}
+
+
+def _derivation(run) -> str:
+    derived = run.measurement.derived
+    return "theta" if "omega" in derived and "alpha" in derived else "omega" if "alpha" in derived else ""
+
+
+#: how the models' θ̈ is derived to compare with the record's (:func:`as_measured_signature`)
+_DERIVED = {"theta": "differentiated twice from their θ on the record's samples, as the record's was",
+            "omega": "differentiated from their θ̇ on the record's samples, as the record's was"}
+
+
 def metric_rows(result) -> list[dict]:
+    """Metrics of the record and of the models per run; the models' through the record's own
+    differentiation (:func:`designcalc.diagnosis.discrepancy.as_measured_signature`)."""
     rows = []
     for i, run in enumerate(result.problem.runs):
         name = Path(run.measurement.source).name
-        views = [("measured", result.measured[i].metrics), ("baseline", result.baseline.signatures[i].metrics)]
+        views = [("measured", result.measured[i].metrics),
+                 ("baseline", as_measured_signature(run, result.baseline.sims[i]).metrics)]
         if result.cause != "none":
-            views.append(("extended", result.extended.signatures[i].metrics))
+            views.append(("extended", as_measured_signature(run, result.extended.sims[i]).metrics))
         for label, m in views:
             pp = list(m.p2p_alpha_norm[:6]) + [None] * (6 - min(len(m.p2p_alpha_norm), 6))
             rows.append({"run": name, "model": label, "p2p": pp, "t_ds_ss": m.t_ds_ss, "t_ss_ni": m.t_ss_ni,
@@ -106,18 +132,21 @@ def _paragraphs(lines, prefix: str = "• "):
 
 
 def _parameter_table(params: dict, caption: str):
-    rows = [[name, p.get("stage", "—"), p["value"], p["stderr"], p["unit"]] for name, p in params.items()]
-    return Table(columns=[Column("Parameter"), Column("Stage"), Column("Value (SI)"), Column("Standard error"),
-                          Column("Unit")], rows=rows, caption=caption)
+    rows = [[parameter_label(name), stage_label(p.get("stage", "—")), format_value(p["value"], p["unit"]),
+             format_value(p["stderr"], p["unit"], 2)] for name, p in params.items()]
+    return Table(columns=[Column("Parameter"), Column("Stage"), Column("Value"), Column("Standard error")],
+                 rows=rows, caption=caption)
 
 
 def _ranking_table(ranking: list[dict]):
     rows = []
     for r in ranking:
-        par = ", ".join(f"{k} = {fmt_number(v['value'])}" + (f" ({v['stage']})" if "stage" in v else "")
+        par = ", ".join(f"{parameter_label(k)} = {format_value(v['value'], v.get('unit'))}"
+                        + (f" ({stage_label(v['stage'])})" if "stage" in v else "")
                         for k, v in r["parameters"].items()) or "—"
-        rows.append([r["cause"], par, r["score"], r["delta_score"], r["delta_chi2_holdout"], r["error"]])
-    return Table(columns=[Column("Cause"), Column("Parameters (SI)"), Column("BIC"), Column("ΔBIC vs baseline"),
+        rows.append([mechanism_label(r["cause"]), par, r["score"], r["delta_score"], r["delta_chi2_holdout"],
+                     r["error"]])
+    return Table(columns=[Column("Cause"), Column("Parameters"), Column("BIC"), Column("ΔBIC vs baseline"),
                           Column("Held-out Δχ²"), Column("Held-out error")],
                  rows=rows, caption="Ranking of the candidate mechanisms (lower BIC is better; a cause is named "
                                     "when ΔBIC > 10 and held-out Δχ² > 4)")
@@ -146,13 +175,15 @@ def diagnosis_section(d, case):
     runs = ", ".join(Path(f).name for f in d.files)
     noise = doc["noise"]
     extension = doc.get("extension", [])
-    found = ", ".join(e["term"] + (f"[{e['stage']}]" if "stage" in e else "") for e in extension)
-    verdict = (f"Diagnosis of {len(d.files)} measured run(s) ({runs}): "
-               f"cause{'s' if len(doc['causes']) > 1 else ''} = {' + '.join(doc['causes'])}, "
-               f"verdict: {doc['verdict']}"
+    found = ", ".join(e["term"] + (f" ({stage_label(e['stage'])})" if "stage" in e else "") for e in extension)
+    causes = " + ".join(mechanism_label(c) for c in doc["causes"]) or mechanism_label("none")
+    verdict = (f"Diagnosis of {plural(len(d.files), 'measured run')} ({runs}): "
+               f"cause{'s' if len(doc['causes']) > 1 else ''}: {causes}; "
+               f"verdict: {verdict_label(doc['verdict'])}"
                + (f" (data-driven extra torque: {found})" if found else "")
                + (f", held-out gain = {100 * doc['gain']:.0f} %" if doc["cause"] != "none" or extension else "")
-               + f"; noise level {fmt_number(noise['level'], 3)} {noise['unit']} on the fit signal {noise['signal']}.")
+               + f"; noise level {format_value(noise['level'], noise['unit'], 3)} on the fit signal "
+                 f"{_SIGNALS.get(noise['signal'], noise['signal'])}.")
     blocks = [Paragraph(verdict, emphasis=True), Paragraph("Findings (what the baseline model gets wrong):")]
     blocks += _paragraphs(doc["discrepancies"])
     if doc["unexplained"]:
@@ -160,7 +191,7 @@ def diagnosis_section(d, case):
         blocks += _paragraphs(f["description"] for f in doc["unexplained"])
     if doc["nuisance"]:
         blocks.append(Paragraph("Test nuisances (estimated with the fit, never a cause): " + "; ".join(
-            f"{k} = {fmt_number(v['value'], 4)} ± {fmt_number(v['stderr'], 2)} {v['unit']}"
+            f"{nuisance_label(k)} = {format_value(v['value'], v['unit'], 4)} ± {format_value(v['stderr'], v['unit'], 2)}"
             for k, v in doc["nuisance"].items()) + "."))
     for title, fig in figures(result):
         note = " (green band: held-out data)" if title.startswith("Overlay") else ""
@@ -168,13 +199,13 @@ def diagnosis_section(d, case):
     blocks.append(_metric_table(result, doc))
     blocks.append(_ranking_table(doc["ranking"]))
     if doc["cause"] != "none":
-        named = " + ".join(doc["causes"])
+        named = causes
         blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {named} (all data; standard "
                                                           "errors from the Jacobian, the noise level and the "
                                                           "residual's effective sample size)"))
         for cause in doc["causes"]:
             latex, desc, cite, status = mechanism_equation(cause)
-            blocks.append(Paragraph(f"Equation of the named mechanism {cause}:"))
+            blocks.append(Paragraph(f"Equation of the named mechanism, {mechanism_label(cause)}:"))
             blocks.append(equation(latex, desc, cite, status))
         if doc["remaining_discrepancies"]:
             blocks.append(Paragraph("Remaining discrepancies of the extended model:"))
