@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from conftest import CASES
+from designcalc.labels import mechanism_label, metric_label, parameter_label
 
 #: snake_case words: a JSON key or a mechanism name, never a label
 SNAKE = re.compile(r"(?<![\w])[a-z][a-z0-9]*_[a-z][a-z0-9_]*(?![\w])")
@@ -119,8 +120,8 @@ def test_modal_headline(tmp_path):
 def test_runup_headline(tmp_path):
     stdout, _ = _designcalc(tmp_path, "runup", CASES / "li2015-fig7-th005.toml", "--out", tmp_path / "out")
     head = _headline(stdout, tmp_path / "out" / "runup.json")
-    assert head[0].startswith("largest amplitude E_max") and "frequency at the peak Ω_p = " in head[0]
-    assert "ω_1" in head[0] and "by the formula" in head[1] and "%" in head[1]
+    assert head[0].startswith(metric_label("Emax")) and f"{metric_label('Omega_p')} = " in head[0]  # labels.json
+    assert "ω_1" in head[0] and head[1].startswith(metric_label("Emax_formula")) and "%" in head[1]
 
 
 def test_sweep_headline(tmp_path):
@@ -128,7 +129,7 @@ def test_sweep_headline(tmp_path):
                             "--out", tmp_path / "out", "--jobs", "1")
     head = _headline(stdout, tmp_path / "out" / "sweep.manifest.json")
     assert head[0] == "rows: 2 (2 without error, 0 failed)"
-    assert re.fullmatch(r"end of the single-sided impacts t\(SS→NI\): [\d.]+ s to [\d.]+ s over 2 points", head[1])
+    assert re.fullmatch(re.escape(metric_label("t_ss_ni_s")) + r": [\d.]+ s to [\d.]+ s over 2 points", head[1])
 
 
 def test_uncertainty_headline(tmp_path):
@@ -136,10 +137,10 @@ def test_uncertainty_headline(tmp_path):
                             "--tolerance", "damper.hysteresis_scale=relative-normal:20%", "--samples", "4",
                             "--limit", "t_ss_ni>12", "--out", tmp_path / "out", "--jobs", "1")
     head = _headline(stdout, tmp_path / "out" / "summary.json")  # the metric named in words, not as typed
-    assert re.fullmatch(r"probability of end of the single-sided impacts t̄\(SS→NI\) > 12 τ_n: [\d.]+ % of 4 runs",
-                        head[0])
-    assert re.fullmatch(r"largest sensitivity of end of the single-sided impacts t̄\(SS→NI\): damper hysteresis "
-                        r"scale, Spearman rank correlation ρ = [-+][\d.]+", head[1])
+    assert re.fullmatch(rf"probability of {re.escape(metric_label('t_ss_ni'))} > 12 τ_n: [\d.]+ % of 4 runs", head[0])
+    assert re.fullmatch(rf"largest sensitivity of {re.escape(metric_label('t_ss_ni'))}: "
+                        rf"{re.escape(parameter_label('damper.hysteresis_scale'))}, Spearman rank correlation ρ = [-+][\d.]+",
+                        head[1])
 
 
 def _loop(tmp_path: Path) -> Path:
@@ -170,7 +171,8 @@ def test_fit_headline_says_why_a_target_is_not_met(tmp_path):
     stdout, _ = _designcalc(tmp_path, "fit", CASES / "krak2016-single.toml", "--targets", targets,
                             "--out", tmp_path / "out")
     head = _headline(stdout, tmp_path / "out" / "fit.json")
-    assert re.fullmatch(r"fitted parameters: inertia J [\d.]+ kg·m² ± [\d.]+ % \(at a bound\)", head[0])
+    assert re.fullmatch(rf"fitted parameters: {re.escape(parameter_label('inertia.J'))} [\d.]+ kg·m² ± [\d.]+ % \(at a bound\)",
+                        head[0])
     assert head[1] == "targets met: 0 of 1 (every limit is met, but some value targets are outside their tolerance)"
     assert re.match(r"not met: natural period τ_n [\d.]+ ms against 50 ms ± [\d.]+ µs \([\d.]+ σ off\)", head[2])
 
@@ -186,8 +188,8 @@ def test_diagnose_headline(tmp_path):
     stdout, _ = _designcalc(tmp_path, "diagnose", tmp_path / "case.toml", "--measured", tmp_path / "m.csv",
                             "--out", tmp_path / "out", "--starts", "1")
     head = _headline(stdout, tmp_path / "out" / "diagnosis.json")
-    assert head[0] == "cause: Coulomb friction"
-    assert re.fullmatch(r"fitted: Coulomb torque T_c [\d.]+ N·m ± [\d.]+ %", head[1])
+    assert head[0] == f"cause: {mechanism_label('coulomb_friction')}"
+    assert re.fullmatch(rf"fitted: {re.escape(parameter_label('coulomb_torque'))} [\d.]+ N·m ± [\d.]+ %", head[1])
     assert re.match(r"verdict: explained; gain on held-out data: [\d.]+ %; noise level [\d.]+ rad/s", head[2])
 
 
