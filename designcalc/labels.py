@@ -182,7 +182,7 @@ def regime_label(key: str) -> str:
 
 def verdict_label(verdict: str) -> str:
     """One word for each verdict of a diagnosis, the word of ``diagnosis.json``
-    (``partially_explained`` and ``partly explained`` -> ``"partially explained"``)."""
+    (``partially_explained`` -> ``"partially explained"``; an older spelling with "partly" maps to it too)."""
     return table()["verdicts"].get(verdict, verdict.replace("_", " "))
 
 
