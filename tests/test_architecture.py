@@ -8,6 +8,8 @@ each other both ways.
 import ast
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[1] / "designcalc"
 LAYERS = [("errors", "_version", "_jit", "timegrid", "optimize"), ("elements", "signals"), ("sdof",),
           ("chain", "runup", "sizing"), ("diagnosis",), ("files", "labels"), ("app",), ("sweep", "uncertainty", "report", "fit"), ("cli",)]
@@ -53,3 +55,38 @@ def test_imports_point_down_and_parts_form_no_cycle():
     assert not upward, "\n".join(upward)
     cycles = [f"{a} <-> {b}" for (a, b) in edges if (b, a) in edges and a < b]
     assert not cycles, "\n".join(cycles)
+
+
+#: what the report may not import: it renders the results bundle (designcalc.app.bundle), it does not
+#: compute (style.md 12a): no solver, model or application module, lazily inside a function neither
+REPORT_MAY_NOT_IMPORT = ("sdof", "chain", "runup", "sizing", "elements", "diagnosis", "app")
+#: pure-data registries the report may read, each with its reason
+REPORT_ALLOWED = {
+}
+
+
+def report_imports():
+    """[(report module, imported module)] for every import of designcalc.report, lazy ones included."""
+    found = []
+    for path in (PACKAGE / "report").rglob("*.py"):
+        rel = path.relative_to(PACKAGE).with_suffix("").parts
+        pkg = ("designcalc",) + rel[:-1]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                base = pkg[: len(pkg) - node.level + 1] if node.level else ()
+                module = ".".join(base + tuple((node.module or "").split("."))).strip(".")
+                names = [f"designcalc.{a.name}" for a in node.names] if module == "designcalc" else [module]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            found += [("/".join(rel), name) for name in names]
+    return found
+
+
+@pytest.mark.xfail(strict=True, reason="issue 26 item 1: the sections still compute (removed as the bundle lands)")
+def test_the_report_imports_no_solver_model_or_application_module():
+    offending = [f"{module} imports {name}" for module, name in report_imports()
+                 if name.split(".")[:2] in (["designcalc", p] for p in REPORT_MAY_NOT_IMPORT)
+                 and name not in REPORT_ALLOWED]
+    assert not offending, "\n".join(offending)
