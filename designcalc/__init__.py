@@ -1,12 +1,13 @@
 """designcalc: transient torsional dynamics of vehicle clutch dampers and drivelines.
 
-The public API is two functions (see ``docs/api.md``)::
+The public API is three functions (see ``docs/api.md``)::
 
     import designcalc
     case = designcalc.load_case("cases/krak2016-single.toml")
     result = designcalc.run(case)          # the case's analysis: a step response here
     result.metrics["t_ss_ni"]              # the metrics.json document
     result.to_dataframe()                  # the time series
+    bundle = designcalc.run_all(case)      # everything the case's report shows, computed once
 
 The package is layered, imports point down (``docs/architecture.md``; a test enforces it):
 ``elements`` and ``signals`` -> ``sdof`` -> ``chain``, ``runup``, ``sizing`` -> ``diagnosis`` (the
@@ -58,12 +59,17 @@ _numba_cache_dir()
 
 
 def __getattr__(name):
-    """``load_case`` and ``run`` are imported on first use (``import designcalc`` stays light)."""
+    """``load_case``, ``run`` and ``run_all`` are imported on first use (``import designcalc`` stays
+    light)."""
     if name in ("load_case", "run"):
         from . import app
 
         return getattr(app, name)
+    if name == "run_all":
+        from .app.bundle import compute
+
+        return compute
     raise AttributeError(f"module 'designcalc' has no attribute {name!r}")
 
 
-__all__ = ["__version__", "load_case", "run"]
+__all__ = ["__version__", "load_case", "run", "run_all"]

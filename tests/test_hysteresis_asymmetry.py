@@ -216,7 +216,7 @@ def test_designcalc_diagnose_names_the_asymmetry_and_its_extended_case_simulates
     assert np.all(model.damper.hysteresis(theta[coast]) < nominal.damper.hysteresis(theta[coast]))
 
     # (e) the report prints the mechanism's equation
-    from designcalc.report.sections.diagnosis import mechanism_equation
+    from designcalc.app.diagnose import mechanism_equation
 
     latex, desc, cite, status = mechanism_equation(NAME)
     assert "s_{d}" in latex and status == "DERIVED" and cite.startswith("DERIVED")

@@ -22,7 +22,7 @@ from designcalc.diagnosis.chainrig import ChainRig  # noqa: E402
 from designcalc.diagnosis.sdofrig import SdofRig, as_rig  # noqa: E402
 from designcalc.files.cases import parse_case  # noqa: E402
 from designcalc.report.equations import equation  # noqa: E402
-from designcalc.report.sections.diagnosis import mechanism_equation  # noqa: E402
+from designcalc.app.diagnose import mechanism_equation  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DIAGNOSIS = ROOT / "designcalc" / "diagnosis"

@@ -11,8 +11,8 @@ import pytest
 from designcalc.files.cases import load_case, parse_case
 from designcalc.chain import (ChainModel, ClearanceContact, ClutchDamperCoupling, GearMesh, Inertia, Spring,
                               ViscousDamper)
-from designcalc.chain.modal import (closed_form_frequencies, closed_form_latex, modal_analysis,
-                                    modal_report_data, modes, stage_choices)
+from designcalc.app.report_data import modal_report_data
+from designcalc.chain.modal import closed_form_frequencies, closed_form_latex, modal_analysis, modes, stage_choices
 from designcalc.cli import main
 from designcalc.elements.damper import ClutchDamper
 

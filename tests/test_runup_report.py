@@ -5,7 +5,7 @@ from pathlib import Path
 
 from designcalc.files.cases import load_case
 from designcalc.files.outputs import jsonable
-from designcalc.runup.document import runup_report_data
+from designcalc.app.report_data import runup_report_data
 
 ROOT = Path(__file__).resolve().parents[1]
 

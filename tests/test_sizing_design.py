@@ -12,7 +12,8 @@ from designcalc.elements.damper import ClutchDamper
 from designcalc.errors import InputError
 from designcalc.sizing.design import ArmChoice, CylinderChoice, Material, Requirements, RigProblem, design_rig
 from designcalc.sizing.grid import sizing_grid
-from designcalc.sizing.document import sizing_document, sizing_report_data
+from designcalc.app.report_data import sizing_report_data
+from designcalc.sizing.document import sizing_document
 from designcalc.sizing.stages import stage_points
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,6 +1,7 @@
 """Clutch dampers as designers handle them: a measured quasi-static loop fitted to a ``[damper]``
 table (:func:`fit_loop_file`, :func:`fit_document`, :func:`damper_toml`) and the dampers of any case
-(:func:`case_dampers`).
+(:func:`case_dampers`); the curves and numbers a plot or a report shows of a damper
+(:func:`damper_curves`, :func:`damper_report_data`), computed here so that the plots only draw.
 
 The fit itself is :func:`designcalc.elements.loopfit.fit_loop` (Krak 2016, Eqs. 16–18); this module
 reads the file (:mod:`designcalc.files.loop`) and turns the fit into the documents of
@@ -12,11 +13,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 from pathlib import Path
 
 from .._version import __version__
 from ..elements.damper import ClutchDamper
-from ..elements.loopfit import LoopFit, fit_loop
+from ..elements.loopfit import LoopFit, branch_directions, fit_loop
 from ..errors import InputError
 from ..files.loop import MeasuredLoop, read_loop
 from ..files.toml import dumps
@@ -32,6 +35,8 @@ class DamperFit:
 
     loop: MeasuredLoop
     fit: LoopFit
+    curves: "DamperCurves"  # of the fitted damper over the loop's angle range
+    residual: np.ndarray  # [N·m] measured torque minus the fitted branch each sample lies on
 
 
 def fit_loop_file(path: str | Path, stages: int | None = None) -> DamperFit:
@@ -47,7 +52,10 @@ def fit_loop_file(path: str | Path, stages: int | None = None) -> DamperFit:
         fit = fit_loop(loop.angle, loop.torque, stages)
     except InputError as exc:
         raise (exc if exc.source else exc.with_source(loop.source)) from None
-    return DamperFit(loop, fit)
+    damper = fit.damper()
+    direction, _ = branch_directions(loop.angle)
+    residual = loop.torque - (damper.elastic_torque(loop.angle) + direction * damper.hysteresis(loop.angle))
+    return DamperFit(loop, fit, damper_curves(damper, angle_range=fit.angle_range), residual)
 
 
 def _round(x: float) -> float:
@@ -156,3 +164,103 @@ def case_dampers(case) -> list[tuple[str, ClutchDamper]]:
         raise InputError("case.model", case.info.model, "the case has no clutch damper ('damper plot' needs an "
                          "sdof-step or rig-sizing case, or a chain with a clutch-damper coupling)", str(case.path or ""))
     return out
+
+
+@dataclass(frozen=True)
+class DamperCurves:
+    """The quasi-static curves of a clutch damper over an angle range, as plots draw them
+    (Krak 2016, Eqs. 16–18): angles [rad], torques [N·m].
+
+    Attributes
+    ----------
+    angle_range : (float, float)
+        The plotted range [rad].
+    loading, unloading : (ndarray, ndarray)
+        (θ, T_K + H) with θ increasing and (θ, T_K − H) with θ decreasing.
+    elastic : (ndarray, ndarray)
+        (θ, T_K) on 800 evenly spaced angles.
+    elastic_steps : (ndarray, ndarray)
+        (θ, T_K) with each angle twice, the left and the right limit, so that a preload jump is drawn
+        vertical.
+    breakpoints : ndarray
+        The distinct breakpoint angles of T_K [rad].
+    """
+
+    angle_range: tuple[float, float]
+    loading: tuple[np.ndarray, np.ndarray]
+    unloading: tuple[np.ndarray, np.ndarray]
+    elastic: tuple[np.ndarray, np.ndarray]
+    elastic_steps: tuple[np.ndarray, np.ndarray]
+    breakpoints: np.ndarray
+
+
+def loop_range(damper: ClutchDamper, extra=()) -> tuple[float, float]:
+    """Angle range [rad] of the quasi-static plot: the breakpoints (and ``extra`` angles) plus 8 %."""
+    pts = np.concatenate([damper.elastic_angles, damper.hysteresis_angles, np.asarray(extra, float)])
+    lo, hi = float(np.min(pts)), float(np.max(pts))
+    pad = 0.08 * (hi - lo)
+    return lo - pad, hi + pad
+
+
+def damper_curves(damper: ClutchDamper, extra=(), angle_range: tuple[float, float] | None = None) -> DamperCurves:
+    """The :class:`DamperCurves` of ``damper`` over ``angle_range`` (default: :func:`loop_range`
+    of its breakpoints and the ``extra`` angles [rad])."""
+    lo, hi = angle_range if angle_range is not None else loop_range(damper, extra)
+    th_l, t_l, th_u, t_u = damper.quasi_static_loop(lo, hi, 600)
+    grid = np.linspace(lo, hi, 800)
+    steps = np.unique(np.concatenate([grid, th_l]))
+    left, right = damper.elastic_limits(steps)
+    return DamperCurves((lo, hi), (th_l, t_l), (th_u, t_u), (grid, damper.elastic_torque(grid)),
+                        (np.repeat(steps, 2), np.column_stack([left, right]).ravel()),
+                        np.unique(damper.elastic_angles))
+
+
+@dataclass(frozen=True)
+class DamperReport:
+    """What the report's damper section shows of a case's clutch damper.
+
+    Attributes
+    ----------
+    curves : DamperCurves
+        Over the breakpoints and the operating points.
+    operating : tuple of (float, float, str)
+        (angle [rad], torque [N·m], label) of the step response's initial and final operating points
+        (empty for other models).
+    stage_rows : list of list
+        Per stage: datasheet name, datasheet short name, Krak 2016 numeral, from and to [rad] (None when
+        unbounded), stiffness [N·m/rad] (None for a preload) and the preload jump [N·m] (None otherwise).
+    stage_damping : float
+        c_s [s] (Saleh 2015, Eq. 11).
+    clearance : (float, float) or None
+        Coast and drive ends of the clearance [rad].
+    loop_energy : float
+        Hysteresis energy of one quasi-static cycle over the plotted range, 2∫H dθ [J].
+    """
+
+    curves: DamperCurves
+    operating: tuple
+    stage_rows: list
+    stage_damping: float
+    clearance: tuple[float, float] | None
+    loop_energy: float
+
+
+def _stage_rows(damper: ClutchDamper) -> list[list]:
+    rows = []
+    for st in damper.stages:
+        rows.append([st.datasheet_label, st.datasheet_short, st.short,
+                     None if not math.isfinite(st.lower) else st.lower,
+                     None if not math.isfinite(st.upper) else st.upper,
+                     None if st.preload else st.stiffness,
+                     float(damper.elastic_torque(st.upper)) - float(damper.limits_at(st.upper)[0])
+                     if st.preload else None])
+    return rows
+
+
+def damper_report_data(damper: ClutchDamper, operating=()) -> DamperReport:
+    """The :class:`DamperReport` of ``damper`` with the operating points ``operating`` ((angle
+    [rad], torque [N·m], label) triples) marked on its curves."""
+    curves = damper_curves(damper, [a for a, _, _ in operating])
+    lo, hi = curves.angle_range
+    return DamperReport(curves, tuple(operating), _stage_rows(damper), damper.stage_damping, damper.clearance,
+                        damper.loop_energy(lo, hi))

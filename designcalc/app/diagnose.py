@@ -28,6 +28,41 @@ class CaseDiagnosis:
     document: dict
     extended_case: str | None
     files: tuple[str, ...]
+    views: tuple["RunView", ...]  # per measured run, what the pages compare (:func:`run_views`)
+    record_lines: tuple[str, ...]  # per record diagnosed alone, its line (:func:`record_line`)
+    equations: tuple[tuple[str, str, str, str, str], ...]  # (cause, *mechanism_equation(cause)) per named cause
+
+
+@dataclass(frozen=True)
+class RunView:
+    """One measured run of a diagnosis as the pages compare it: the metrics of the record and of the
+    baseline and extended models, the models' taken through the record's own differentiation
+    (:func:`designcalc.diagnosis.discrepancy.as_measured_signature`), and the P-P of normalized θ̈
+    that the record's noise gives alone (:func:`designcalc.diagnosis.discrepancy.p2p_noise`)."""
+
+    measured: object  # designcalc.sdof.metrics.StepMetrics
+    baseline: object
+    extended: object
+    noise_p2p: float
+
+
+def run_views(result) -> tuple[RunView, ...]:
+    """The :class:`RunView` of each measured run of a diagnosis result."""
+    from ..diagnosis.discrepancy import as_measured_signature, p2p_noise
+
+    return tuple(RunView(result.measured[i].metrics, as_measured_signature(run, result.baseline.sims[i]).metrics,
+                         as_measured_signature(run, result.extended.sims[i]).metrics,
+                         float(p2p_noise(run, result.measured[i])))
+                 for i, run in enumerate(result.problem.runs))
+
+
+def mechanism_equation(cause: str) -> tuple[str, str, str, str]:
+    """(LaTeX, description, citation, status of equations.md) of a mechanism's equation as the
+    extended model uses it, from the mechanism registry (:mod:`designcalc.diagnosis.mechanisms`)."""
+    from ..diagnosis import mechanisms as mech
+
+    m = mech.mechanism(cause)
+    return m.equation, m.description, m.citation, m.status
 
 
 def diagnosis_model(case, inertia: str | None = None):
@@ -203,7 +238,9 @@ def diagnose_case(case, files, *, signal: str = "auto", holdout: str = "auto", t
     if per_record and len(runs) > 1:
         doc["per_record"] = per_record_findings(model, runs, doc, options, jobs=jobs, dask_scheduler=dask_scheduler,
                                                 executor=executor, progress=record_progress)
-    return CaseDiagnosis(case=case, result=result, document=doc, extended_case=text, files=tuple(files))
+    return CaseDiagnosis(case=case, result=result, document=doc, extended_case=text, files=tuple(files),
+                         views=run_views(result), record_lines=tuple(record_line(e) for e in doc.get("per_record") or ()),
+                         equations=tuple((c, *mechanism_equation(c)) for c in doc["causes"] if c != "none"))
 
 
 #: a record's own estimate of a parameter agrees with the joint one within this many combined

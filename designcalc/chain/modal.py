@@ -342,39 +342,3 @@ MODAL_EQUATIONS = (
               r"{\sum_{e'} k_{e'} (\mathbf{g}_{e'}^{\mathsf T}\boldsymbol\phi_i)^2}",
      "citation": "standard modal analysis", "status": "[DERIVED]"},
 )
-
-
-def modal_report_data(model, states: list[ModalState] | None = None) -> dict:
-    """Data for the report's modal section (no formatting): one table row per state and mode,
-    the equations (LaTeX with citations and status tags) and the sympy closed form for 1 or 2 DOF.
-
-    Returns
-    -------
-    dict
-        ``{"states": [...modal.json states...], "table": [{"state", "mode", "frequency_hz",
-        "damping_ratio", "dominant_element", "dominant_share"}], "equations": [...],
-        "closed_form": {"n_dof", "latex", "frequencies_hz" (per state)} or None,
-        "dof_names": [...], "notes": [...]}``; ``model`` is a chain or a single-inertia model
-        (:func:`analyse_model`), ``states`` its modal states when already computed.
-    """
-    states = analyse_model(model) if states is None else states
-    table = []
-    for s in states:
-        for i, f in enumerate(s.frequencies_hz):
-            row = s.energy_shares[i] if s.energy_shares.size else np.zeros(0)
-            table.append({"state": s.label, "state_datasheet": s.label_datasheet, "side": s.side,
-                          "stage": s.stage, "stage_datasheet": s.stage_datasheet, "mode": i + 1,
-                          "frequency_hz": float(f), "damping_ratio": s.damping_ratios[i],
-                          "dominant_element": s.dominant_elements[i] if row.size else None,
-                          "dominant_share": float(np.max(row)) if row.size else None})
-    n = states[0].M.shape[0] if states else 0
-    closed = None
-    if n in (1, 2):
-        closed = {"n_dof": n, "latex": closed_form_latex(n),
-                  "citation": "derived with sympy from det(K - omega^2 M) = 0",
-                  "frequencies_hz": {s.label: closed_form_frequencies(s.M, s.K).tolist() for s in states}}
-    return {"states": [s.to_dict() for s in states], "table": table, "equations": list(MODAL_EQUATIONS),
-            "closed_form": closed, "dof_names": list(states[0].dof_names) if states else [],
-            "notes": ["Linearized with every clearance closed and one clutch-damper stage active (Li 2015); "
-                      "Coulomb hysteresis has no linearization and is omitted.",
-                      "Damping ratios use the classical-damping approximation zeta_i = phi_i' C phi_i / (2 omega_i)."]}

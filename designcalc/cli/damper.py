@@ -61,7 +61,7 @@ def fit(
     result = fit_loop_file(loop_file, n)  # refused before the output directory is touched
     toml_text = damper_toml(result)
     document = json_text(fit_document(result), "damper-fit")
-    svg = svg_bytes(loop_fit_figure(result.loop, result.fit, loop_file.name))
+    svg = svg_bytes(loop_fit_figure(result, loop_file.name))
     out_dir = prepare_output_dir(out, [loop_file], FIT_OUTPUTS)
     atomic_write_text(out_dir / "damper.toml", toml_text)
     atomic_write_text(out_dir / "damper_fit.json", document)
@@ -82,13 +82,13 @@ def plot(
 
     Example: designcalc damper plot cases/krak2016-single.toml --out out/krak2016-single"""
     from ..app import load_case
-    from ..app.damper import case_dampers
+    from ..app.damper import case_dampers, damper_curves
     from ..files.outputs import atomic_write_bytes, prepare_output_dir
     from ..report.damper_plots import damper_curves_figure, svg_bytes
 
     case = load_case(case_file)
     dampers = case_dampers(case)
-    svg = svg_bytes(damper_curves_figure(dampers, case.id))
+    svg = svg_bytes(damper_curves_figure([(label, damper_curves(d)) for label, d in dampers], case.id))
     out_dir = prepare_output_dir(out, [case_file], PLOT_OUTPUTS)
     atomic_write_bytes(out_dir / "damper.svg", svg)
     typer.echo(f"{case.id}: {len(dampers)} clutch damper{'s' if len(dampers) > 1 else ''} -> {out_dir / 'damper.svg'}")

@@ -124,7 +124,8 @@ def report(
     Example: designcalc report cases/krak2016-single.toml --out out/report-krak2016-single"""
     from ..app import load_case
     from ..files.outputs import prepare_output_dir
-    from ..report import REPORT_FILES, ReportContext, write_report
+    from ..app.bundle import PARTS, compute
+    from ..report import REPORT_FILES, SECTIONS, write_report
 
     case = load_case(case_file)
     files = list(measured or []) + list(more or [])
@@ -156,10 +157,11 @@ def report(
         options["measured_metrics"] = list(measured_metrics)
     out_dir = prepare_output_dir(out, [case_file, *files, *(measured_metrics or [])], REPORT_FILES)
     bar = ProgressBar("report", "step")
-    context = ReportContext(case, options=dict(options))
+    total = len(PARTS) + len(SECTIONS) + 1  # the bundle's parts, then the sections and the PDF layout
     try:
-        html, pdf = write_report(case, out_dir, options, progress=bar, context=context)
+        bundle = compute(case, options, progress=lambda done, _, label: bar(done, total, label))
+        html, pdf = write_report(bundle, out_dir, progress=lambda done, _, label: bar(len(PARTS) + done, total, label))
     finally:
         bar.close()
     typer.echo(f"{case.id}: {html} ({html.stat().st_size // 1024} KiB), {pdf} ({pdf.stat().st_size // 1024} KiB)")
-    headline.echo(headline.report(case, context.results()))
+    headline.echo(headline.report(case, bundle.results))

@@ -1,14 +1,16 @@
 """Design reports of a case: ``report.html`` (self-contained, offline) and ``report.pdf``; and the
 ``diagnosis.html`` page of ``designcalc diagnose`` (:mod:`.diagnosis_page`).
 
-One stack: every section is a module of :mod:`.sections` listed in :mod:`.registry`, gets its
-numbers from the application layer (:mod:`designcalc.app`), is built from the blocks of
+One stack: every section is a module of :mod:`.sections` listed in :mod:`.registry`, renders the
+case's results bundle (:class:`designcalc.app.bundle.ReportBundle`, computed before rendering by one
+call, :func:`designcalc.app.bundle.compute`; the report computes nothing), is built from the blocks of
 :mod:`.blocks` and rendered by the one jinja2 environment of :mod:`.render` from the package's
 templates, with the one bibliography of :mod:`.references`. The PDF is the HTML laid out for paper
 by WeasyPrint, with running headers, footers and page numbers from the CSS ``@page`` rules.
 
-Layering: this package sits above the application layer; matplotlib, ziamath and WeasyPrint are
-imported lazily, only when a report is made.
+Layering: this package sits above the application layer and imports of it only the bundle (to make
+it when given a case); matplotlib, ziamath and WeasyPrint are imported lazily, only when a report is
+made.
 """
 
 from __future__ import annotations
@@ -18,31 +20,34 @@ from pathlib import Path
 from .blocks import (Check, Checklist, Column, Equation, Figure, Paragraph, Section, Table,  # noqa: F401
                      Value)
 from .references import resolve
-from .registry import SECTIONS, ReportContext, build_sections  # noqa: F401
+from .registry import SECTIONS, ReportContext, build_sections, report_bundle  # noqa: F401
 from .render import environment
 from .sections.inputs import inputs_section, title_block
 
 REPORT_FILES = ("report.html", "report.pdf")
 
 
-def report_document(case, options: dict | None = None, progress=None, context: ReportContext | None = None) -> dict:
-    """Everything the template needs, computed (the templates only format). ``options`` are the
-    report options (``measured``: measured runs for the diagnosis section); ``progress(done,
-    total, label)`` is called as each section is built; ``context``, a :class:`ReportContext` of
-    the case, keeps the results the sections computed for the caller (the command line's
-    headline: :meth:`ReportContext.results`)."""
-    ctx = context if context is not None else ReportContext(case, options=dict(options or {}))
-    sections = [inputs_section(case)] + build_sections(ctx, progress)
+def report_document(subject, options: dict | None = None, progress=None, context=None) -> dict:
+    """Everything the template needs (the templates only format), rendered from the results bundle.
+
+    ``subject`` is a :class:`designcalc.app.bundle.ReportBundle`, or a case whose bundle is computed
+    first with the report ``options`` (:func:`designcalc.app.bundle.compute`; ``measured``:
+    measured runs for the diagnosis section, ...); ``context``, a bundle of the case already
+    computed, is used instead; ``progress(done, total, label)`` is called as each section is
+    rendered."""
+    bundle = report_bundle(context if context is not None else subject, options)
+    case = bundle.case
+    sections = [inputs_section(case)] + build_sections(bundle, progress)
     refs = []
     for s in sections:
         refs.extend(s.references)
     return {"title": title_block(case), "sections": sections, "references": resolve(refs)}
 
 
-def render_html(case, options: dict | None = None, progress=None, context: ReportContext | None = None) -> str:
-    """The report of ``case`` as one self-contained HTML document (str); ``context`` as for
-    :func:`report_document`."""
-    return environment().get_template("report.html.j2").render(**report_document(case, options, progress, context))
+def render_html(subject, options: dict | None = None, progress=None, context=None) -> str:
+    """The report of a results bundle (or of a case, its bundle computed first) as one
+    self-contained HTML document (str); arguments as for :func:`report_document`."""
+    return environment().get_template("report.html.j2").render(**report_document(subject, options, progress, context))
 
 
 def html_to_pdf(html: str) -> bytes:
@@ -81,11 +86,12 @@ def metrics_diagnosis_page(diagnosis) -> str:
         title=title_block(diagnosis.case), sections=[section], references=resolve(section.references))
 
 
-def write_report(case, out_dir: str | Path, options: dict | None = None, progress=None,
-                 context: ReportContext | None = None) -> tuple[Path, Path]:
-    """Write ``report.html`` and ``report.pdf`` of ``case`` into ``out_dir`` (atomically);
-    ``progress(done, total, label)`` as each section is built and before the PDF layout;
-    ``context`` as for :func:`report_document`."""
+def write_report(subject, out_dir: str | Path, options: dict | None = None, progress=None,
+                 context=None) -> tuple[Path, Path]:
+    """Write ``report.html`` and ``report.pdf`` of a results bundle (or of a case, its bundle
+    computed first with ``options``) into ``out_dir`` (atomically); ``progress(done, total,
+    label)`` as each section is rendered and before the PDF layout; ``context`` as for
+    :func:`report_document`."""
     from ..files.outputs import atomic_write_bytes, atomic_write_text
 
     out_dir = Path(out_dir)
@@ -95,7 +101,7 @@ def write_report(case, out_dir: str | Path, options: dict | None = None, progres
         if progress is not None:
             progress(done, steps, label)
 
-    html = render_html(case, options, step, context)
+    html = render_html(subject, options, step, context)
     step(len(SECTIONS), steps, "PDF layout")
     pdf = html_to_pdf(html)
     step(steps, steps, "done")

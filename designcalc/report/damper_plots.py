@@ -7,10 +7,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .figures import literal, pyplot, svg_text
-from .sections.damper import loop_range
 
 DEG = 180.0 / math.pi
 
@@ -20,25 +17,23 @@ def svg_bytes(fig) -> bytes:
     return svg_text(fig).encode("utf-8")
 
 
-def _curves(ax, damper, lo: float, hi: float, label_prefix: str = "") -> None:
-    th_l, t_l, th_u, t_u = damper.quasi_static_loop(lo, hi, 600)
-    grid = np.unique(np.concatenate([np.linspace(lo, hi, 800), th_l]))
-    tk_left, tk_right = damper.elastic_limits(grid)
-    xs = np.repeat(grid, 2) * DEG
-    ys = np.column_stack([tk_left, tk_right]).ravel()
-    ax.plot(xs, ys, color="0.25", ls="--", lw=1.1, label=f"{label_prefix}elastic torque $T_K$ (Eq. 17)")
+def _curves(ax, curves, label_prefix: str = "") -> None:
+    """Draw T_K (its jumps vertical) and the loading and unloading branches of a
+    :class:`designcalc.app.damper.DamperCurves`."""
+    (th_l, t_l), (th_u, t_u), (xs, ys) = curves.loading, curves.unloading, curves.elastic_steps
+    ax.plot(xs * DEG, ys, color="0.25", ls="--", lw=1.1, label=f"{label_prefix}elastic torque $T_K$ (Eq. 17)")
     ax.plot(th_l * DEG, t_l, color="#c0392b", lw=1.5, label=f"{label_prefix}loading $T_K + H$")
     ax.plot(th_u * DEG, t_u, color="#2471a3", lw=1.5, label=f"{label_prefix}unloading $T_K - H$")
 
 
-def loop_fit_figure(loop, fit, source: str = ""):
-    """The measured loop (points) and the fitted T_K and T_K ± H (Krak 2016, Eqs. 16–18) [deg, N·m]."""
+def loop_fit_figure(result, source: str = ""):
+    """The measured loop (points), the fitted T_K and T_K ± H (Krak 2016, Eqs. 16–18) and the
+    residual [deg, N·m] of a :class:`designcalc.app.damper.DamperFit`."""
     plt = pyplot()
-    damper = fit.damper()
-    lo, hi = fit.angle_range
+    loop, fit = result.loop, result.fit
     fig, (ax, res) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     ax.plot(loop.angle * DEG, loop.torque, ".", color="0.6", ms=1.5, label="measured", zorder=1, rasterized=True)
-    _curves(ax, damper, lo, hi, "fitted ")
+    _curves(ax, result.curves, "fitted ")
     for b in fit.knots:
         ax.axvline(b * DEG, color="0.7", lw=0.6, ls=":")
         res.axvline(b * DEG, color="0.7", lw=0.6, ls=":")
@@ -51,11 +46,7 @@ def loop_fit_figure(loop, fit, source: str = ""):
     ax.set_title(literal(f"{source}: {title}" if source else title), fontsize=9)
     ax.legend(loc="upper left", fontsize=7)
     # residual of each sample against its own branch
-    from ..elements.loopfit import branch_directions
-
-    direction, _ = branch_directions(loop.angle)
-    model = damper.elastic_torque(loop.angle) + direction * damper.hysteresis(loop.angle)
-    res.plot(loop.angle * DEG, loop.torque - model, ".", color="0.4", ms=1.2, rasterized=True)
+    res.plot(loop.angle * DEG, result.residual, ".", color="0.4", ms=1.2, rasterized=True)
     res.axhline(0.0, color="k", lw=0.6)
     res.set_ylabel("residual [N·m]")
     res.set_xlabel("relative angle θ [deg]")
@@ -63,15 +54,14 @@ def loop_fit_figure(loop, fit, source: str = ""):
 
 
 def damper_curves_figure(dampers, title: str = ""):
-    """Quasi-static curves T_K, T_K ± H of one or more dampers ((label, ClutchDamper) pairs), one
-    panel each [deg, N·m]."""
+    """Quasi-static curves T_K, T_K ± H of one or more dampers ((label,
+    :class:`designcalc.app.damper.DamperCurves`) pairs), one panel each [deg, N·m]."""
     plt = pyplot()
     n = len(dampers)
     fig, axes = plt.subplots(n, 1, figsize=(7.0, 3.6 * n), squeeze=False)
-    for ax, (label, damper) in zip(axes[:, 0], dampers):
-        lo, hi = loop_range(damper)
-        _curves(ax, damper, lo, hi)
-        for x in np.unique(damper.elastic_angles):
+    for ax, (label, curves) in zip(axes[:, 0], dampers):
+        _curves(ax, curves)
+        for x in curves.breakpoints:
             ax.axvline(x * DEG, color="0.7", lw=0.6, ls=":")
         ax.set_xlabel("relative angle θ [deg]")
         ax.set_ylabel("torque [N·m]")

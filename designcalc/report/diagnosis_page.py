@@ -44,8 +44,8 @@ def render_html(diagnosis) -> str:
         "absent": doc["absent"],
         "warnings": doc["warnings"],
         "runs": doc["measured"]["runs"],
-        "metric_rows": metric_rows(result),
-        "plots": [{"title": title, "uri": svg_data_uri(fig)} for title, fig in figures(result)],
+        "metric_rows": metric_rows(diagnosis),
+        "plots": [{"title": title, "uri": svg_data_uri(fig)} for title, fig in figures(diagnosis)],
         "references": resolve(REFERENCES),
     }
     return environment().get_template(TEMPLATE).render(**ctx)

@@ -9,6 +9,6 @@ cases in one compiled call), :mod:`.slowflow` (linear passage-through-resonance 
 :mod:`.averaged` (nonlinear slow flow), :mod:`.formula` (this project's closed-form Emax/Ωp
 estimate, with its failure regions as package data ``formula_regions.json``), :mod:`.errormap`
 (the formula's error map), :mod:`.startup` (the dimensional run-up of a chain start-up in
-engineering units through Li 2015, Eq. 7, mapped to the dimensionless model), :mod:`.document`
-(data for the case report).
+engineering units through Li 2015, Eq. 7, mapped to the dimensionless model), :mod:`.equations`
+(the models' equations with their citations, for reports).
 """

@@ -1,9 +1,10 @@
-"""The sizing results as documents: ``sizing.json`` and the report's design card.
+"""The sizing results as a document, and the sizing relations as report entries.
 
 :func:`sizing_document` builds the ``sizing.json`` contract (SI throughout);
-:func:`sizing_report_data` builds the data of the case report's rig-sizing section (inputs,
-equations as LaTeX with citations and [FIX] marks, derivation and dimensional checks, results,
-checks, the sizing grid). Neither formats units nor writes files.
+:func:`equation_entries` gives the relations as LaTeX with citations and [FIX] marks and
+:func:`derivation_checks` the derived-vs-transcribed checks. The data of the report's rig-sizing
+section is made from these in the application layer
+(:func:`designcalc.app.report_data.sizing_report_data`). Nothing here formats units or writes files.
 """
 
 from __future__ import annotations
@@ -14,10 +15,9 @@ import sympy as sp
 
 from .derive import (arm_inertia, cantilever_characteristic, cantilever_roots, flexural_period,
                      weight_moment, x_)
-from .design import RigDesign, design_rig
+from .design import RigDesign
 from .dimensions import check_relation
-from .equations import PRINTED, RELATIONS, SYMBOLS, latex
-from .grid import sizing_grid
+from .equations import PRINTED, RELATIONS, latex
 from .problem import RigProblem
 
 _CONTRACT_NOTE = ("SI units throughout (m, kg, s, N·m, rad, Pa, Hz). K_III is the stiffness of the operating stage "
@@ -129,68 +129,3 @@ def sizing_document(design: RigDesign) -> dict:
         "units_note": _CONTRACT_NOTE,  # the "units" key is the {path: unit} object (files.output_units)
     })
     return doc
-
-
-def _inputs(p: RigProblem) -> list[dict]:
-    st, req = p.stages, p.requirements
-    rows = [
-        ("Theta_0", st.Theta_0, "[damper] clearance end" if st.has_clearance else "[damper] no clearance: 0"),
-        ("Theta_II", st.Theta_II, f"[damper] {'preload angle' if st.stage_II_is_preload else 'start'} of the "
-                                  f"operating stage {st.operating_stage_name}"),
-        ("Theta_III", st.Theta_III, f"[damper] end of the operating stage {st.operating_stage_name}"),
-        ("T_KII", st.T_KII, f"[damper] {'top of the preload' if st.stage_II_is_preload else 'torque at the start'} "
-                            f"of the operating stage × {st.torque_factor:g}"),
-        ("T_KIII", st.T_KIII, f"[damper] end of the operating stage × {st.torque_factor:g}"),
-        ("K_III", st.K_III, f"{st.parallel_dampers} dampers, curve {st.damper_curve}"),
-        ("J_B", p.shaft_inertia, "[rig] shaft_inertia"),
-        ("rho", p.material.density, "[rig.material] density"),
-        ("E", p.material.youngs_modulus, "[rig.material] youngs_modulus"),
-        ("g", p.gravity, "[rig] gravity"),
-        ("tau_n", req.natural_period, "[rig.requirements] natural_period (target)"),
-        ("f_r", req.min_flexural_frequency, "[rig.requirements] min_flexural_frequency (lower limit of f_1)"),
-        ("p_max", req.max_pressure, "[rig.requirements] max_pressure (upper limit)"),
-    ]
-    return [dict(name=n, symbol_latex=latex(SYMBOLS[n].symbol), description=SYMBOLS[n].description,
-                 value=v, unit=SYMBOLS[n].unit, source=src) for n, v, src in rows]
-
-
-def sizing_report_data(problem: RigProblem, design: RigDesign | None = None) -> dict:
-    """Data of the report's rig-sizing section.
-
-    Parameters
-    ----------
-    problem : RigProblem
-        The sizing problem of a ``rig-sizing`` case.
-    design : RigDesign, optional
-        A design already computed for it.
-
-    Returns
-    -------
-    dict
-        ``title``, ``references``, ``inputs`` (list of {name, symbol_latex, description, value, unit,
-        source}), ``equations`` (list of {key, citation, tag, mark, latex, note, printed_latex?,
-        printed_dimension_check?}; corrected relations carry mark ``[FIX]``), ``corrections``
-        (the [FIX] entries only), ``derivations`` (derived == transcribed), ``dimension_checks``
-        (every relation plus the printed Eqs. 4 and 6), ``results`` (the ``sizing.json`` document),
-        ``checks``, ``feasible``, ``infeasibility`` and ``grid`` (the :func:`sizing_grid`
-        DataFrame, for figures). Values are SI floats; formatting is the report's job.
-    """
-    design = design or design_rig(problem)
-    keys = list(RELATIONS)
-    equations = equation_entries(keys)
-    dims = [check_relation(r).to_dict() for r in RELATIONS.values()]
-    dims += [check_relation(r).to_dict() for r in PRINTED.values()]
-    return {
-        "title": "Step-response rig sizing",
-        "references": ["krak2016"],  # keys of designcalc.report.references.BIBLIOGRAPHY
-        "inputs": _inputs(problem),
-        "equations": equations,
-        "corrections": [e for e in equations if e["tag"] == "FIX"],
-        "derivations": list(derivation_checks()),
-        "dimension_checks": dims,
-        "results": sizing_document(design),
-        "checks": [c.to_dict() for c in design.checks],
-        "feasible": design.feasible,
-        "infeasibility": design.infeasibility,
-        "grid": sizing_grid(problem, design=design),
-    }

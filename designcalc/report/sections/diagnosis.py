@@ -10,7 +10,6 @@ import numpy as np
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation
 from ..figures import figure_block, literal, pyplot
-from ...diagnosis.discrepancy import as_measured_signature, p2p_noise
 from ...labels import mechanism_label, nuisance_label, parameter_label, plural, stage_label, verdict_label
 from ..render import format_value
 
@@ -18,10 +17,11 @@ from ..render import format_value
 REFERENCES = ("krak2016", "saleh2015", "kass1995")
 
 
-def figures(result) -> list[tuple]:
+def figures(d) -> list[tuple]:
     """(title, matplotlib figure) of the overlay/residual plot and the P-P acceleration bars of
-    each run."""
+    each run of a :class:`designcalc.app.diagnose.CaseDiagnosis`."""
     plt = pyplot()
+    result = d.result
     p = result.problem
     sig = p.signal
     unit = {"omega": "rad/s", "theta": "rad", "alpha": "rad/s²"}[sig]
@@ -63,9 +63,10 @@ def figures(result) -> list[tuple]:
         ax[0].set_title(f"{literal(name)}: measured, baseline and extended (green band: held-out data)", fontsize=10)
         out.append((f"Overlay and residuals, {name}", fig))
         # P-P acceleration per period: the models' θ̈ derived from their θ̇ as the record's was
-        pm = result.measured[i].metrics.p2p_alpha_norm[:6]
-        pb = as_measured_signature(run, b).metrics.p2p_alpha_norm[:6]
-        pe = as_measured_signature(run, e).metrics.p2p_alpha_norm[:6]
+        view = d.views[i]
+        pm = view.measured.p2p_alpha_norm[:6]
+        pb = view.baseline.p2p_alpha_norm[:6]
+        pe = view.extended.p2p_alpha_norm[:6]
         n = min(len(pm), len(pb), len(pe))
         if n:
             fig, ax = plt.subplots(figsize=(7, 3.2))
@@ -74,7 +75,7 @@ def figures(result) -> list[tuple]:
             ax.bar(x, pb[:n], 0.27, color="tab:red", label="baseline")
             if result.cause != "none":
                 ax.bar(x + 0.27, pe[:n], 0.27, color="tab:blue", label="extended")
-            noise = p2p_noise(run, result.measured[i])
+            noise = view.noise_p2p
             if np.isfinite(noise) and noise > 0:
                 ax.axhline(noise, color="0.3", ls=":", lw=1.0, label="P-P of the noise alone")
             ax.set_xlabel("period")
@@ -101,30 +102,22 @@ _DERIVED = {"theta": "differentiated twice from their θ on the record's samples
             "omega": "differentiated from their θ̇ on the record's samples, as the record's was"}
 
 
-def metric_rows(result) -> list[dict]:
-    """Metrics of the record and of the models per run; the models' through the record's own
-    differentiation (:func:`designcalc.diagnosis.discrepancy.as_measured_signature`)."""
+def metric_rows(d) -> list[dict]:
+    """Metrics of the record and of the models per run of a
+    :class:`designcalc.app.diagnose.CaseDiagnosis`; the models' through the record's own
+    differentiation (:class:`designcalc.app.diagnose.RunView`)."""
+    result = d.result
     rows = []
-    for i, run in enumerate(result.problem.runs):
+    for run, view in zip(result.problem.runs, d.views):
         name = Path(run.measurement.source).name
-        views = [("measured", result.measured[i].metrics),
-                 ("baseline", as_measured_signature(run, result.baseline.sims[i]).metrics)]
+        views = [("measured", view.measured), ("baseline", view.baseline)]
         if result.cause != "none":
-            views.append(("extended", as_measured_signature(run, result.extended.sims[i]).metrics))
+            views.append(("extended", view.extended))
         for label, m in views:
             pp = list(m.p2p_alpha_norm[:6]) + [None] * (6 - min(len(m.p2p_alpha_norm), 6))
             rows.append({"run": name, "model": label, "p2p": pp, "t_ds_ss": m.t_ds_ss, "t_ss_ni": m.t_ss_ni,
                          "lam": m.impact_interval_norm})
     return rows
-
-
-def mechanism_equation(cause: str) -> tuple[str, str, str, str]:
-    """(LaTeX, description, citation, status of equations.md) of a mechanism's equation as the
-    extended model uses it, from the mechanism registry (:mod:`designcalc.diagnosis.mechanisms`)."""
-    from ...diagnosis import mechanisms as mech
-
-    m = mech.mechanism(cause)
-    return m.equation, m.description, m.citation, m.status
 
 
 def _paragraphs(lines, prefix: str = "• "):
@@ -152,10 +145,10 @@ def _ranking_table(ranking: list[dict]):
                                     "when ΔBIC > 10 and held-out Δχ² > 4)")
 
 
-def _metric_table(result, doc: dict):
+def _metric_table(d, doc: dict):
     errors = {"measured": None, "baseline": doc["baseline"]["error"], "extended": doc["extended"]["error"]}
     rows = []
-    for r in metric_rows(result):
+    for r in metric_rows(d):
         pp = r["p2p"][:3]
         rows.append([Path(r["run"]).name, r["model"], r["t_ds_ss"], r["t_ss_ni"], r["lam"], *pp,
                      errors[r["model"]]])
@@ -193,18 +186,17 @@ def diagnosis_section(d, case):
         blocks.append(Paragraph("Test nuisances (estimated with the fit, never a cause): " + "; ".join(
             f"{nuisance_label(k)} = {format_value(v['value'], v['unit'], 4)} ± {format_value(v['stderr'], v['unit'], 2)}"
             for k, v in doc["nuisance"].items()) + "."))
-    for title, fig in figures(result):
+    for title, fig in figures(d):
         note = " (green band: held-out data)" if title.startswith("Overlay") else ""
         blocks.append(figure_block(fig, f"{title}: measured, baseline and extended{note}"))
-    blocks.append(_metric_table(result, doc))
+    blocks.append(_metric_table(d, doc))
     blocks.append(_ranking_table(doc["ranking"]))
     if doc["cause"] != "none":
         named = causes
         blocks.append(_parameter_table(doc["parameters"], f"Fitted parameters of {named} (all data; standard "
                                                           "errors from the Jacobian, the noise level and the "
                                                           "residual's effective sample size)"))
-        for cause in doc["causes"]:
-            latex, desc, cite, status = mechanism_equation(cause)
+        for cause, latex, desc, cite, status in d.equations:
             blocks.append(Paragraph(f"Equation of the named mechanism, {mechanism_label(cause)}:"))
             blocks.append(equation(latex, desc, cite, status))
         if doc["remaining_discrepancies"]:
@@ -230,10 +222,8 @@ def diagnosis_section(d, case):
                            "residuals normalised by the noise level sigma estimated from the data)",
                            "Kass & Raftery 1995", "SEED"))
     if doc.get("per_record"):  # report --measured A B ... with --per-record (the default, as in diagnose)
-        from ...app.diagnose import record_line
-
         blocks.append(Paragraph("Each record diagnosed alone, compared with the joint diagnosis:"))
-        blocks += _paragraphs(record_line(entry) for entry in doc["per_record"])
+        blocks += _paragraphs(d.record_lines)
     for w in doc["warnings"]:
         blocks.append(Paragraph("Warning: " + w, emphasis=True))
     refs = list(REFERENCES)
@@ -241,9 +231,9 @@ def diagnosis_section(d, case):
                    summary=[Paragraph(verdict)])
 
 
-def section(ctx) -> Section | None:
+def section(bundle) -> Section | None:
     """The diagnosis section of a step-response case (``sdof-step`` or ``chain``) when the report is
     given measured runs (``designcalc report CASE --measured RUN.csv``)."""
-    if ctx.options.get("measured") is None or ctx.case.info.model not in ("sdof-step", "chain"):
+    if bundle.diagnosis is None:
         return None
-    return diagnosis_section(ctx.diagnosis(), ctx.case)
+    return diagnosis_section(bundle.diagnosis, bundle.case)

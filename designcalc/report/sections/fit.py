@@ -13,8 +13,9 @@ from ..figures import figure_block, pyplot
 REFERENCES = ("storn1997",)
 
 
-def section(ctx) -> Section | None:
-    doc = ctx.options.get("fit")
+def section(bundle) -> Section | None:
+    """The fit section when the report is given the ``fit.json`` of ``designcalc fit``."""
+    doc = bundle.fit
     if doc is None:
         return None
     return fit_section(doc)

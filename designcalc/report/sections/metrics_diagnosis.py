@@ -14,23 +14,17 @@ from ..figures import figure_block, pyplot
 REFERENCES = ("krak2016", "saleh2015", "kass1995", "storn1997")
 
 
-def section(ctx) -> Section | None:
-    files = ctx.options.get("measured_metrics")
-    if not files:
+def section(bundle) -> Section | None:
+    """The diagnosis from published metrics: one section per measured-metrics file of the report
+    (``bundle.metrics_diagnoses``: (file, :class:`designcalc.app.diagnose.MetricCaseDiagnosis`))."""
+    if not bundle.metrics_diagnoses:
         return None
-    from ...app.diagnose import diagnose_metrics_case
-
-    specs = ctx.options.get("measured_metrics_specs") or [None] * len(files)
-    sections = []
-    for k, (path, spec) in enumerate(zip(files, specs)):
-        d = ctx.cached(f"metrics_diagnosis:{k}", lambda path=path, spec=spec: diagnose_metrics_case(
-            ctx.case, path, spec=spec))
-        sections.append(metrics_section(d.document))
+    sections = [metrics_section(d.document) for _, d in bundle.metrics_diagnoses]
     if len(sections) == 1:
         return sections[0]
     blocks: list = []
-    for path, sec in zip(files, sections):
-        doc = ctx.cache[f"metrics_diagnosis:{files.index(path)}"].document
+    for (path, d), sec in zip(bundle.metrics_diagnoses, sections):
+        doc = d.document
         blocks.append(Paragraph(f"{path}: fitted {_names(doc['protocol']['fit'])}; held out "
                                 f"{_names(doc['protocol']['held_out'])}.", emphasis=False))
         blocks.extend(sec.blocks)

@@ -1,23 +1,22 @@
 """Report section "Modal analysis": natural frequencies, damping ratios and dominant elements per
 clutch-damper stage, the equations and the closed forms (from
-:func:`designcalc.chain.modal.modal_report_data`)."""
+:func:`designcalc.app.report_data.modal_report_data`)."""
 
 from __future__ import annotations
 
-from ...chain.modal import modal_report_data
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation, equation_blocks
 
 
-def section(ctx) -> Section | None:
-    """The modal section of a ``chain`` case."""
-    if ctx.case.info.model != "chain":
+def section(bundle) -> Section | None:
+    """The modal section of a ``chain`` case (``bundle.modal``)."""
+    if bundle.modal is None:
         return None
-    return modal_section(modal_report_data(ctx.case.model, states=ctx.result("modal").output))
+    return modal_section(bundle.modal)
 
 
 def modal_section(data: dict) -> Section:
-    """Section "Modal analysis" from the data of :func:`designcalc.chain.modal.modal_report_data`."""
+    """Section "Modal analysis" from the data of :func:`designcalc.app.report_data.modal_report_data`."""
     blocks: list = []
     for note in data.get("notes") or ():
         blocks.append(Paragraph(str(note)))

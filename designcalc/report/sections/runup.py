@@ -1,10 +1,9 @@
 """Report section "Run-up transient": E_max and Ω_p numerically and by the formula, the envelope
 through resonance, the design chart over the sweep rate and the equations (from
-:func:`designcalc.runup.document.runup_report_data`)."""
+:func:`designcalc.app.report_data.runup_report_data`)."""
 
 from __future__ import annotations
 
-from ...runup.document import runup_report_data
 from ...labels import path_label
 from ..blocks import Column, Paragraph, Section, Table
 from ..equations import equation_blocks
@@ -12,12 +11,12 @@ from ..figures import figure_block, pyplot
 from ..render import friendly
 
 
-def section(ctx) -> Section | None:
+def section(bundle) -> Section | None:
     """The run-up section of a ``runup-sdof`` case (a chain start-up has its own,
     :mod:`.startup`)."""
-    if ctx.case.info.model != "runup-sdof" or not ctx.applies("runup"):
+    if bundle.runup is None:
         return None
-    return runup_section(runup_report_data(ctx.case.model, analysis=ctx.result("runup").output))
+    return runup_section(bundle.runup)
 
 
 _RUNUP_NUMBERS = (
@@ -29,7 +28,7 @@ _RUNUP_NUMBERS = (
 
 
 def runup_section(data: dict) -> Section:
-    """Section "Run-up transient" from the data of :func:`designcalc.runup.document.runup_report_data`."""
+    """Section "Run-up transient" from the data of :func:`designcalc.app.report_data.runup_report_data`."""
     blocks: list = []
     for text in (data.get("labels") or {}).values():
         blocks.append(Paragraph(str(text), emphasis=True))

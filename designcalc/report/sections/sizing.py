@@ -1,6 +1,6 @@
 """Report section "Rig sizing": the design card, the sized rig, its inputs, the feasibility map over
 arm length and cylinder bore, and the equations (from
-:func:`designcalc.sizing.document.sizing_report_data`)."""
+:func:`designcalc.app.report_data.sizing_report_data`)."""
 
 from __future__ import annotations
 
@@ -8,19 +8,17 @@ import re
 from typing import Any
 
 from ...labels import path_label, stage_label, stage_words
-from ...sizing.document import sizing_report_data
 from ..blocks import Check, Checklist, Column, Paragraph, Section, Table
 from ..equations import equation_blocks
 from ..figures import figure_block, pyplot
 from ..render import friendly
 
 
-def section(ctx) -> Section | None:
+def section(bundle) -> Section | None:
     """The rig-sizing section of a ``rig-sizing`` case, or of an ``sdof-step`` case with ``[rig]``."""
-    if not ctx.applies("size"):
+    if bundle.sizing is None:
         return None
-    design = ctx.result("size").output
-    return sizing_section(sizing_report_data(design.problem, design=design))
+    return sizing_section(bundle.sizing)
 
 
 _SIZING_RESULTS = (
@@ -75,7 +73,7 @@ def _check_limit(c: dict) -> str:
 
 
 def sizing_section(data: dict) -> Section:
-    """Section "Rig design card" from the data of :func:`designcalc.sizing.document.sizing_report_data`."""
+    """Section "Rig design card" from the data of :func:`designcalc.app.report_data.sizing_report_data`."""
     blocks: list = []
     feasible = data.get("feasible")
     if feasible is not None:

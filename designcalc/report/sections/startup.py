@@ -2,11 +2,10 @@
 case through Li 2015, Eq. 7 — E_max in degrees, the time, flywheel speed and firing frequency at the
 peak, the envelope against time with the flywheel speed in rpm, the dimensional and dimensionless
 figures and the comparison with the dimensionless model (from
-:func:`designcalc.runup.document.startup_report_data`)."""
+:func:`designcalc.app.report_data.startup_report_data`)."""
 
 from __future__ import annotations
 
-from ...runup.document import startup_report_data
 from ..blocks import Column, Paragraph, Section, Table, Value
 from ..equations import equation_blocks
 from ..figures import figure_block, pyplot
@@ -15,12 +14,12 @@ RAD_TO_DEG = 57.29577951308232
 RPM_PER_RAD_S = 9.549296585513721
 
 
-def section(ctx) -> Section | None:
+def section(bundle) -> Section | None:
     """The start-up section of a ``chain`` case with a start-up drive (a driven flywheel with a
     firing order driving a clutch damper)."""
-    if ctx.case.info.model != "chain" or not ctx.applies("runup"):
+    if bundle.startup is None:
         return None
-    return startup_section(startup_report_data(ctx.result("runup").output))
+    return startup_section(bundle.startup)
 
 
 def _hz(w):
@@ -28,7 +27,7 @@ def _hz(w):
 
 
 def startup_section(data: dict) -> Section:
-    """Section "Start-up run-up" from the data of :func:`designcalc.runup.document.startup_report_data`."""
+    """Section "Start-up run-up" from the data of :func:`designcalc.app.report_data.startup_report_data`."""
     d = data["numbers"]
     dim = d["dimensional"]
     blocks: list = []

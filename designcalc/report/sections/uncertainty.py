@@ -36,11 +36,11 @@ _OP = {">": ">", ">=": "≥", "<": "<", "<=": "≤"}
 MAX_CHART_METRICS = 4
 
 
-def section(ctx) -> Section | None:
-    doc = ctx.options.get("uncertainty")
+def section(bundle) -> Section | None:
+    doc = bundle.uncertainty
     if doc is None:
         return None
-    return uncertainty_section(doc, ctx.options.get("uncertainty_map"))
+    return uncertainty_section(doc, bundle.uncertainty_map)
 
 
 def _cell(value, unit: str, count: bool = False):
