@@ -18,13 +18,16 @@ def test_one_call_computes_every_analysis_the_report_shows_once(monkeypatch):
 
     import designcalc
     import designcalc.app.analyses as analyses
+    import designcalc.app.bundle as bundle_module
     import designcalc.sdof.model as sdof_model
     from designcalc.report import render_html
 
     case = load_case(CASES / "datasheet-rig.toml")
     runs, solved = [], []
     real_run, real_equilibrium = analyses.run, sdof_model.static_equilibrium
-    monkeypatch.setattr(analyses, "run", lambda *a, **k: runs.append(a[1]) or real_run(*a, **k))
+    counted = lambda *a, **k: runs.append(a[1]) or real_run(*a, **k)  # noqa: E731
+    monkeypatch.setattr(analyses, "run", counted)
+    monkeypatch.setattr(bundle_module, "run", counted)
     monkeypatch.setattr(sdof_model, "static_equilibrium", lambda *a, **k: solved.append(1) or real_equilibrium(*a, **k))
     bundle = designcalc.run_all(case)
     assert sorted(runs) == ["simulate", "size"] and sorted(bundle.results) == ["simulate", "size"]
