@@ -6,6 +6,9 @@
   (:mod:`.analyses`, :mod:`.results`); :func:`sweep_row`, :func:`sweep_rows`: its scalar metrics for sweep points;
 * :func:`diagnose_case`: the model-discrepancy diagnosis of a case against measured runs, with
   its ``diagnosis.json`` document and the extended case (:mod:`.diagnose`).
+* :func:`designcalc.app.bundle.compute` (``designcalc.run_all``): the results bundle of a case's
+  report, everything its report shows computed once (:mod:`.bundle`; the report data made from the
+  core's results: :mod:`.report_data`, :mod:`.step_report`, :mod:`.damper`).
 
 The command line, sweeps and reports call this layer and never each other.
 """

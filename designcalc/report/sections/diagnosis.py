@@ -163,7 +163,7 @@ def _metric_table(d, doc: dict):
 def diagnosis_section(d, case):
     """The report section (:class:`designcalc.report.Section`) of a
     :class:`designcalc.app.diagnose.CaseDiagnosis`."""
-    result, doc = d.result, d.document
+    doc = d.document
     pyplot()  # the report's matplotlib style (Agg, text as paths)
     runs = ", ".join(Path(f).name for f in d.files)
     noise = doc["noise"]
