@@ -44,16 +44,24 @@ class RunView:
     baseline: object
     extended: object
     noise_p2p: float
+    baseline_residual: object  # ndarray: baseline minus measured fit signal on the model's samples
+    extended_residual: object  # ndarray: extended minus measured (None when no cause is named)
 
 
 def run_views(result) -> tuple[RunView, ...]:
     """The :class:`RunView` of each measured run of a diagnosis result."""
     from ..diagnosis.discrepancy import as_measured_signature, p2p_noise
 
-    return tuple(RunView(result.measured[i].metrics, as_measured_signature(run, result.baseline.sims[i]).metrics,
-                         as_measured_signature(run, result.extended.sims[i]).metrics,
-                         float(p2p_noise(run, result.measured[i])))
-                 for i, run in enumerate(result.problem.runs))
+    sig = result.problem.signal
+    views = []
+    for i, run in enumerate(result.problem.runs):
+        b, e = result.baseline.sims[i], result.extended.sims[i]
+        measured_on_model = run.measurement.signal(sig)[run.index[: len(b.t)]]
+        views.append(RunView(result.measured[i].metrics, as_measured_signature(run, b).metrics,
+                             as_measured_signature(run, e).metrics, float(p2p_noise(run, result.measured[i])),
+                             b.signal(sig) - measured_on_model,
+                             None if result.cause == "none" else e.signal(sig) - measured_on_model))
+    return tuple(views)
 
 
 def mechanism_equation(cause: str) -> tuple[str, str, str, str]:

@@ -47,10 +47,10 @@ def figures(d) -> list[tuple]:
         if result.cause != "none":
             ax[1].plot(1e3 * e.t[sel_s], e.signal(sig)[sel_s], color="tab:blue", lw=0.9, ls="--", label="extended")
         ax[1].set_ylabel(f"{sig} [{unit}]")
-        meas_on_sim = ym[run.index[: len(b.t)]]
-        ax[2].plot(1e3 * b.t[sel_s], (b.signal(sig) - meas_on_sim)[sel_s], color="tab:red", lw=0.8, label="baseline − measured")
+        view = d.views[i]
+        ax[2].plot(1e3 * b.t[sel_s], view.baseline_residual[sel_s], color="tab:red", lw=0.8, label="baseline − measured")
         if result.cause != "none":
-            ax[2].plot(1e3 * e.t[sel_s], (e.signal(sig) - meas_on_sim)[sel_s], color="tab:blue", lw=0.8,
+            ax[2].plot(1e3 * e.t[sel_s], view.extended_residual[sel_s], color="tab:blue", lw=0.8,
                        label="extended − measured")
         ax[2].axhspan(-p.noise[i], p.noise[i], color="0.85", label="±1 noise level")
         ax[2].set_ylabel(f"residual [{unit}]")
@@ -63,7 +63,6 @@ def figures(d) -> list[tuple]:
         ax[0].set_title(f"{literal(name)}: measured, baseline and extended (green band: held-out data)", fontsize=10)
         out.append((f"Overlay and residuals, {name}", fig))
         # P-P acceleration per period: the models' θ̈ derived from their θ̇ as the record's was
-        view = d.views[i]
         pm = view.measured.p2p_alpha_norm[:6]
         pb = view.baseline.p2p_alpha_norm[:6]
         pe = view.extended.p2p_alpha_norm[:6]
