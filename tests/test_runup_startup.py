@@ -280,7 +280,7 @@ def test_runup_refuses_a_chain_without_a_startup_drive(tmp_path, capsys):
 # --- the report section and the sweep of a case with a record --------------------------------------
 def test_report_has_the_startup_section_in_engineering_units(chirp):
     """The rendered HTML of a start-up case: E_max in deg, the time in s and ms, the speed in rpm, the
-    firing frequency in Hz, the figures table, the [RECON] Eq. 7 and Li 2015 with its DOI."""
+    firing frequency in Hz, the figures table, the reconstructed ([RECON]) Eq. 7 and Li 2015 with its DOI."""
     import re
 
     from designcalc.report import render_html
@@ -288,18 +288,18 @@ def test_report_has_the_startup_section_in_engineering_units(chirp):
 
     case, an = chirp
     html = render_html(case)
-    text = re.sub(r"<[^>]+>", " ", html)
+    text = re.sub(r"<[^>]+>", " ", html).replace("\u00a0", " ")  # a number and its unit: no-break space
     assert "Start-up run-up in engineering units" in text
     assert f"{significant(math.degrees(an.Emax))} deg" in text
     assert f"{significant(an.peak.time)} s" in text and f"{significant(an.peak.time * 1e3)} ms" in text
     w_p = float(np.interp(an.peak.time, an.t, an.mean_speed))
     assert f"{significant(w_p * 30 / math.pi)} rpm" in text
     assert f"{significant(an.peak.frequency / (2 * math.pi))} Hz" in text
-    assert "Li 2015, Eq. 7" in text and "RECON" in text
+    assert "Li 2015, Eq. 7" in text and "reconstructed" in text  # the [RECON] tag in words
     assert "10.4271/2015-01-2179" in text
     assert "ᾱ = α/ω1²" in text and "data:image/svg+xml" in html
     # the dimensionless run-up section is not shown for a chain case, the modal section is
-    assert "dimensionless start-up model, [RECON]" not in text
+    assert "dimensionless start-up model, reconstructed" not in text
 
 
 def test_sweep_of_a_case_with_a_record_reads_it_from_the_case_directory(tmp_path, monkeypatch):
