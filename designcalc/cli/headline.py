@@ -243,13 +243,9 @@ def _target_label(t: dict) -> str:
 
 
 def _goal(t: dict) -> str:
-    unit = t.get("unit")
-    if t.get("value") is not None:
-        return f"{quantity(t['value'], unit)} ± {quantity(t['sigma'], unit)}"
-    lo, hi = t.get("min"), t.get("max")
-    if lo is not None and hi is not None:
-        return f"{quantity(lo, unit)} to {quantity(hi, unit)}"
-    return f"≤ {quantity(hi, unit)}" if hi is not None else f"≥ {quantity(lo, unit)}"
+    from ..fit.solve import goal_text
+
+    return goal_text(t, lambda v: quantity(v, t.get("unit")))
 
 
 def _parameters(params: dict) -> str:

@@ -59,6 +59,19 @@ STATUS_TEXT = {"met": "every target is met",
                              "parameters"}
 
 
+def goal_text(target: dict, number, spread=None) -> str:
+    """A target's goal in words from its ``fit.json`` entry: ``value ± sigma``, ``min to max``,
+    ``≤ max`` or ``≥ min``; ``number`` formats a value (with its unit or not, as the reader
+    wants), ``spread`` the standard deviation (default: ``number``)."""
+    spread = number if spread is None else spread
+    if target.get("value") is not None:
+        return f"{number(target['value'])} ± {spread(target['sigma'])}"
+    lo, hi = target.get("min"), target.get("max")
+    if lo is not None and hi is not None:
+        return f"{number(lo)} to {number(hi)}"
+    return f"≤ {number(hi)}" if hi is not None else f"≥ {number(lo)}"
+
+
 @dataclass(frozen=True)
 class Conflict:
     """Limits that cannot all be met within the bounds of the free parameters.

@@ -5,7 +5,7 @@ document of ``designcalc fit`` (:mod:`designcalc.fit.solve`); the template only 
 
 from __future__ import annotations
 
-from ...fit.solve import STATUS_TEXT
+from ...fit.solve import STATUS_TEXT, goal_text
 from ...labels import metric_label, path_label, plural, unit_label
 from ..blocks import Column, Paragraph, Section, Table
 from ..figures import figure_block, pyplot
@@ -22,12 +22,8 @@ def section(bundle) -> Section | None:
 
 
 def _goal(t: dict) -> str:
-    if t.get("value") is not None:
-        return f"{t['value']:.4g} ± {t['sigma']:.2g}"
-    lo, hi = t.get("min"), t.get("max")
-    if lo is not None and hi is not None:
-        return f"{lo:.4g} … {hi:.4g}"
-    return f"≤ {hi:.4g}" if hi is not None else f"≥ {lo:.4g}"
+    """The goal without its unit (the table's unit column holds it)."""
+    return goal_text(t, lambda v: f"{v:.4g}", lambda v: f"{v:.2g}")
 
 
 def fit_section(doc: dict) -> Section:
